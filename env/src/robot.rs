@@ -1,0 +1,450 @@
+//! The hexapod in rapier3d: geometry, robot model `M`, construction, motors and state.
+//!
+//! Frames: world `z` up; the robot starts at the origin heading `+x` (`y` to its left).
+//! Leg order `0 RF, 1 RM, 2 RH, 3 LH, 4 LM, 5 LF`. Every link is built at the standing pose with
+//! the body's orientation, so that joint angle 0 *is* the standing pose (needed by multibody
+//! joints, which re-place links from angle 0); the motors are commanded the IK angle minus the
+//! standing angle.
+//!
+//! Settings that make the fast impulse-joint robot walk well (DESIGN.md section 1a): extra
+//! rotational inertia on every link (a stand-in for servo armature), colliders only on the feet
+//! and the body, in a group that meets only the terrain, force-based position motors, no
+//! sleeping, solver iterations instead of a smaller time step.
+
+use std::f64::consts::FRAC_PI_2;
+
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::ConfigError;
+use crate::ik::LegLengths;
+use crate::params::NUM_LEGS;
+
+/// Collision group of the robot's colliders (feet and body).
+pub const ROBOT_GROUP: Group = Group::GROUP_1;
+/// Collision group of the terrain's colliders.
+pub const TERRAIN_GROUP: Group = Group::GROUP_2;
+/// Collision group used by sensor rays (they see only the terrain).
+pub const SENSOR_GROUP: Group = Group::GROUP_3;
+
+/// Physical description of the robot (DESIGN.md section 1). Defaults: body 0.50 x 0.30 x 0.08 m,
+/// 8 kg; coxa 0.08, femur 0.20, tibia 0.28 m; 0.3 kg per link plus 0.03 kg m^2 of rotor inertia;
+/// foot sphere r = 0.02 m, friction 1.0; position motors kp 300 N m/rad, kd 3, max 30 N m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotGeometry {
+    /// Body box size (x, y, z), m.
+    pub body_size: [f64; 3],
+    /// Body mass, kg.
+    pub body_mass: f64,
+    /// Hip positions `(x, y)` in the body frame, in leg order; hips lie at the body centre height.
+    pub hips: [[f64; 2]; NUM_LEGS],
+    /// Link lengths of every leg (before the model's leg scale).
+    pub leg: LegLengths,
+    /// Mass of each link, kg.
+    pub link_mass: f64,
+    /// Extra rotational inertia on every link, kg m^2 (servo armature stand-in).
+    pub link_inertia: f64,
+    /// Foot sphere radius, m.
+    pub foot_radius: f64,
+    /// Foot friction coefficient.
+    pub foot_friction: f64,
+    /// Horizontal distance from the hip (coxa axis) to the neutral foot, m.
+    pub neutral_reach: f64,
+    /// Body height `h` of the standing pose the robot is built in, m.
+    pub stand_height: f64,
+    /// Motor stiffness, N m/rad.
+    pub kp: f64,
+    /// Motor damping, N m s/rad.
+    pub kd: f64,
+    /// Motor torque limit, N m.
+    pub max_torque: f64,
+}
+
+impl Default for RobotGeometry {
+    fn default() -> Self {
+        RobotGeometry {
+            body_size: [0.50, 0.30, 0.08],
+            body_mass: 8.0,
+            hips: [[0.20, -0.15], [0.0, -0.15], [-0.20, -0.15], [-0.20, 0.15], [0.0, 0.15], [0.20, 0.15]],
+            leg: LegLengths { coxa: 0.08, femur: 0.20, tibia: 0.28 },
+            link_mass: 0.3,
+            link_inertia: 0.03,
+            foot_radius: 0.02,
+            foot_friction: 1.0,
+            neutral_reach: 0.16,
+            stand_height: 0.20,
+            kp: 300.0,
+            kd: 3.0,
+            max_torque: 30.0,
+        }
+    }
+}
+
+impl RobotGeometry {
+    /// Validates the geometry; the error names the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (i, s) in self.body_size.iter().enumerate() {
+            ConfigError::check_range(&format!("robot.geometry.body_size[{i}]"), *s, 0.01, 2.0)?;
+        }
+        ConfigError::check_range("robot.geometry.body_mass", self.body_mass, 0.1, 100.0)?;
+        ConfigError::check_range("robot.geometry.leg.coxa", self.leg.coxa, 0.0, 0.5)?;
+        ConfigError::check_range("robot.geometry.leg.femur", self.leg.femur, 0.02, 1.0)?;
+        ConfigError::check_range("robot.geometry.leg.tibia", self.leg.tibia, 0.02, 1.0)?;
+        ConfigError::check_range("robot.geometry.link_mass", self.link_mass, 0.01, 10.0)?;
+        ConfigError::check_range("robot.geometry.link_inertia", self.link_inertia, 0.0, 1.0)?;
+        ConfigError::check_range("robot.geometry.foot_radius", self.foot_radius, 0.005, 0.1)?;
+        ConfigError::check_range("robot.geometry.foot_friction", self.foot_friction, 0.0, 5.0)?;
+        ConfigError::check_range("robot.geometry.neutral_reach", self.neutral_reach, 0.0, 1.0)?;
+        ConfigError::check_range("robot.geometry.stand_height", self.stand_height, 0.05, 1.0)?;
+        ConfigError::check_range("robot.geometry.kp", self.kp, 1.0, 1e5)?;
+        ConfigError::check_range("robot.geometry.kd", self.kd, 0.0, 1e4)?;
+        ConfigError::check_range("robot.geometry.max_torque", self.max_torque, 0.1, 1e4)
+    }
+
+    /// Yaw of leg `i`'s outward direction: `-pi/2` for the right legs, `+pi/2` for the left.
+    pub fn leg_yaw(i: usize) -> f64 {
+        if i < 3 {
+            -FRAC_PI_2
+        } else {
+            FRAC_PI_2
+        }
+    }
+}
+
+/// The robot model `M` that the PGM conditions on (DESIGN.md section 1): a leg-length scale and
+/// optionally one degraded leg whose motors are weak (a fraction of stiffness and torque) or
+/// locked at the standing pose.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotModel {
+    /// Scale of every leg length (coxa, femur, tibia and neutral reach), in `[0.8, 1.25]`.
+    pub leg_scale: f64,
+    /// Index of the degraded leg (leg order), if any.
+    pub degraded_leg: Option<usize>,
+    /// Fraction of stiffness and torque that the degraded leg keeps, in `[0, 1]`.
+    pub degraded_strength: f64,
+    /// If true, the degraded leg's joints hold the standing pose instead of following the CPG.
+    pub degraded_locked: bool,
+}
+
+impl Default for RobotModel {
+    fn default() -> Self {
+        RobotModel::standard()
+    }
+}
+
+impl RobotModel {
+    /// The standard robot: unit leg scale, no degraded leg.
+    pub fn standard() -> RobotModel {
+        RobotModel { leg_scale: 1.0, degraded_leg: None, degraded_strength: 1.0, degraded_locked: false }
+    }
+
+    /// The degraded robot of the `weak-leg` preset: the right middle leg (RM) at 30 % strength.
+    pub fn weak_leg() -> RobotModel {
+        RobotModel { leg_scale: 1.0, degraded_leg: Some(1), degraded_strength: 0.3, degraded_locked: false }
+    }
+
+    /// Looks up a named preset: `standard` or `weak-leg`.
+    pub fn preset(name: &str) -> Result<RobotModel, ConfigError> {
+        match name {
+            "standard" => Ok(RobotModel::standard()),
+            "weak-leg" => Ok(RobotModel::weak_leg()),
+            other => Err(ConfigError::invalid(
+                "robot",
+                format!("unknown robot model {other:?}; allowed: standard, weak-leg"),
+            )),
+        }
+    }
+
+    /// A short name: `standard`, `weak-leg` or `custom`.
+    pub fn name(&self) -> &'static str {
+        if *self == RobotModel::standard() {
+            "standard"
+        } else if *self == RobotModel::weak_leg() {
+            "weak-leg"
+        } else {
+            "custom"
+        }
+    }
+
+    /// Validates the model; the error names the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::check_range("robot.leg_scale", self.leg_scale, 0.8, 1.25)?;
+        if let Some(l) = self.degraded_leg {
+            if l >= NUM_LEGS {
+                return Err(ConfigError::OutOfRange {
+                    field: "robot.degraded_leg".into(),
+                    value: l as f64,
+                    allowed: "0..=5 (leg order RF, RM, RH, LH, LM, LF)".into(),
+                });
+            }
+        }
+        ConfigError::check_range("robot.degraded_strength", self.degraded_strength, 0.0, 1.0)
+    }
+
+    /// The numeric features of `M` used as the PGM's input and in observations:
+    /// `[leg_scale, (degraded_leg + 1) / 6 (0 when none), degraded strength (1 when none),
+    /// locked (0/1)]`.
+    pub fn features(&self) -> [f64; 4] {
+        match self.degraded_leg {
+            None => [self.leg_scale, 0.0, 1.0, 0.0],
+            Some(l) => [
+                self.leg_scale,
+                (l + 1) as f64 / NUM_LEGS as f64,
+                self.degraded_strength,
+                if self.degraded_locked { 1.0 } else { 0.0 },
+            ],
+        }
+    }
+}
+
+/// Which rapier joint formulation connects the links.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    /// Impulse joints (maximal coordinates): fast, small anchor drift. The default.
+    Impulse,
+    /// One reduced-coordinate multibody: exact joints, about 14x slower.
+    Multibody,
+}
+
+impl JointKind {
+    /// Parses `impulse` or `multibody`.
+    pub fn parse(s: &str) -> Result<JointKind, ConfigError> {
+        match s {
+            "impulse" => Ok(JointKind::Impulse),
+            "multibody" => Ok(JointKind::Multibody),
+            other => Err(ConfigError::invalid(
+                "joints",
+                format!("unknown joint kind {other:?}; allowed: impulse, multibody"),
+            )),
+        }
+    }
+}
+
+enum JointRef {
+    Impulse(ImpulseJointHandle),
+    Multibody(MultibodyJointHandle),
+}
+
+/// Per-leg data derived from the geometry and model.
+#[derive(Debug, Clone, Copy)]
+pub struct LegSetup {
+    /// Hip position in the body frame (x, y, 0).
+    pub hip: [f64; 3],
+    /// Outward yaw of the leg.
+    pub yaw: f64,
+    /// Scaled link lengths.
+    pub lengths: LegLengths,
+    /// Horizontal neutral foot position relative to the hip (body frame).
+    pub neutral: [f64; 2],
+    /// Joint angles of the standing pose (angle 0 of the rapier joints).
+    pub q_stand: [f64; 3],
+    /// Motor stiffness, damping and torque limit of this leg.
+    pub motor: [f64; 3],
+    /// True if this leg holds its standing pose.
+    pub locked: bool,
+}
+
+/// The robot inside a rapier world: body handles, joints and per-leg setup.
+pub struct Hexapod {
+    /// The body's rigid body.
+    pub body: RigidBodyHandle,
+    /// The body's collider.
+    pub body_collider: ColliderHandle,
+    /// Foot colliders, leg order.
+    pub feet: [ColliderHandle; NUM_LEGS],
+    /// All link bodies, `[coxa, femur, tibia]` per leg.
+    pub links: [[RigidBodyHandle; 3]; NUM_LEGS],
+    /// Per-leg setup.
+    pub legs: [LegSetup; NUM_LEGS],
+    joints: Vec<JointRef>,
+    /// Joint kind in use.
+    pub joint_kind: JointKind,
+}
+
+fn v3(x: f64, y: f64, z: f64) -> Vector {
+    Vector::new(x as Real, y as Real, z as Real)
+}
+
+impl Hexapod {
+    /// Computes the per-leg setup for a geometry and model.
+    pub fn leg_setups(geom: &RobotGeometry, model: &RobotModel) -> [LegSetup; NUM_LEGS] {
+        std::array::from_fn(|i| {
+            let s = model.leg_scale;
+            let lengths = LegLengths { coxa: geom.leg.coxa * s, femur: geom.leg.femur * s, tibia: geom.leg.tibia * s };
+            let yaw = RobotGeometry::leg_yaw(i);
+            let reach = geom.neutral_reach * s;
+            let neutral = [reach * yaw.cos(), reach * yaw.sin()];
+            let q_stand = lengths.solve([neutral[0], neutral[1], -geom.stand_height], yaw).q;
+            let degraded = model.degraded_leg == Some(i);
+            let f = if degraded { model.degraded_strength } else { 1.0 };
+            LegSetup {
+                hip: [geom.hips[i][0], geom.hips[i][1], 0.0],
+                yaw,
+                lengths,
+                neutral,
+                q_stand,
+                motor: [geom.kp * f, geom.kd * f.max(0.05), geom.max_torque * f],
+                locked: degraded && model.degraded_locked,
+            }
+        })
+    }
+
+    /// Builds the robot standing with its body centre at `(0, 0, z0)` and its motors at the
+    /// standing pose.
+    pub fn build(
+        geom: &RobotGeometry,
+        model: &RobotModel,
+        joint_kind: JointKind,
+        z0: f64,
+        bodies: &mut RigidBodySet,
+        colliders: &mut ColliderSet,
+        impulse_joints: &mut ImpulseJointSet,
+        multibody_joints: &mut MultibodyJointSet,
+    ) -> Hexapod {
+        let legs = Self::leg_setups(geom, model);
+        let robot_groups = InteractionGroups::new(ROBOT_GROUP, TERRAIN_GROUP, InteractionTestMode::And);
+        let body = bodies.insert(
+            RigidBodyBuilder::dynamic().translation(v3(0.0, 0.0, z0)).can_sleep(false).build(),
+        );
+        let [sx, sy, sz] = geom.body_size;
+        let body_collider = colliders.insert_with_parent(
+            ColliderBuilder::cuboid((sx / 2.0) as Real, (sy / 2.0) as Real, (sz / 2.0) as Real)
+                .mass(geom.body_mass as Real)
+                .friction(0.5)
+                .collision_groups(robot_groups)
+                .build(),
+            body,
+            bodies,
+        );
+        let inertia = geom.link_inertia as Real;
+        let link_props = |len: f64| {
+            // Slender rod about its transverse axes plus the rotor inertia on every axis.
+            let rod = (geom.link_mass * len * len / 12.0) as Real;
+            MassProperties::new(Vector::ZERO, geom.link_mass as Real, Vector::new(inertia + rod, inertia + rod, inertia + rod))
+        };
+        let mut joints = Vec::with_capacity(18);
+        let mut links = [[body; 3]; NUM_LEGS];
+        let mut feet = [body_collider; NUM_LEGS];
+        let mut mb_parent: Option<RigidBodyHandle> = None;
+        let _ = &mut mb_parent;
+        for (i, leg) in legs.iter().enumerate() {
+            let (so, co) = leg.yaw.sin_cos();
+            let o = [co, so, 0.0];
+            let p = [-so, co, 0.0];
+            let [_, q1, q2] = leg.q_stand;
+            let l = leg.lengths;
+            let hip = [leg.hip[0], leg.hip[1], z0];
+            let add = |a: [f64; 3], dir: [f64; 3], s: f64| [a[0] + dir[0] * s, a[1] + dir[1] * s, a[2] + dir[2] * s];
+            let femur_dir = [o[0] * q1.cos(), o[1] * q1.cos(), -q1.sin()];
+            let tibia_dir = [o[0] * (q1 + q2).cos(), o[1] * (q1 + q2).cos(), -(q1 + q2).sin()];
+            let femur_joint = add(hip, o, l.coxa);
+            let knee = add(femur_joint, femur_dir, l.femur);
+            let foot = add(knee, tibia_dir, l.tibia);
+            let centres = [
+                add(hip, o, l.coxa / 2.0),
+                add(femur_joint, femur_dir, l.femur / 2.0),
+                add(knee, tibia_dir, l.tibia / 2.0),
+            ];
+            let lens = [l.coxa.max(0.02), l.femur, l.tibia];
+            for k in 0..3 {
+                let c = centres[k];
+                links[i][k] = bodies.insert(
+                    RigidBodyBuilder::dynamic()
+                        .translation(v3(c[0], c[1], c[2]))
+                        .additional_mass_properties(link_props(lens[k]))
+                        .can_sleep(false)
+                        .build(),
+                );
+            }
+            let tc = centres[2];
+            feet[i] = colliders.insert_with_parent(
+                ColliderBuilder::ball(geom.foot_radius as Real)
+                    .translation(v3(foot[0] - tc[0], foot[1] - tc[1], foot[2] - tc[2]))
+                    .density(0.0)
+                    .friction(geom.foot_friction as Real)
+                    .collision_groups(robot_groups)
+                    .build(),
+                links[i][2],
+                bodies,
+            );
+            // Joint anchors: every body has the identity orientation at build time, so a local
+            // anchor is the world anchor minus the body's centre.
+            let body_c = [0.0, 0.0, z0];
+            let anchors = [(body_c, centres[0], hip), (centres[0], centres[1], femur_joint), (centres[1], centres[2], knee)];
+            let parents = [body, links[i][0], links[i][1]];
+            let axes = [[0.0, 0.0, 1.0], p, p];
+            for k in 0..3 {
+                let (c1, c2, a) = anchors[k];
+                let [kp, kd, max] = leg.motor;
+                let joint = RevoluteJointBuilder::new(v3(axes[k][0], axes[k][1], axes[k][2]))
+                    .local_anchor1(v3(a[0] - c1[0], a[1] - c1[1], a[2] - c1[2]))
+                    .local_anchor2(v3(a[0] - c2[0], a[1] - c2[1], a[2] - c2[2]))
+                    .contacts_enabled(false)
+                    .motor_model(MotorModel::ForceBased)
+                    .motor_position(0.0, kp as Real, kd as Real)
+                    .motor_max_force(max as Real)
+                    .build();
+                joints.push(match joint_kind {
+                    JointKind::Impulse => JointRef::Impulse(impulse_joints.insert(parents[k], links[i][k], joint, true)),
+                    JointKind::Multibody => JointRef::Multibody(
+                        multibody_joints
+                            .insert(parents[k], links[i][k], joint, true)
+                            .expect("a tree of revolute joints is always a valid multibody"),
+                    ),
+                });
+            }
+        }
+        Hexapod { body, body_collider, feet, links, legs, joints, joint_kind }
+    }
+
+    /// Sets the 18 motor targets: `q[i]` are leg `i`'s IK angles; the motors receive
+    /// `q - q_stand`. A locked leg keeps its standing pose.
+    pub fn set_joint_targets(
+        &self,
+        q: &[[f64; 3]; NUM_LEGS],
+        impulse_joints: &mut ImpulseJointSet,
+        multibody_joints: &mut MultibodyJointSet,
+    ) {
+        for (i, leg) in self.legs.iter().enumerate() {
+            let [kp, kd, _] = leg.motor;
+            for k in 0..3 {
+                let target = if leg.locked { 0.0 } else { (q[i][k] - leg.q_stand[k]) as Real };
+                match &self.joints[3 * i + k] {
+                    JointRef::Impulse(h) => {
+                        if let Some(j) = impulse_joints.get_mut(*h, false) {
+                            j.data.set_motor_position(JointAxis::AngX, target, kp as Real, kd as Real);
+                        }
+                    }
+                    JointRef::Multibody(h) => {
+                        if let Some((mb, link_id)) = multibody_joints.get_mut(*h) {
+                            if let Some(link) = mb.link_mut(link_id) {
+                                link.joint.data.set_motor_position(JointAxis::AngX, target, kp as Real, kd as Real);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Worst distance (m) between the two world-space anchors of any joint: how far the joint
+    /// constraints have drifted apart (0 for multibody joints).
+    pub fn max_joint_error(&self, bodies: &RigidBodySet, impulse_joints: &ImpulseJointSet) -> f64 {
+        let mut worst: f64 = 0.0;
+        for j in &self.joints {
+            if let JointRef::Impulse(h) = j {
+                if let Some(joint) = impulse_joints.get(*h) {
+                    let b1 = &bodies[joint.body1()];
+                    let b2 = &bodies[joint.body2()];
+                    let a1 = b1.position() * joint.data.local_anchor1();
+                    let a2 = b2.position() * joint.data.local_anchor2();
+                    worst = worst.max((a1 - a2).length() as f64);
+                }
+            }
+        }
+        worst
+    }
+}

@@ -1,0 +1,184 @@
+#!/usr/bin/env python3
+"""MuJoCo reference benchmark for the hexcpg hexapod.
+
+Builds the same hexapod as the rapier simulator (mirrors the geometry in
+env/src/robot.rs: 0.50 x 0.30 x 0.08 m, 8 kg body; six 3-DoF legs with
+coxa 0.08 m / femur 0.20 m / tibia 0.28 m, spherical feet of radius 0.02;
+position servos kp 300, kv 3, +-30 N m; armature 0.03; 1/240 s timestep)
+as an in-memory MJCF model, walks it with an open-loop tripod gait and
+measures single-threaded physics throughput.
+
+The timed loop covers the gait/IK target computation plus mj_step, so the
+numbers are comparable with a rapier run that does the same work per step.
+
+Usage:
+    pip install mujoco numpy
+    python scripts/mujoco_compare.py [--seconds 20] [--json]
+"""
+
+import argparse
+import json
+import math
+import time
+
+import mujoco
+import numpy as np
+
+# ---- geometry (m, kg) -------------------------------------------------------
+BODY_SIZE = (0.50, 0.30, 0.08)
+BODY_MASS = 8.0
+SPAWN_Z = 0.22
+COXA, FEMUR, TIBIA = 0.08, 0.20, 0.28
+FOOT_R = 0.02
+LINK_MASS = 0.3
+ARMATURE = 0.03
+KP, KV, FMAX = 300.0, 3.0, 30.0
+DT = 1.0 / 240.0
+
+STANCE_OUT = 0.16   # foot distance from the hip (coxa axis), horizontally
+STANCE_DOWN = 0.20  # foot centre below the hip plane
+
+# name, hip x, hip y; right legs point along -y, left legs along +y
+LEGS = [("RF", 0.20, -0.15), ("RM", 0.0, -0.15), ("RH", -0.20, -0.15),
+        ("LH", -0.20, 0.15), ("LM", 0.0, 0.15), ("LF", 0.20, 0.15)]
+TRIPOD_A = {"RF", "RH", "LM"}
+
+# ---- gait -------------------------------------------------------------------
+GAIT_HZ = 1.0
+STEP_A = 0.08  # fore/aft semi-axis of the foot ellipse
+STEP_B = 0.06  # step height
+
+
+def side(y):
+    return 1.0 if y > 0 else -1.0
+
+
+def leg_xml(name, hx, hy):
+    """One leg. Its frame is yawed so local +x points outward; the pitch
+    hinges use axis -y so a positive angle raises the link."""
+    yaw = 90 * side(hy)
+    lk = f'mass="{LINK_MASS}" size="0.02" contype="0" conaffinity="0"'
+    pitch = 'axis="0 -1 0"'
+    return f"""
+      <body name="{name}_coxa" pos="{hx} {hy} 0" euler="0 0 {yaw}">
+        <joint name="{name}_yaw" axis="0 0 1"/>
+        <geom type="capsule" fromto="0 0 0 {COXA} 0 0" {lk}/>
+        <body name="{name}_femur" pos="{COXA} 0 0">
+          <joint name="{name}_hip" {pitch}/>
+          <geom type="capsule" fromto="0 0 0 {FEMUR} 0 0" {lk}/>
+          <body name="{name}_tibia" pos="{FEMUR} 0 0">
+            <joint name="{name}_knee" {pitch}/>
+            <geom type="capsule" fromto="0 0 0 {TIBIA} 0 0" {lk}/>
+            <geom name="{name}_foot" type="sphere" pos="{TIBIA} 0 0"
+                  size="{FOOT_R}" mass="0.01" friction="1 0.005 0.0001"
+                  contype="0" conaffinity="1"/>
+          </body>
+        </body>
+      </body>"""
+
+
+def build_mjcf():
+    hx, hy, hz = (s / 2 for s in BODY_SIZE)
+    legs = "".join(leg_xml(*leg) for leg in LEGS)
+    acts = "".join(
+        f'\n    <position joint="{n}_{j}" kp="{KP}" kv="{KV}" '
+        f'forcelimited="true" forcerange="-{FMAX} {FMAX}"/>'
+        for n, _, _ in LEGS for j in ("yaw", "hip", "knee"))
+    return f"""
+<mujoco model="hexcpg_hexapod">
+  <option timestep="{DT}" integrator="implicitfast"/>
+  <default><joint type="hinge" armature="{ARMATURE}"/></default>
+  <worldbody>
+    <geom name="ground" type="plane" size="0 0 1" friction="1 0.005 0.0001"
+          contype="1" conaffinity="1"/>
+    <body name="body" pos="0 0 {SPAWN_Z}">
+      <freejoint/>
+      <geom type="box" size="{hx} {hy} {hz}" mass="{BODY_MASS}"
+            contype="0" conaffinity="1"/>{legs}
+    </body>
+  </worldbody>
+  <actuator>{acts}
+  </actuator>
+</mujoco>"""
+
+
+def leg_ik(fx, fy, fz, sy):
+    """Foot position relative to the hip, in the body frame -> (yaw, hip, knee).
+    Closed-form 2-link IK in the leg plane, knee up."""
+    # body frame -> leg frame (local x outward); leg frame is yawed by sy*90deg
+    lx, ly = sy * fy, -sy * fx
+    yaw = math.atan2(ly, lx)
+    r = math.hypot(lx, ly) - COXA
+    d2 = r * r + fz * fz
+    c = (d2 - FEMUR ** 2 - TIBIA ** 2) / (2 * FEMUR * TIBIA)
+    bend = math.acos(max(-1.0, min(1.0, c)))          # |knee angle|
+    hip = math.atan2(fz, r) + math.atan2(TIBIA * math.sin(bend),
+                                         FEMUR + TIBIA * math.cos(bend))
+    return yaw, hip, -bend
+
+
+def gait_targets(t, out):
+    """Tripod gait: the two tripods move in antiphase along an ellipse-ish
+    path; stance sweeps the foot backwards, swing lifts it forwards."""
+    for i, (name, _, hy) in enumerate(LEGS):
+        th = 2 * math.pi * GAIT_HZ * t + (0.0 if name in TRIPOD_A else math.pi)
+        fx = STEP_A * math.cos(th)
+        fz = -STANCE_DOWN + max(0.0, -STEP_B * math.sin(th))
+        out[3 * i:3 * i + 3] = leg_ik(fx, side(hy) * STANCE_OUT, fz, side(hy))
+    return out
+
+
+def run(seconds):
+    model = mujoco.MjModel.from_xml_string(build_mjcf())
+    data = mujoco.MjData(model)
+    ctrl = np.zeros(model.nu)
+    # start in the standing pose (gait at t=0 has every foot on the ground)
+    gait_targets(0.0, ctrl)
+    data.qpos[7:] = ctrl
+    data.ctrl[:] = ctrl
+    mujoco.mj_forward(model, data)
+    start_xy = data.qpos[:2].copy()
+
+    steps = int(round(seconds / DT))
+    t0 = time.perf_counter()
+    for k in range(steps):
+        data.ctrl[:] = gait_targets(k * DT, ctrl)
+        mujoco.mj_step(model, data)
+    wall = time.perf_counter() - t0
+
+    sim = steps * DT
+    return {
+        "engine": "mujoco",
+        "mujoco_version": mujoco.__version__,
+        "physics_steps_per_s": steps / wall,
+        "real_time_factor": sim / wall,
+        "distance_m": float(np.linalg.norm(data.qpos[:2] - start_xy)),
+        "forward_m": float(data.qpos[0] - start_xy[0]),
+        "final_body_z": float(data.qpos[2]),
+        "sim_seconds": sim,
+        "physics_steps": steps,
+    }
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=20.0,
+                    help="simulated seconds to run (default 20)")
+    ap.add_argument("--json", action="store_true",
+                    help="print one JSON object instead of a summary")
+    args = ap.parse_args()
+    res = run(args.seconds)
+    if args.json:
+        print(json.dumps(res))
+        return
+    print(f"MuJoCo {res['mujoco_version']} hexapod, tripod gait, 1 thread")
+    print(f"  simulated      {res['sim_seconds']:.1f} s "
+          f"({res['physics_steps']} steps of {DT * 1000:.3f} ms)")
+    print(f"  physics steps  {res['physics_steps_per_s']:.0f} /s")
+    print(f"  real time      {res['real_time_factor']:.1f}x")
+    print(f"  walked         {res['distance_m']:.2f} m "
+          f"(forward {res['forward_m']:+.2f} m, body z {res['final_body_z']:.3f} m)")
+
+
+if __name__ == "__main__":
+    main()
