@@ -6,10 +6,20 @@
 //!
 //! The equations and numbers follow `DESIGN.md`; module names follow the domain objects.
 
+pub mod batch;
+pub mod config;
 pub mod cpg;
+pub mod episode;
 pub mod error;
 pub mod ik;
 pub mod params;
+pub mod path;
 pub mod robot;
+pub mod sensing;
+pub mod terrain;
 
 pub use error::ConfigError;
+pub use config::{EpisodeConfig, PhysicsConfig, TaskConfig};
+pub use episode::{rollout, Episode, EpisodeSummary, Observation, StepInfo, StepResult, OBS_DIM, OBS_NAMES};
+pub use params::{CpgParams, Gait, PgmParams};
+pub use batch::BatchEpisodes;

@@ -1,1 +1,196 @@
-fn main(){}
+//! `hexcpg`: the command-line program of the hexcpg project.
+//!
+//! Subcommands: `rollout` (one episode with fixed CPG parameters) and `bench` (physics
+//! throughput). Errors print one line naming the bad field and exit with status 2.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use clap::{Parser, Subcommand};
+use hexcpg_env::params::Gait;
+use hexcpg_env::robot::{JointKind, RobotModel};
+use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
+use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
+use hexcpg_policy::{bench, params_file};
+use serde_json::json;
+
+#[derive(Parser)]
+#[command(name = "hexcpg", version, about = "Hexapod CPG simulator and controllers")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+struct SimArgs {
+    /// Terrain: flat or obstacles (a seeded Poisson field of boxes).
+    #[arg(long, default_value = "flat")]
+    terrain: String,
+    /// Obstacle height (m), in [0, 0.15].
+    #[arg(long, default_value_t = 0.05)]
+    obstacle_height: f64,
+    /// Obstacle density (obstacles per m^2), in [0, 20].
+    #[arg(long, default_value_t = 2.0)]
+    density: f64,
+    /// Joint formulation: impulse (fast, default) or multibody (exact, ~14x slower).
+    #[arg(long, default_value = "impulse")]
+    joints: String,
+    /// Robot model: standard or weak-leg.
+    #[arg(long, default_value = "standard")]
+    robot: String,
+}
+
+impl SimArgs {
+    fn config(&self, curvature: f64) -> Result<EpisodeConfig, ConfigError> {
+        let mut cfg = EpisodeConfig::default();
+        cfg.terrain = match TerrainKind::parse(&self.terrain)? {
+            TerrainKind::Flat => TerrainConfig::flat(),
+            TerrainKind::Obstacles => TerrainConfig::obstacles(self.obstacle_height, self.density),
+        };
+        // Range checks apply whatever the terrain, so a typo is never silently ignored.
+        ConfigError::check_range("--obstacle-height", self.obstacle_height, 0.0, 0.15)?;
+        ConfigError::check_range("--density", self.density, 0.0, 20.0)?;
+        cfg.physics.joints = JointKind::parse(&self.joints)?;
+        cfg.robot = RobotModel::preset(&self.robot)?;
+        ConfigError::check_range("--curvature", curvature, -2.0, 2.0)?;
+        cfg.task = TaskConfig::Curvature { c: curvature };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one episode with fixed CPG parameters.
+    Rollout {
+        /// Named gait when no --params file is given: tripod, ripple or wave.
+        #[arg(long, default_value = "tripod")]
+        gait: String,
+        /// JSON file with {"a1","a2","b","h","k":[5]} or {"cpg":[18 values]}.
+        #[arg(long)]
+        params: Option<PathBuf>,
+        #[command(flatten)]
+        sim: SimArgs,
+        /// Commanded curvature (1/m) whose vector field scores the run (`fitness`).
+        #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+        curvature: f64,
+        /// Simulated seconds.
+        #[arg(long, default_value_t = 20.0)]
+        seconds: f64,
+        /// Seed (terrain field).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Write the trajectory, terrain and path as JSON here (for plots).
+        #[arg(long)]
+        trace: Option<PathBuf>,
+    },
+    /// Physics throughput: one episode on one thread, then N episodes on N threads.
+    Bench {
+        /// Simulated seconds per episode.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f64,
+        /// Threads of the batched part.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Episodes of the batched part (default: one per thread).
+        #[arg(long)]
+        envs: Option<usize>,
+        /// Joint formulation: impulse or multibody.
+        #[arg(long, default_value = "impulse")]
+        joints: String,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn write_json_atomic(path: &PathBuf, value: &serde_json::Value) -> Result<(), String> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| e.to_string())?;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, text).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        Command::Rollout { gait, params, sim, curvature, seconds, seed, json, trace } => {
+            let cfg = sim.config(curvature).map_err(|e| e.to_string())?;
+            ConfigError::check_range("--seconds", seconds, 0.0, 1e5).map_err(|e| e.to_string())?;
+            let (p, pgm) = match &params {
+                Some(path) => {
+                    let text = std::fs::read_to_string(path).map_err(|e| format!("--params {}: {e}", path.display()))?;
+                    let pf = params_file::parse_params(&text).map_err(|e| format!("--params {}: {e}", path.display()))?;
+                    (pf.cpg, pf.pgm)
+                }
+                None => {
+                    let g = Gait::parse(&gait).map_err(|e| e.to_string())?;
+                    (g.default_params().expand(), Some(g.default_params()))
+                }
+            };
+            let t0 = Instant::now();
+            let ep = hexcpg_env::rollout(seed, &cfg, &p, seconds).map_err(|e| e.to_string())?;
+            let wall = t0.elapsed().as_secs_f64();
+            let s = ep.summary();
+            let mut out = serde_json::to_value(&s).map_err(|e| e.to_string())?;
+            out["wall_seconds"] = json!(wall);
+            out["seed"] = json!(seed);
+            out["curvature"] = json!(curvature);
+            out["terrain"] = json!(sim.terrain);
+            out["cpg"] = json!(p.to_vec());
+            if let Some(pgm) = pgm {
+                out["pgm"] = serde_json::to_value(pgm).map_err(|e| e.to_string())?;
+            }
+            if let Some(path) = &trace {
+                let tr = json!({
+                    "summary": out,
+                    "trajectory": ep.trajectory(),
+                    "obstacles": ep.terrain().obstacles,
+                    "path": ep.path().points().iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
+                });
+                write_json_atomic(path, &tr)?;
+            }
+            if json {
+                println!("{}", serde_json::to_string(&out).map_err(|e| e.to_string())?);
+            } else {
+                println!(
+                    "{} s on {} (seed {}): distance {:.2} m, final pose ({:.2}, {:.2}, yaw {:.2} rad), speed {:.3} m/s, \
+                     realized curvature {:.3} 1/m, fitness {:.3}, fell {}, {} physics steps in {:.2} s wall",
+                    s.sim_seconds, sim.terrain, seed, s.distance_m, s.final_pose.x, s.final_pose.y, s.final_pose.yaw,
+                    s.mean_speed_mps, s.realized_curvature, s.fitness, s.fell, s.physics_steps, wall
+                );
+            }
+            Ok(())
+        }
+        Command::Bench { seconds, threads, envs, joints, json } => {
+            let mut cfg = EpisodeConfig::default();
+            cfg.physics.joints = JointKind::parse(&joints).map_err(|e| e.to_string())?;
+            let r = bench::run(&cfg, seconds, threads, envs.unwrap_or(threads)).map_err(|e| e.to_string())?;
+            if json {
+                println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
+            } else {
+                println!(
+                    "one thread: {:.0} physics steps/s ({:.0}x real time, {} joints at {} Hz), worst joint error {:.2} mm\n\
+                     {} envs on {} threads: {:.0} steps/s, {:.2}x the single figure",
+                    r.physics_steps_per_s, r.real_time_factor, r.joints, r.rate_hz, r.max_joint_error_mm,
+                    r.batched.envs, r.batched.threads, r.batched.physics_steps_per_s, r.batched.scaling
+                );
+            }
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,94 @@
+//! Many episodes stepped together on a rayon thread pool.
+//!
+//! Episode `i` of a batch reset with `seed` uses the seed `seed + i`, so it equals a single
+//! [`Episode`] reset with that seed: the batch only changes where the work runs, never its
+//! result.
+
+use rayon::prelude::*;
+
+use crate::config::EpisodeConfig;
+use crate::episode::{Episode, Observation, StepResult};
+use crate::error::ConfigError;
+use crate::params::CpgParams;
+
+/// A batch of episodes with its own thread pool.
+pub struct BatchEpisodes {
+    episodes: Vec<Episode>,
+    pool: rayon::ThreadPool,
+}
+
+/// Builds a rayon pool with `threads` threads (0 = one per core).
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, ConfigError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| ConfigError::invalid("threads", format!("cannot start a thread pool: {e}")))
+}
+
+impl BatchEpisodes {
+    /// Resets `n` episodes with seeds `seed + i` on a pool of `threads` threads.
+    pub fn reset(n: usize, seed: u64, config: &EpisodeConfig, threads: usize) -> Result<(BatchEpisodes, Vec<Observation>), ConfigError> {
+        if n == 0 {
+            return Err(ConfigError::invalid("num_envs", "need at least 1 episode"));
+        }
+        config.validate()?;
+        let pool = thread_pool(threads)?;
+        let results: Result<Vec<(Episode, Observation)>, ConfigError> = pool.install(|| {
+            (0..n).into_par_iter().map(|i| Episode::reset(seed.wrapping_add(i as u64), config)).collect()
+        });
+        let (episodes, obs) = results?.into_iter().unzip();
+        Ok((BatchEpisodes { episodes, pool }, obs))
+    }
+
+    /// Number of episodes.
+    pub fn len(&self) -> usize {
+        self.episodes.len()
+    }
+
+    /// Always false: a batch holds at least one episode.
+    pub fn is_empty(&self) -> bool {
+        self.episodes.is_empty()
+    }
+
+    /// The episodes.
+    pub fn episodes(&self) -> &[Episode] {
+        &self.episodes
+    }
+
+    /// Steps every episode with its own parameters, in parallel. All parameters are validated
+    /// first, so a bad entry changes no episode.
+    pub fn step(&mut self, params: &[CpgParams]) -> Result<Vec<StepResult>, ConfigError> {
+        if params.len() != self.episodes.len() {
+            return Err(ConfigError::invalid(
+                "params",
+                format!("expected {} parameter sets, got {}", self.episodes.len(), params.len()),
+            ));
+        }
+        for (i, p) in params.iter().enumerate() {
+            p.validate().map_err(|e| ConfigError::invalid(&format!("params[{i}]"), e.to_string()))?;
+            if self.episodes[i].is_terminated() {
+                return Err(ConfigError::invalid(&format!("params[{i}]"), "episode has terminated; reset it first"));
+            }
+        }
+        let episodes = &mut self.episodes;
+        self.pool.install(|| {
+            episodes.par_iter_mut().zip(params.par_iter()).map(|(ep, p)| ep.step(p)).collect()
+        })
+    }
+
+    /// Resets episode `i` with a new seed and configuration.
+    pub fn reset_one(&mut self, i: usize, seed: u64, config: &EpisodeConfig) -> Result<Observation, ConfigError> {
+        if i >= self.episodes.len() {
+            return Err(ConfigError::invalid("index", format!("{i} is out of range 0..{}", self.episodes.len())));
+        }
+        let (ep, obs) = Episode::reset(seed, config)?;
+        self.episodes[i] = ep;
+        Ok(obs)
+    }
+
+    /// Runs a closure on every episode in parallel on this batch's pool.
+    pub fn par_map<T: Send>(&mut self, f: impl Fn(&mut Episode) -> T + Sync + Send) -> Vec<T> {
+        let episodes = &mut self.episodes;
+        self.pool.install(|| episodes.par_iter_mut().map(f).collect())
+    }
+}

@@ -1,0 +1,142 @@
+//! Episode configuration: serde structs with defaults, validated once at the boundary.
+
+use serde::{Deserialize, Serialize};
+
+use crate::cpg::CpgConfig;
+use crate::error::ConfigError;
+use crate::path::Polyline;
+use crate::robot::{JointKind, RobotGeometry, RobotModel};
+use crate::sensing::HeightMapConfig;
+use crate::terrain::TerrainConfig;
+
+/// Physics settings. Defaults: 240 Hz, 2 solver iterations, impulse joints with warm-start
+/// (the fast configuration of DESIGN.md section 1a).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Physics rate (Hz), in `[60, 2000]`.
+    pub rate_hz: f64,
+    /// Solver iterations per step, in `1..=32` (rapier's iterations act as substeps).
+    pub solver_iterations: usize,
+    /// Joint formulation.
+    pub joints: JointKind,
+    /// Warm-start impulse joints from the previous step's impulses.
+    pub warmstart_joints: bool,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        PhysicsConfig { rate_hz: 240.0, solver_iterations: 2, joints: JointKind::Impulse, warmstart_joints: true }
+    }
+}
+
+/// What the episode asks of the robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum TaskConfig {
+    /// Hold a commanded curvature `c` (1/m) from the origin heading `+x` (the GA's setting);
+    /// the reward uses the closed-form curvature field.
+    Curvature {
+        /// Commanded signed curvature (1/m), in `[-2, 2]`.
+        c: f64,
+    },
+    /// Follow a polyline path; the episode ends at the path's end.
+    Path {
+        /// Waypoints `[[x, y], ...]` (m); at least 2.
+        waypoints: Vec<[f64; 2]>,
+    },
+}
+
+impl Default for TaskConfig {
+    fn default() -> Self {
+        TaskConfig::Curvature { c: 0.0 }
+    }
+}
+
+/// Everything that defines an episode (apart from the seed and the CPG parameters).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EpisodeConfig {
+    /// Physics settings.
+    pub physics: PhysicsConfig,
+    /// Control period (s): how long one `step` holds the CPG parameters. Default 0.5.
+    pub control_period: f64,
+    /// CPG constants.
+    pub cpg: CpgConfig,
+    /// Robot geometry.
+    pub geometry: RobotGeometry,
+    /// Robot model `M`.
+    pub robot: RobotModel,
+    /// Terrain.
+    pub terrain: TerrainConfig,
+    /// Task.
+    pub task: TaskConfig,
+    /// Guiding-field gain `k_e` (1/m). Default 1.
+    pub k_e: f64,
+    /// Pure Pursuit look-ahead `L` (m). Default 1.
+    pub lookahead: f64,
+    /// Distance (m) to a path's end point that counts as reaching it. Default 0.3.
+    pub goal_radius: f64,
+    /// Body tilt (deg) beyond which the robot has fallen. Default 60.
+    pub fall_tilt_deg: f64,
+    /// Simulated time (s) the robot stands still after spawning, before the first step.
+    /// Default 0.5.
+    pub settle_seconds: f64,
+    /// Height map and roughness estimate.
+    pub heightmap: HeightMapConfig,
+}
+
+impl Default for EpisodeConfig {
+    fn default() -> Self {
+        EpisodeConfig {
+            physics: PhysicsConfig::default(),
+            control_period: 0.5,
+            cpg: CpgConfig::default(),
+            geometry: RobotGeometry::default(),
+            robot: RobotModel::default(),
+            terrain: TerrainConfig::default(),
+            task: TaskConfig::default(),
+            k_e: 1.0,
+            lookahead: 1.0,
+            goal_radius: 0.3,
+            fall_tilt_deg: 60.0,
+            settle_seconds: 0.5,
+            heightmap: HeightMapConfig::default(),
+        }
+    }
+}
+
+impl EpisodeConfig {
+    /// Validates every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::check_range("physics.rate_hz", self.physics.rate_hz, 60.0, 2000.0)?;
+        ConfigError::check_range("physics.solver_iterations", self.physics.solver_iterations as f64, 1.0, 32.0)?;
+        ConfigError::check_range("control_period", self.control_period, 1.0 / self.physics.rate_hz, 10.0)?;
+        self.cpg.validate()?;
+        self.geometry.validate()?;
+        self.robot.validate()?;
+        self.terrain.validate()?;
+        match &self.task {
+            TaskConfig::Curvature { c } => ConfigError::check_range("task.c", *c, -2.0, 2.0)?,
+            TaskConfig::Path { waypoints } => {
+                Polyline::new(waypoints).map_err(|e| match e {
+                    ConfigError::Invalid { field, message } => {
+                        ConfigError::Invalid { field: format!("task.{field}"), message }
+                    }
+                    other => other,
+                })?;
+            }
+        }
+        ConfigError::check_range("k_e", self.k_e, 0.0, 100.0)?;
+        ConfigError::check_range("lookahead", self.lookahead, 0.05, 10.0)?;
+        ConfigError::check_range("goal_radius", self.goal_radius, 0.01, 10.0)?;
+        ConfigError::check_range("fall_tilt_deg", self.fall_tilt_deg, 5.0, 180.0)?;
+        ConfigError::check_range("settle_seconds", self.settle_seconds, 0.0, 10.0)?;
+        self.heightmap.validate()
+    }
+
+    /// Physics steps per control period (at least 1).
+    pub fn steps_per_period(&self) -> usize {
+        ((self.control_period * self.physics.rate_hz).round() as usize).max(1)
+    }
+}

@@ -1,0 +1,545 @@
+//! The episode API: `reset(seed, config)` and `step(params)`.
+//!
+//! One [`Episode::step`] holds the 18 CPG parameters for one control period (default 0.5 s):
+//! at every physics step the CPG advances, leg IK turns the foot targets into 18 joint targets,
+//! the motors receive them and rapier steps. The reward is the increment of the paper's line
+//! integral through the task's guiding field over the period. The episode terminates when the
+//! robot falls (body tilt beyond `fall_tilt_deg`, or the body touching the terrain) or, on a
+//! path task, when it reaches the path's end.
+
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{EpisodeConfig, TaskConfig};
+use crate::cpg::{wrap_pi, Cpg};
+use crate::error::ConfigError;
+use crate::params::{CpgParams, Gait, NUM_LEGS};
+use crate::path::{heading_error, CurvatureField, PathTracker, Polyline, V2};
+use crate::robot::Hexapod;
+use crate::sensing::HeightMap;
+use crate::terrain::Terrain;
+
+/// Length of [`Observation::to_vec`].
+pub const OBS_DIM: usize = 29;
+
+/// Names of the entries of [`Observation::to_vec`], in order.
+pub const OBS_NAMES: [&str; OBS_DIM] = [
+    "curvature_cmd", "roughness_E", "M_leg_scale", "M_degraded_leg", "M_degraded_strength", "M_degraded_locked",
+    "roll", "pitch", "yaw_rate", "vel_x_body", "vel_y_body", "vel_z_body", "height", "cross_track",
+    "heading_error", "lookahead_x_body", "lookahead_y_body", "cos_phase_0", "sin_phase_0", "cos_phase_1",
+    "sin_phase_1", "cos_phase_2", "sin_phase_2", "cos_phase_3", "sin_phase_3", "cos_phase_4", "sin_phase_4",
+    "cos_phase_5", "sin_phase_5",
+];
+
+/// What the robot observes at the end of a control period.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Observation {
+    /// Commanded curvature `B` (1/m): the task's `c`, or Pure Pursuit's on a path.
+    pub curvature_cmd: f64,
+    /// Terrain roughness `E` (m) from the height map.
+    pub roughness: f64,
+    /// Robot model features `M` ([`crate::robot::RobotModel::features`]).
+    pub model: [f64; 4],
+    /// Body roll (rad).
+    pub roll: f64,
+    /// Body pitch (rad).
+    pub pitch: f64,
+    /// Body yaw rate (rad/s).
+    pub yaw_rate: f64,
+    /// Body linear velocity in the body frame (m/s).
+    pub velocity_body: [f64; 3],
+    /// Body centre height above the world's ground plane (m).
+    pub height: f64,
+    /// Signed cross-track error (m, positive = left of the path).
+    pub cross_track: f64,
+    /// Path heading minus body yaw (rad).
+    pub heading_error: f64,
+    /// Pure Pursuit look-ahead point in the body frame (m).
+    pub lookahead_body: [f64; 2],
+    /// CPG phases (rad) in leg order.
+    pub phases: [f64; NUM_LEGS],
+}
+
+impl Observation {
+    /// The flat float32 vector (order [`OBS_NAMES`]).
+    pub fn to_vec(&self) -> Vec<f32> {
+        let mut v = Vec::with_capacity(OBS_DIM);
+        v.push(self.curvature_cmd);
+        v.push(self.roughness);
+        v.extend_from_slice(&self.model);
+        v.extend_from_slice(&[self.roll, self.pitch, self.yaw_rate]);
+        v.extend_from_slice(&self.velocity_body);
+        v.extend_from_slice(&[self.height, self.cross_track, self.heading_error]);
+        v.extend_from_slice(&self.lookahead_body);
+        for p in self.phases {
+            v.push(p.cos());
+            v.push(p.sin());
+        }
+        v.into_iter().map(|x| x as f32).collect()
+    }
+}
+
+/// Planar-and-height pose of the body.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct BodyPose {
+    /// x (m).
+    pub x: f64,
+    /// y (m).
+    pub y: f64,
+    /// z (m).
+    pub z: f64,
+    /// Roll (rad).
+    pub roll: f64,
+    /// Pitch (rad).
+    pub pitch: f64,
+    /// Yaw (rad), wrapped.
+    pub yaw: f64,
+}
+
+/// Diagnostics of one step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepInfo {
+    /// Reward term: line-integral increment through the guiding field.
+    pub reward_line_integral: f64,
+    /// Body pose at the end of the period.
+    pub pose: BodyPose,
+    /// Leg-IK targets clamped onto the workspace during the period (over all legs and steps).
+    pub ik_clamps: u64,
+    /// The robot fell during the period.
+    pub fell: bool,
+    /// The robot reached the path's end.
+    pub reached_goal: bool,
+    /// Arc length of the closest path point (m).
+    pub progress: f64,
+    /// Simulated time since reset (s).
+    pub sim_time: f64,
+    /// Physics steps since reset (settling included).
+    pub physics_steps: u64,
+    /// Worst joint-anchor separation seen so far in the episode (m).
+    pub max_joint_error: f64,
+}
+
+/// The result of one [`Episode::step`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepResult {
+    /// Observation at the end of the period.
+    pub observation: Observation,
+    /// Line-integral increment over the period.
+    pub reward: f64,
+    /// Fallen or goal reached.
+    pub terminated: bool,
+    /// Diagnostics and reward terms.
+    pub info: StepInfo,
+}
+
+/// Whole-episode figures (what `hexcpg rollout --json` prints).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeSummary {
+    /// Planar displacement of the body from its start (m).
+    pub distance_m: f64,
+    /// Final planar pose.
+    pub final_pose: PlanarPose,
+    /// Arc length walked (sampled once per control period) over time (m/s).
+    pub mean_speed_mps: f64,
+    /// Total yaw change over time (rad/s).
+    pub yaw_rate_radps: f64,
+    /// Total yaw change over arc length (1/m).
+    pub realized_curvature: f64,
+    /// The line integral (the paper's fitness) so far.
+    pub fitness: f64,
+    /// The robot fell.
+    pub fell: bool,
+    /// The robot reached the path's end.
+    pub reached_goal: bool,
+    /// Simulated time of the stepped periods (settling excluded, s).
+    pub sim_seconds: f64,
+    /// Physics steps of the stepped periods (settling excluded).
+    pub physics_steps: u64,
+    /// Worst joint-anchor separation (mm).
+    pub max_joint_error_mm: f64,
+    /// IK clamps over the episode.
+    pub ik_clamps: u64,
+    /// Mean cross-track error sampled at every control period (m).
+    pub mean_cross_track_m: f64,
+}
+
+/// `{x, y, yaw}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlanarPose {
+    /// x (m).
+    pub x: f64,
+    /// y (m).
+    pub y: f64,
+    /// yaw (rad).
+    pub yaw: f64,
+}
+
+/// One running episode.
+pub struct Episode {
+    config: EpisodeConfig,
+    seed: u64,
+    world: PhysicsWorld,
+    robot: Hexapod,
+    terrain: Terrain,
+    cpg: Cpg,
+    params: CpgParams,
+    path: Polyline,
+    field: Option<CurvatureField>,
+    tracker: PathTracker,
+    dt: f64,
+    settle_steps: u64,
+    physics_steps: u64,
+    periods: u64,
+    fitness: f64,
+    prev_xy: V2,
+    prev_yaw: f64,
+    yaw_change: f64,
+    arc_length: f64,
+    last_sample_xy: V2,
+    start_xy: V2,
+    fell: bool,
+    reached_goal: bool,
+    max_joint_error: f64,
+    ik_clamps: u64,
+    cross_track_sum: f64,
+    trajectory: Vec<[f64; 4]>,
+    last_yaw_rate: f64,
+}
+
+fn quat_to_rpy(q: &Rotation) -> (f64, f64, f64) {
+    let (w, x, y, z) = (q.w as f64, q.x as f64, q.y as f64, q.z as f64);
+    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+    (roll, pitch, yaw)
+}
+
+impl Episode {
+    /// Starts an episode: validates the configuration, generates the terrain for `seed`, builds
+    /// the robot standing at the origin heading `+x`, lets it settle, and returns the first
+    /// observation.
+    pub fn reset(seed: u64, config: &EpisodeConfig) -> Result<(Episode, Observation), ConfigError> {
+        config.validate()?;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        let ip = &mut world.integration_parameters;
+        ip.dt = (1.0 / config.physics.rate_hz) as Real;
+        ip.num_solver_iterations = config.physics.solver_iterations;
+        ip.warmstart_joints = config.physics.warmstart_joints;
+        let terrain = Terrain::generate(&config.terrain, seed);
+        terrain.insert(&mut world.bodies, &mut world.colliders);
+        let g = &config.geometry;
+        let z0 = g.stand_height + g.foot_radius + 0.003;
+        let robot = Hexapod::build(
+            g,
+            &config.robot,
+            config.physics.joints,
+            z0,
+            &mut world.bodies,
+            &mut world.colliders,
+            &mut world.impulse_joints,
+            &mut world.multibody_joints,
+        );
+        let (path, field) = match &config.task {
+            TaskConfig::Curvature { c } => {
+                (Polyline::arc(*c, 60.0, 0.05), Some(CurvatureField { c: *c, k_e: config.k_e }))
+            }
+            TaskConfig::Path { waypoints } => (Polyline::new(waypoints)?, None),
+        };
+        let params = Gait::Tripod.default_params().expand();
+        let cpg = Cpg::new_locked(config.cpg, &params, 0.0);
+        let dt = 1.0 / config.physics.rate_hz;
+        let mut ep = Episode {
+            config: config.clone(),
+            seed,
+            world,
+            robot,
+            terrain,
+            cpg,
+            params,
+            path,
+            field,
+            tracker: PathTracker { s: 0.0 },
+            dt,
+            settle_steps: 0,
+            physics_steps: 0,
+            periods: 0,
+            fitness: 0.0,
+            prev_xy: V2::zeros(),
+            prev_yaw: 0.0,
+            yaw_change: 0.0,
+            arc_length: 0.0,
+            last_sample_xy: V2::zeros(),
+            start_xy: V2::zeros(),
+            fell: false,
+            reached_goal: false,
+            max_joint_error: 0.0,
+            ik_clamps: 0,
+            cross_track_sum: 0.0,
+            trajectory: Vec::new(),
+            last_yaw_rate: 0.0,
+        };
+        let settle = (config.settle_seconds / dt).round() as u64;
+        for _ in 0..settle {
+            ep.world.step();
+        }
+        ep.settle_steps = settle;
+        let pose = ep.body_pose();
+        ep.start_xy = V2::new(pose.x, pose.y);
+        ep.prev_xy = ep.start_xy;
+        ep.last_sample_xy = ep.start_xy;
+        ep.prev_yaw = pose.yaw;
+        ep.trajectory.push([0.0, pose.x, pose.y, pose.yaw]);
+        let obs = ep.observe();
+        Ok((ep, obs))
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EpisodeConfig {
+        &self.config
+    }
+
+    /// The seed this episode was reset with.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The generated terrain.
+    pub fn terrain(&self) -> &Terrain {
+        &self.terrain
+    }
+
+    /// The desired path (for a curvature task, the arc of curvature `c`).
+    pub fn path(&self) -> &Polyline {
+        &self.path
+    }
+
+    /// `[t, x, y, yaw]` of the body at reset and at the end of every control period.
+    pub fn trajectory(&self) -> &[[f64; 4]] {
+        &self.trajectory
+    }
+
+    /// Fallen or goal reached.
+    pub fn is_terminated(&self) -> bool {
+        self.fell || self.reached_goal
+    }
+
+    /// The CPG parameters in force.
+    pub fn params(&self) -> &CpgParams {
+        &self.params
+    }
+
+    /// The CPG state.
+    pub fn cpg(&self) -> &Cpg {
+        &self.cpg
+    }
+
+    /// Current body pose.
+    pub fn body_pose(&self) -> BodyPose {
+        let rb = &self.world.bodies[self.robot.body];
+        let t = rb.translation();
+        let (roll, pitch, yaw) = quat_to_rpy(rb.rotation());
+        BodyPose { x: t.x as f64, y: t.y as f64, z: t.z as f64, roll, pitch, yaw }
+    }
+
+    /// Simulated time of the stepped periods (s).
+    pub fn sim_time(&self) -> f64 {
+        self.physics_steps as f64 * self.dt
+    }
+
+    /// Holds `params` for one control period. Invalid parameters are an error and leave the
+    /// episode unchanged; stepping a terminated episode is an error.
+    pub fn step(&mut self, params: &CpgParams) -> Result<StepResult, ConfigError> {
+        params.validate()?;
+        if self.is_terminated() {
+            return Err(ConfigError::invalid("step", "the episode has terminated; reset it first"));
+        }
+        if self.periods == 0 {
+            // Start the oscillators phase-locked on the first parameters' cycles.
+            self.cpg = Cpg::new_locked(self.config.cpg, params, 0.0);
+        }
+        self.params = *params;
+        let fitness_before = self.fitness;
+        let clamps_before = self.ik_clamps;
+        let n = self.config.steps_per_period();
+        let yaw_before = self.yaw_change;
+        let t_before = self.sim_time();
+        for _ in 0..n {
+            self.physics_step();
+            if self.fell {
+                break;
+            }
+        }
+        self.periods += 1;
+        let pose = self.body_pose();
+        let xy = V2::new(pose.x, pose.y);
+        self.arc_length += (xy - self.last_sample_xy).norm();
+        self.last_sample_xy = xy;
+        let elapsed = (self.sim_time() - t_before).max(self.dt);
+        self.last_yaw_rate = (self.yaw_change - yaw_before) / elapsed;
+        self.trajectory.push([self.sim_time(), pose.x, pose.y, pose.yaw]);
+        let proj = self.tracker.update(&self.path, xy);
+        self.cross_track_sum += proj.signed_distance.abs();
+        if self.field.is_none() {
+            let end_near = (xy - self.path.end()).norm() <= self.config.goal_radius;
+            if end_near && self.tracker.s >= self.path.length() - 1.0 {
+                self.reached_goal = true;
+            }
+        }
+        let observation = self.observe();
+        let reward = self.fitness - fitness_before;
+        let info = StepInfo {
+            reward_line_integral: reward,
+            pose,
+            ik_clamps: self.ik_clamps - clamps_before,
+            fell: self.fell,
+            reached_goal: self.reached_goal,
+            progress: self.tracker.s,
+            sim_time: self.sim_time(),
+            physics_steps: self.settle_steps + self.physics_steps,
+            max_joint_error: self.max_joint_error,
+        };
+        Ok(StepResult { observation, reward, terminated: self.is_terminated(), info })
+    }
+
+    fn physics_step(&mut self) {
+        let dt = self.dt;
+        self.cpg.step(&self.params, dt);
+        let mut q = [[0.0; 3]; NUM_LEGS];
+        for (i, leg) in self.robot.legs.iter().enumerate() {
+            let off = self.cpg.foot_offset(&self.params, i);
+            let target = [leg.neutral[0] + off[0], leg.neutral[1], off[1]];
+            let sol = leg.lengths.solve(target, leg.yaw);
+            if sol.clamped {
+                self.ik_clamps += 1;
+            }
+            q[i] = sol.q;
+        }
+        self.robot.set_joint_targets(&q, &mut self.world.impulse_joints, &mut self.world.multibody_joints);
+        self.world.step();
+        self.physics_steps += 1;
+
+        let rb = &self.world.bodies[self.robot.body];
+        let t = rb.translation();
+        let rot = *rb.rotation();
+        let xy = V2::new(t.x as f64, t.y as f64);
+        let dir = match &self.field {
+            Some(f) => f.direction(self.prev_xy),
+            None => {
+                let proj = self.path.project_window(
+                    self.prev_xy,
+                    self.tracker.s - PathTracker::BACK,
+                    self.tracker.s + PathTracker::AHEAD,
+                );
+                self.tracker.s = self.tracker.s.max(proj.s);
+                self.path.direction(&proj, self.config.k_e)
+            }
+        };
+        self.fitness += dir.dot(&(xy - self.prev_xy));
+        self.prev_xy = xy;
+        let (_, _, yaw) = quat_to_rpy(&rot);
+        self.yaw_change += wrap_pi(yaw - self.prev_yaw);
+        self.prev_yaw = yaw;
+        // Tilt: angle between the body's z axis and the world's.
+        let (qx, qy) = (rot.x as f64, rot.y as f64);
+        let cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy);
+        let body_down = self
+            .world
+            .narrow_phase
+            .contact_pairs_with(self.robot.body_collider)
+            .any(|c| c.has_any_active_contact());
+        if cos_tilt < self.config.fall_tilt_deg.to_radians().cos() || body_down {
+            self.fell = true;
+        }
+        let err = self.robot.max_joint_error(&self.world.bodies, &self.world.impulse_joints);
+        if err > self.max_joint_error {
+            self.max_joint_error = err;
+        }
+    }
+
+    /// Measures the height map around the body (ray casts).
+    pub fn height_map(&self) -> HeightMap {
+        let p = self.body_pose();
+        HeightMap::measure(
+            &self.config.heightmap,
+            [p.x, p.y],
+            &self.world.bodies,
+            &self.world.colliders,
+            &self.world.broad_phase,
+            &self.world.narrow_phase,
+        )
+    }
+
+    /// Builds the observation (height map, roughness, Pure Pursuit, body state, phases).
+    pub fn observe(&self) -> Observation {
+        let rb = &self.world.bodies[self.robot.body];
+        let pose = self.body_pose();
+        let xy = V2::new(pose.x, pose.y);
+        let hm = self.height_map();
+        let roughness = hm.roughness([pose.x, pose.y], self.config.heightmap.roughness_radius);
+        let proj = self.path.project_window(xy, self.tracker.s - PathTracker::BACK, self.tracker.s + PathTracker::AHEAD);
+        let pp = self.path.pure_pursuit(xy, pose.yaw, proj.s, self.config.lookahead);
+        let curvature_cmd = match &self.field {
+            Some(f) => f.c,
+            None => pp.curvature,
+        };
+        let v = rb.linvel();
+        let vb = rb.rotation().inverse() * v;
+        Observation {
+            curvature_cmd,
+            roughness,
+            model: self.config.robot.features(),
+            roll: pose.roll,
+            pitch: pose.pitch,
+            yaw_rate: rb.angvel().z as f64,
+            velocity_body: [vb.x as f64, vb.y as f64, vb.z as f64],
+            height: pose.z,
+            cross_track: proj.signed_distance,
+            heading_error: heading_error(proj.tangent, pose.yaw),
+            lookahead_body: pp.goal_body,
+            phases: self.cpg.phases(&self.params),
+        }
+    }
+
+    /// Whole-episode figures so far.
+    pub fn summary(&self) -> EpisodeSummary {
+        let pose = self.body_pose();
+        let t = self.sim_time().max(1e-12);
+        EpisodeSummary {
+            distance_m: (V2::new(pose.x, pose.y) - self.start_xy).norm(),
+            final_pose: PlanarPose { x: pose.x, y: pose.y, yaw: pose.yaw },
+            mean_speed_mps: self.arc_length / t,
+            yaw_rate_radps: self.yaw_change / t,
+            realized_curvature: if self.arc_length > 1e-6 { self.yaw_change / self.arc_length } else { 0.0 },
+            fitness: self.fitness,
+            fell: self.fell,
+            reached_goal: self.reached_goal,
+            sim_seconds: self.sim_time(),
+            physics_steps: self.physics_steps,
+            max_joint_error_mm: self.max_joint_error * 1000.0,
+            ik_clamps: self.ik_clamps,
+            mean_cross_track_m: if self.periods > 0 { self.cross_track_sum / self.periods as f64 } else { 0.0 },
+        }
+    }
+
+    /// The yaw rate over the last control period (rad/s).
+    pub fn last_yaw_rate(&self) -> f64 {
+        self.last_yaw_rate
+    }
+}
+
+/// Runs one episode with fixed parameters for `seconds` of simulated time (or until it
+/// terminates) and returns its summary.
+pub fn rollout(seed: u64, config: &EpisodeConfig, params: &CpgParams, seconds: f64) -> Result<Episode, ConfigError> {
+    params.validate()?;
+    ConfigError::check_range("seconds", seconds, 0.0, 1e5)?;
+    let (mut ep, _) = Episode::reset(seed, config)?;
+    let periods = (seconds / config.control_period).round() as usize;
+    for _ in 0..periods {
+        let r = ep.step(params)?;
+        if r.terminated {
+            break;
+        }
+    }
+    Ok(ep)
+}

@@ -1,0 +1,249 @@
+//! Terrains (DESIGN.md section 4): flat ground, or seeded Poisson fields of box obstacles.
+//!
+//! An obstacle field places box centres by a homogeneous Poisson point process of intensity
+//! `density` (obstacles per m^2) over the arena; each box has a square-ish footprint with sides
+//! drawn uniformly from `footprint` (m), a random yaw, and the field's obstacle height. A disc of
+//! radius `clear_radius` around the start is kept free so the robot never spawns on a box.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Poisson};
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::ConfigError;
+use crate::robot::{ROBOT_GROUP, SENSOR_GROUP, TERRAIN_GROUP};
+
+/// Obstacle heights used by the paper's GA sweep (m); 0 is flat ground.
+pub const PAPER_HEIGHTS: [f64; 6] = [0.0, 0.01, 0.025, 0.035, 0.05, 0.10];
+
+/// Kind of terrain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TerrainKind {
+    /// Flat ground.
+    Flat,
+    /// A Poisson field of box obstacles of one height.
+    Obstacles,
+}
+
+impl TerrainKind {
+    /// Parses `flat` or `obstacles`.
+    pub fn parse(s: &str) -> Result<TerrainKind, ConfigError> {
+        match s {
+            "flat" => Ok(TerrainKind::Flat),
+            "obstacles" => Ok(TerrainKind::Obstacles),
+            other => Err(ConfigError::invalid(
+                "terrain",
+                format!("unknown terrain {other:?}; allowed: flat, obstacles"),
+            )),
+        }
+    }
+}
+
+/// Terrain configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TerrainConfig {
+    /// Flat ground or an obstacle field.
+    pub kind: TerrainKind,
+    /// Height of every obstacle (m), in `[0, 0.15]`.
+    pub obstacle_height: f64,
+    /// Poisson intensity (obstacles per m^2), in `[0, 20]`. Default 2.
+    pub density: f64,
+    /// Range of obstacle side lengths (m). Default `[0.1, 0.3]`.
+    pub footprint: [f64; 2],
+    /// Arena `[x_min, x_max, y_min, y_max]` (m) over which obstacles are placed.
+    /// Default `[-3, 12, -8, 8]`.
+    pub arena: [f64; 4],
+    /// Radius (m) of the obstacle-free disc around the start. Default 0.6.
+    pub clear_radius: f64,
+    /// Friction of the ground and the obstacles. Default 1.0.
+    pub friction: f64,
+}
+
+impl Default for TerrainConfig {
+    fn default() -> Self {
+        TerrainConfig {
+            kind: TerrainKind::Flat,
+            obstacle_height: 0.05,
+            density: 2.0,
+            footprint: [0.1, 0.3],
+            arena: [-3.0, 12.0, -8.0, 8.0],
+            clear_radius: 0.6,
+            friction: 1.0,
+        }
+    }
+}
+
+impl TerrainConfig {
+    /// Flat ground.
+    pub fn flat() -> TerrainConfig {
+        TerrainConfig::default()
+    }
+
+    /// An obstacle field of the given height and density.
+    pub fn obstacles(height: f64, density: f64) -> TerrainConfig {
+        TerrainConfig { kind: TerrainKind::Obstacles, obstacle_height: height, density, ..Default::default() }
+    }
+
+    /// Validates; the error names the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::check_range("terrain.obstacle_height", self.obstacle_height, 0.0, 0.15)?;
+        ConfigError::check_range("terrain.density", self.density, 0.0, 20.0)?;
+        ConfigError::check_range("terrain.footprint[0]", self.footprint[0], 0.02, 2.0)?;
+        ConfigError::check_range("terrain.footprint[1]", self.footprint[1], self.footprint[0], 2.0)?;
+        for (i, v) in self.arena.iter().enumerate() {
+            ConfigError::check_range(&format!("terrain.arena[{i}]"), *v, -200.0, 200.0)?;
+        }
+        if self.arena[1] <= self.arena[0] || self.arena[3] <= self.arena[2] {
+            return Err(ConfigError::invalid("terrain.arena", "need x_min < x_max and y_min < y_max"));
+        }
+        let area = (self.arena[1] - self.arena[0]) * (self.arena[3] - self.arena[2]);
+        if self.kind == TerrainKind::Obstacles && area * self.density > 50_000.0 {
+            return Err(ConfigError::invalid(
+                "terrain.density",
+                format!("arena area x density = {:.0} expected obstacles; at most 50000", area * self.density),
+            ));
+        }
+        ConfigError::check_range("terrain.clear_radius", self.clear_radius, 0.0, 10.0)?;
+        ConfigError::check_range("terrain.friction", self.friction, 0.0, 5.0)
+    }
+}
+
+/// One box obstacle standing on the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoxObstacle {
+    /// Centre of the footprint `(x, y)` (m).
+    pub center: [f64; 2],
+    /// Half side lengths of the footprint (m).
+    pub half: [f64; 2],
+    /// Yaw of the footprint (rad).
+    pub yaw: f64,
+    /// Height (m).
+    pub height: f64,
+}
+
+/// A generated terrain: the list of obstacles (empty on flat ground).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Terrain {
+    /// Obstacles in generation order.
+    pub obstacles: Vec<BoxObstacle>,
+    /// Friction of every terrain collider.
+    pub friction: f64,
+}
+
+impl Terrain {
+    /// Generates the terrain of `config` for `seed` (same seed, same field).
+    pub fn generate(config: &TerrainConfig, seed: u64) -> Terrain {
+        let mut obstacles = Vec::new();
+        if config.kind == TerrainKind::Obstacles && config.obstacle_height > 0.0 && config.density > 0.0 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7e44_a1b2_c3d4_e5f6);
+            let [x0, x1, y0, y1] = config.arena;
+            let mean = config.density * (x1 - x0) * (y1 - y0);
+            let n = Poisson::new(mean).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);
+            for _ in 0..n {
+                let cx = rng.random_range(x0..x1);
+                let cy = rng.random_range(y0..y1);
+                let sx = rng.random_range(config.footprint[0]..=config.footprint[1]);
+                let sy = rng.random_range(config.footprint[0]..=config.footprint[1]);
+                let yaw = rng.random_range(0.0..std::f64::consts::PI);
+                let reach = 0.5 * (sx * sx + sy * sy).sqrt();
+                if (cx * cx + cy * cy).sqrt() < config.clear_radius + reach {
+                    continue;
+                }
+                obstacles.push(BoxObstacle {
+                    center: [cx, cy],
+                    half: [sx / 2.0, sy / 2.0],
+                    yaw,
+                    height: config.obstacle_height,
+                });
+            }
+        }
+        Terrain { obstacles, friction: config.friction }
+    }
+
+    /// Inserts the terrain as one fixed body: a ground slab with its top at `z = 0` and the
+    /// boxes on it. Its colliders collide only with the robot and are seen by sensor rays.
+    pub fn insert(&self, bodies: &mut RigidBodySet, colliders: &mut ColliderSet) -> RigidBodyHandle {
+        let groups = InteractionGroups::new(TERRAIN_GROUP, ROBOT_GROUP | SENSOR_GROUP, InteractionTestMode::And);
+        let ground = bodies.insert(RigidBodyBuilder::fixed().build());
+        colliders.insert_with_parent(
+            ColliderBuilder::cuboid(200.0, 200.0, 0.5)
+                .translation(Vector::new(0.0, 0.0, -0.5))
+                .friction(self.friction as Real)
+                .collision_groups(groups)
+                .build(),
+            ground,
+            bodies,
+        );
+        for o in &self.obstacles {
+            colliders.insert_with_parent(
+                ColliderBuilder::cuboid(o.half[0] as Real, o.half[1] as Real, (o.height / 2.0) as Real)
+                    .position(Pose::new(
+                        Vector::new(o.center[0] as Real, o.center[1] as Real, (o.height / 2.0) as Real),
+                        Vector::new(0.0, 0.0, o.yaw as Real),
+                    ))
+                    .friction(self.friction as Real)
+                    .collision_groups(groups)
+                    .build(),
+                ground,
+                bodies,
+            );
+        }
+        ground
+    }
+
+    /// Exact terrain height at `(x, y)` from the obstacle list (for tests and plots; the robot
+    /// senses the terrain through ray casts, see [`crate::sensing`]).
+    pub fn height_at(&self, x: f64, y: f64) -> f64 {
+        let mut h: f64 = 0.0;
+        for o in &self.obstacles {
+            let (s, c) = o.yaw.sin_cos();
+            let dx = x - o.center[0];
+            let dy = y - o.center[1];
+            let lx = c * dx + s * dy;
+            let ly = -s * dx + c * dy;
+            if lx.abs() <= o.half[0] && ly.abs() <= o.half[1] {
+                h = h.max(o.height);
+            }
+        }
+        h
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn poisson_field_is_seeded_and_has_the_expected_density() {
+        let cfg = TerrainConfig::obstacles(0.05, 2.0);
+        let a = Terrain::generate(&cfg, 3);
+        let b = Terrain::generate(&cfg, 3);
+        let c = Terrain::generate(&cfg, 4);
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        let area = 15.0 * 16.0;
+        let n = a.obstacles.len() as f64;
+        // Poisson count: mean 480, sd ~22; a few boxes removed near the start.
+        assert!((n - 2.0 * area).abs() < 100.0, "n = {n}");
+        for o in &a.obstacles {
+            assert_eq!(o.height, 0.05);
+            assert!((o.center[0].powi(2) + o.center[1].powi(2)).sqrt() > 0.6);
+        }
+        assert!(Terrain::generate(&TerrainConfig::flat(), 3).obstacles.is_empty());
+    }
+
+    #[test]
+    fn bad_values_are_errors() {
+        let mut cfg = TerrainConfig::obstacles(0.5, 2.0);
+        assert!(cfg.validate().unwrap_err().to_string().contains("terrain.obstacle_height"));
+        cfg.obstacle_height = 0.05;
+        cfg.density = -1.0;
+        assert!(cfg.validate().unwrap_err().to_string().contains("terrain.density"));
+        cfg.density = 2.0;
+        cfg.arena = [1.0, 0.0, 0.0, 1.0];
+        assert!(cfg.validate().is_err());
+    }
+}
