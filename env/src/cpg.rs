@@ -130,6 +130,13 @@ impl Cycle {
     /// Phase map `f(z)` onto the unit circle (see the module doc for the sign convention).
     pub fn phase_map(&self, z: [f64; 2]) -> [f64; 2] {
         let (u, w) = self.normalise(z);
+        if self.d == 2.0 {
+            let r = (u * u + w * w).sqrt();
+            if r < 1e-12 {
+                return [1.0, 0.0];
+            }
+            return [u / r, -w / r];
+        }
         let r = (u.abs().powf(self.d) + w.abs().powf(self.d)).powf(1.0 / self.d);
         if r < 1e-12 {
             return [1.0, 0.0];
@@ -140,6 +147,9 @@ impl Cycle {
 
     /// Inverse phase map `f^-1(p, q)` onto the cycle `H = 1`.
     pub fn inverse_phase_map(&self, pq: [f64; 2]) -> [f64; 2] {
+        if self.d == 2.0 {
+            return [self.cx + self.a * pq[0], self.cy - self.b * pq[1]];
+        }
         let e = 2.0 / self.d;
         [
             self.cx + self.a * pq[0].signum() * pq[0].abs().powf(e),
@@ -158,12 +168,14 @@ impl Cycle {
         self.inverse_phase_map([theta.cos(), theta.sin()])
     }
 
-    /// `|dP/dtheta|`, the speed along the cycle per unit phase at phase `theta`.
-    fn arc_rate(&self, theta: f64) -> f64 {
+    /// `|dP/dtheta|`, the speed along the cycle per unit phase, at the phase whose unit-circle
+    /// point is `pq = (cos theta, sin theta)`.
+    fn arc_rate_pq(&self, pq: [f64; 2]) -> f64 {
         if self.d == 2.0 {
-            let (s, c) = theta.sin_cos();
+            let (c, s) = (pq[0], pq[1]);
             (self.a * self.a * s * s + self.b * self.b * c * c).sqrt()
         } else {
+            let theta = pq[1].atan2(pq[0]);
             let eps = 1e-4;
             let p0 = self.point_at(theta - eps);
             let p1 = self.point_at(theta + eps);
@@ -175,10 +187,16 @@ impl Cycle {
     fn normal_and_radius(&self, z: [f64; 2]) -> ([f64; 2], f64) {
         let (u, w) = self.normalise(z);
         let d = self.d;
-        let gu = d * u.signum() * u.abs().powf(d - 1.0) / self.a;
-        let gw = d * w.signum() * w.abs().powf(d - 1.0) / self.b;
+        let (gu, gw, r) = if d == 2.0 {
+            (2.0 * u / self.a, 2.0 * w / self.b, (u * u + w * w).sqrt())
+        } else {
+            (
+                d * u.signum() * u.abs().powf(d - 1.0) / self.a,
+                d * w.signum() * w.abs().powf(d - 1.0) / self.b,
+                (u.abs().powf(d) + w.abs().powf(d)).powf(1.0 / d),
+            )
+        };
         let g = (gu * gu + gw * gw).sqrt();
-        let r = (u.abs().powf(d) + w.abs().powf(d)).powf(1.0 / d);
         if g < 1e-12 {
             ([0.0, 0.0], r)
         } else {
@@ -253,8 +271,7 @@ impl Cpg {
             let l = 0.5 * (c.a + c.b);
             // Tangent in the direction of motion: forward (+x) on top, backward in stance.
             let t = [n[1], -n[0]];
-            let theta = maps[i][1].atan2(maps[i][0]);
-            let v = omega * c.arc_rate(theta);
+            let v = omega * c.arc_rate_pq(maps[i]);
             let mut d = [
                 cfg.gamma * (1.0 - r) * l * n[0] + v * t[0],
                 cfg.gamma * (1.0 - r) * l * n[1] + v * t[1],

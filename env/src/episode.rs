@@ -279,7 +279,11 @@ impl Episode {
             trajectory: Vec::new(),
             last_yaw_rate: 0.0,
         };
+        // Settle holding the feet where the (tripod, phase 0) CPG puts them, so that the first
+        // step starts without a jump; IK clamps while settling are not counted.
         let settle = (config.settle_seconds / dt).round() as u64;
+        ep.command_joints();
+        ep.ik_clamps = 0;
         for _ in 0..settle {
             ep.world.step();
         }
@@ -402,9 +406,8 @@ impl Episode {
         Ok(StepResult { observation, reward, terminated: self.is_terminated(), info })
     }
 
-    fn physics_step(&mut self) {
-        let dt = self.dt;
-        self.cpg.step(&self.params, dt);
+    /// Leg IK of the CPG's current foot targets; sends the 18 joint targets to the motors.
+    fn command_joints(&mut self) {
         let mut q = [[0.0; 3]; NUM_LEGS];
         for (i, leg) in self.robot.legs.iter().enumerate() {
             let off = self.cpg.foot_offset(&self.params, i);
@@ -416,6 +419,11 @@ impl Episode {
             q[i] = sol.q;
         }
         self.robot.set_joint_targets(&q, &mut self.world.impulse_joints, &mut self.world.multibody_joints);
+    }
+
+    fn physics_step(&mut self) {
+        self.cpg.step(&self.params, self.dt);
+        self.command_joints();
         self.world.step();
         self.physics_steps += 1;
 

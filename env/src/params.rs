@@ -90,25 +90,35 @@ pub struct PgmParams {
 }
 
 /// A named gait: a phase-offset pattern `k`.
+///
+/// A leg whose desired phase `Phi` is larger reaches lift-off earlier, so the swing order in time
+/// is by decreasing `Phi`. The CPG's duty factor is fixed at 0.5 (the lower half of the cycle is
+/// stance), so three legs are on the ground at any time; six evenly spaced phases then keep the
+/// robot up only if the legs alternate sides in swing order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Gait {
     /// Tripod: {RF, RH, LM} and {RM, LH, LF} in anti-phase, `k = (pi, pi, pi, pi, pi)`.
     Tripod,
-    /// Ripple: on each side a back-to-front wave 120 deg apart, the two sides in anti-phase:
-    /// `k = (4pi/3, 4pi/3, pi, 2pi/3, 2pi/3)`.
+    /// Ripple: on each side a back-to-front wave 120 deg apart, the two sides in anti-phase
+    /// (swing order RH, LF, RM, LH, RF, LM, 60 deg apart):
+    /// `k = (2pi/3, 2pi/3, pi, 4pi/3, 4pi/3)`.
     Ripple,
-    /// Wave: each leg 60 deg ahead of its predecessor around the body, `k = pi/3` (DESIGN.md).
+    /// Wave: one leg at a time, back to front, alternating sides (swing order RH, LH, RM, LM,
+    /// RF, LF, 60 deg apart): `k = (2pi/3, 2pi/3, 5pi/3, 4pi/3, 4pi/3)`. (The ring pattern
+    /// `k = pi/3` of DESIGN.md puts the three right legs in stance together while the left ones
+    /// swing, and the robot falls over: measured, so it is not used.)
     Wave,
 }
 
 impl Gait {
     /// The phase offsets `k1..k5` of this gait.
     pub fn k(self) -> [f64; 5] {
+        const T: f64 = 2.0 * PI / 3.0;
         match self {
             Gait::Tripod => [PI; 5],
-            Gait::Ripple => [4.0 * PI / 3.0, 4.0 * PI / 3.0, PI, 2.0 * PI / 3.0, 2.0 * PI / 3.0],
-            Gait::Wave => [PI / 3.0; 5],
+            Gait::Ripple => [T, T, PI, 2.0 * T, 2.0 * T],
+            Gait::Wave => [T, T, 5.0 * PI / 3.0, 2.0 * T, 2.0 * T],
         }
     }
 
@@ -312,10 +322,14 @@ mod tests {
 
     #[test]
     fn leg_phase_offsets_accumulate_k() {
+        // Wave: swing order RH, LH, RM, LM, RF, LF means Phi = 300, 240, 180, 120, 60, 0 deg
+        // for RH, LH, RM, LM, RF, LF.
         let c = Gait::Wave.default_params().expand();
         let phi = c.leg_phase_offsets();
+        let deg = [60.0, 180.0, 300.0, 240.0, 120.0, 0.0]; // leg order RF, RM, RH, LH, LM, LF
         for m in 0..6 {
-            assert!((phi[m] - m as f64 * PI / 3.0).abs() < 1e-12);
+            let want = (deg[m] - 60.0_f64).to_radians();
+            assert!((wrap_2pi(phi[m]) - wrap_2pi(want)).abs() < 1e-9, "leg {m}");
         }
     }
 }
