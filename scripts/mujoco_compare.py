@@ -140,17 +140,22 @@ def run(seconds):
     start_xy = data.qpos[:2].copy()
 
     steps = int(round(seconds / DT))
-    t0 = time.perf_counter()
+    step_only = 0.0
+    clock = time.perf_counter
+    t0 = clock()
     for k in range(steps):
         data.ctrl[:] = gait_targets(k * DT, ctrl)
+        ts = clock()
         mujoco.mj_step(model, data)
-    wall = time.perf_counter() - t0
+        step_only += clock() - ts
+    wall = clock() - t0
 
     sim = steps * DT
     return {
         "engine": "mujoco",
         "mujoco_version": mujoco.__version__,
         "physics_steps_per_s": steps / wall,
+        "mj_step_only_steps_per_s": steps / step_only,
         "real_time_factor": sim / wall,
         "distance_m": float(np.linalg.norm(data.qpos[:2] - start_xy)),
         "forward_m": float(data.qpos[0] - start_xy[0]),
@@ -166,15 +171,36 @@ def main():
                     help="simulated seconds to run (default 20)")
     ap.add_argument("--json", action="store_true",
                     help="print one JSON object instead of a summary")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="runs; the fastest is reported (default 3)")
+    ap.add_argument("--compare", metavar="HEXCPG",
+                    help="also run `HEXCPG bench --threads 1` on the same machine and report "
+                         "the rapier/MuJoCo ratio (e.g. target/release/hexcpg)")
     args = ap.parse_args()
-    res = run(args.seconds)
+    runs = [run(args.seconds) for _ in range(max(1, args.repeats))]
+    res = max(runs, key=lambda r: r["physics_steps_per_s"])
+    res["mj_step_only_steps_per_s"] = max(r["mj_step_only_steps_per_s"] for r in runs)
+    if args.compare:
+        import subprocess
+        out = subprocess.run([args.compare, "bench", "--seconds", str(args.seconds), "--threads", "1",
+                              "--envs", "1", "--repeats", str(max(1, args.repeats)), "--json"],
+                             check=True, capture_output=True, text=True).stdout
+        rap = json.loads(out)
+        res["rapier_physics_steps_per_s"] = rap["physics_steps_per_s"]
+        res["rapier_over_mujoco"] = rap["physics_steps_per_s"] / res["physics_steps_per_s"]
+        res["rapier_over_mj_step_only"] = rap["physics_steps_per_s"] / res["mj_step_only_steps_per_s"]
     if args.json:
         print(json.dumps(res))
         return
     print(f"MuJoCo {res['mujoco_version']} hexapod, tripod gait, 1 thread")
     print(f"  simulated      {res['sim_seconds']:.1f} s "
           f"({res['physics_steps']} steps of {DT * 1000:.3f} ms)")
-    print(f"  physics steps  {res['physics_steps_per_s']:.0f} /s")
+    print(f"  physics steps  {res['physics_steps_per_s']:.0f} /s "
+          f"(mj_step alone {res['mj_step_only_steps_per_s']:.0f} /s)")
+    if "rapier_over_mujoco" in res:
+        print(f"  hexcpg (rapier) {res['rapier_physics_steps_per_s']:.0f} /s: "
+              f"{res['rapier_over_mujoco']:.2f}x MuJoCo with its Python control loop, "
+              f"{res['rapier_over_mj_step_only']:.2f}x mj_step alone")
     print(f"  real time      {res['real_time_factor']:.1f}x")
     print(f"  walked         {res['distance_m']:.2f} m "
           f"(forward {res['forward_m']:+.2f} m, body z {res['final_body_z']:.3f} m)")

@@ -28,10 +28,10 @@ struct SimArgs {
     #[arg(long, default_value = "flat")]
     terrain: String,
     /// Obstacle height (m), in [0, 0.15].
-    #[arg(long, default_value_t = 0.05)]
+    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
     obstacle_height: f64,
     /// Obstacle density (obstacles per m^2), in [0, 20].
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     density: f64,
     /// Joint formulation: impulse (fast, default) or multibody (exact, ~14x slower).
     #[arg(long, default_value = "impulse")]
@@ -76,7 +76,7 @@ enum Command {
         #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
         curvature: f64,
         /// Simulated seconds.
-        #[arg(long, default_value_t = 20.0)]
+        #[arg(long, default_value_t = 20.0, allow_hyphen_values = true)]
         seconds: f64,
         /// Seed (terrain field).
         #[arg(long, default_value_t = 0)]
@@ -102,6 +102,9 @@ enum Command {
         /// Joint formulation: impulse or multibody.
         #[arg(long, default_value = "impulse")]
         joints: String,
+        /// Repeats of each part; the fastest is reported.
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -165,10 +168,10 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Bench { seconds, threads, envs, joints, json } => {
+        Command::Bench { seconds, threads, envs, joints, repeats, json } => {
             let mut cfg = EpisodeConfig::default();
             cfg.physics.joints = JointKind::parse(&joints).map_err(|e| e.to_string())?;
-            let r = bench::run(&cfg, seconds, threads, envs.unwrap_or(threads)).map_err(|e| e.to_string())?;
+            let r = bench::run(&cfg, seconds, threads, envs.unwrap_or(threads), repeats).map_err(|e| e.to_string())?;
             if json {
                 println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
             } else {

@@ -1,0 +1,81 @@
+"""The `hexcpg` command line: JSON contract of `rollout` and `bench`, and clear errors."""
+
+import json
+import pathlib
+import subprocess
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+BIN = ROOT / "target" / "release" / "hexcpg"
+
+
+def run(*args, check=True):
+    p = subprocess.run([str(BIN), *args], capture_output=True, text=True)
+    if check:
+        assert p.returncode == 0, p.stderr
+    return p
+
+
+def test_rollout_json_has_the_documented_keys_and_walks():
+    out = json.loads(run("rollout", "--gait", "tripod", "--seconds", "5", "--json").stdout)
+    for key in ["distance_m", "final_pose", "mean_speed_mps", "yaw_rate_radps", "realized_curvature",
+                "fitness", "fell", "sim_seconds", "physics_steps", "wall_seconds"]:
+        assert key in out, key
+    assert set(out["final_pose"]) >= {"x", "y", "yaw"}
+    assert out["sim_seconds"] == 5.0 and out["physics_steps"] == 1200
+    assert out["distance_m"] > 1.0 and not out["fell"]
+    # Straight walking scores close to the distance on the c = 0 field.
+    assert 0.5 * out["distance_m"] < out["fitness"] <= out["distance_m"] + 1e-9
+
+
+def test_rollout_is_reproducible_and_params_file_forms_agree(tmp_path):
+    pgm = {"a1": 0.1, "a2": 0.06, "b": 0.07, "h": 0.21, "k": [3.14159] * 5}
+    f9 = tmp_path / "p9.json"
+    f9.write_text(json.dumps(pgm))
+    cpg = [0.1] * 3 + [0.06] * 3 + [0.07] * 6 + [3.14159] * 5 + [0.21]
+    f18 = tmp_path / "p18.json"
+    f18.write_text(json.dumps({"cpg": cpg}))
+    args = ["rollout", "--seconds", "4", "--json", "--terrain", "obstacles", "--seed", "3"]
+    a = json.loads(run(*args, "--params", str(f9)).stdout)
+    b = json.loads(run(*args, "--params", str(f18)).stdout)
+    for k in ["final_pose", "fitness", "distance_m", "physics_steps"]:
+        assert a[k] == b[k], k
+    assert a["yaw_rate_radps"] > 0, "a1 > a2 turns left"
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--gait", "gallop"], "unknown gait"),
+        (["--terrain", "lava"], "unknown terrain"),
+        (["--density", "-1"], "--density"),
+        (["--obstacle-height", "0.5"], "--obstacle-height"),
+        (["--curvature", "9"], "--curvature"),
+        (["--joints", "springs"], "unknown joint kind"),
+        (["--seconds", "-3"], "--seconds"),
+    ],
+)
+def test_bad_flags_are_clear_errors(args, needle):
+    p = run("rollout", *args, check=False)
+    assert p.returncode != 0
+    assert needle in p.stderr
+    assert "panicked" not in p.stderr
+
+
+def test_bad_params_file_names_the_field(tmp_path):
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps({"a1": 0.5, "a2": 0.05, "b": 0.06, "h": 0.2, "k": [1, 1, 1, 1, 1]}))
+    p = run("rollout", "--params", str(f), check=False)
+    assert p.returncode == 2 and "a1 = 0.5" in p.stderr and "[0.01, 0.15]" in p.stderr
+    f.write_text(json.dumps({"cpg": [0.05] * 17}))
+    p = run("rollout", "--params", str(f), check=False)
+    assert p.returncode == 2 and "18 numbers" in p.stderr
+
+
+def test_bench_json_contract():
+    out = json.loads(run("bench", "--seconds", "1", "--threads", "2", "--repeats", "1", "--json").stdout)
+    assert out["physics_steps_per_s"] > 0 and out["real_time_factor"] > 0
+    assert out["batched"]["envs"] == 2 and out["batched"]["threads"] == 2
+    assert out["batched"]["physics_steps_per_s"] > 0 and out["batched"]["scaling"] > 0
+    assert 0 <= out["max_joint_error_mm"] < 10
