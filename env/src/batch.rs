@@ -86,6 +86,50 @@ impl BatchEpisodes {
         Ok(obs)
     }
 
+    /// Resets the episodes at `indices` with their own seeds and configurations, in parallel.
+    /// Everything is validated first, so an error changes no episode.
+    pub fn reset_each(
+        &mut self,
+        indices: &[usize],
+        seeds: &[u64],
+        configs: &[EpisodeConfig],
+    ) -> Result<Vec<Observation>, ConfigError> {
+        if indices.len() != seeds.len() || indices.len() != configs.len() {
+            return Err(ConfigError::invalid("reset", "indices, seeds and configs must have the same length"));
+        }
+        for (&i, c) in indices.iter().zip(configs) {
+            if i >= self.episodes.len() {
+                return Err(ConfigError::invalid("index", format!("{i} is out of range 0..{}", self.episodes.len())));
+            }
+            c.validate()?;
+        }
+        let fresh: Result<Vec<(Episode, Observation)>, ConfigError> = self.pool.install(|| {
+            seeds.par_iter().zip(configs.par_iter()).map(|(&s, c)| Episode::reset(s, c)).collect()
+        });
+        let mut out = Vec::with_capacity(indices.len());
+        for (&i, (ep, obs)) in indices.iter().zip(fresh?) {
+            self.episodes[i] = ep;
+            out.push(obs);
+        }
+        Ok(out)
+    }
+
+    /// Builds a batch from per-episode seeds and configurations on a pool of `threads` threads.
+    pub fn from_seeds(seeds: &[u64], configs: &[EpisodeConfig], threads: usize) -> Result<(BatchEpisodes, Vec<Observation>), ConfigError> {
+        if seeds.is_empty() || seeds.len() != configs.len() {
+            return Err(ConfigError::invalid("num_envs", "need at least 1 episode, and one config per seed"));
+        }
+        for c in configs {
+            c.validate()?;
+        }
+        let pool = thread_pool(threads)?;
+        let results: Result<Vec<(Episode, Observation)>, ConfigError> = pool.install(|| {
+            seeds.par_iter().zip(configs.par_iter()).map(|(&s, c)| Episode::reset(s, c)).collect()
+        });
+        let (episodes, obs) = results?.into_iter().unzip();
+        Ok((BatchEpisodes { episodes, pool }, obs))
+    }
+
     /// Runs a closure on every episode in parallel on this batch's pool.
     pub fn par_map<T: Send>(&mut self, f: impl Fn(&mut Episode) -> T + Sync + Send) -> Vec<T> {
         let episodes = &mut self.episodes;

@@ -226,7 +226,13 @@ impl Episode {
         ip.dt = (1.0 / config.physics.rate_hz) as Real;
         ip.num_solver_iterations = config.physics.solver_iterations;
         ip.warmstart_joints = config.physics.warmstart_joints;
-        let terrain = Terrain::generate(&config.terrain, seed);
+        let (path, field) = match &config.task {
+            TaskConfig::Curvature { c } => {
+                (Polyline::arc(*c, 60.0, 0.05), Some(CurvatureField { c: *c, k_e: config.k_e }))
+            }
+            TaskConfig::Path { waypoints } => (Polyline::new(waypoints)?, None),
+        };
+        let terrain = Terrain::generate(&config.terrain, seed, &path);
         terrain.insert(&mut world.bodies, &mut world.colliders);
         let g = &config.geometry;
         let z0 = g.stand_height + g.foot_radius + 0.003;
@@ -240,12 +246,6 @@ impl Episode {
             &mut world.impulse_joints,
             &mut world.multibody_joints,
         );
-        let (path, field) = match &config.task {
-            TaskConfig::Curvature { c } => {
-                (Polyline::arc(*c, 60.0, 0.05), Some(CurvatureField { c: *c, k_e: config.k_e }))
-            }
-            TaskConfig::Path { waypoints } => (Polyline::new(waypoints)?, None),
-        };
         let params = Gait::Tripod.default_params().expand();
         let cpg = Cpg::new_locked(config.cpg, &params, 0.0);
         let dt = 1.0 / config.physics.rate_hz;

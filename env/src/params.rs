@@ -333,3 +333,60 @@ mod tests {
         }
     }
 }
+
+/// Maps an action in `[-1, 1]^18` affinely onto the physical ranges of the 18 CPG parameters
+/// (`-1` = lower bound, `+1` = upper bound; `k` spans `[0, 2 pi]`). Finite values outside
+/// `[-1, 1]` are clipped; a wrong length or a NaN/infinite entry is an error naming the index.
+pub fn action_to_cpg(action: &[f64]) -> Result<CpgParams, ConfigError> {
+    if action.len() != NUM_CPG_PARAMS {
+        return Err(ConfigError::invalid(
+            "action",
+            format!("expected shape ({NUM_CPG_PARAMS},), got {} values", action.len()),
+        ));
+    }
+    let bounds = cpg_bounds();
+    let mut v = [0.0; NUM_CPG_PARAMS];
+    for i in 0..NUM_CPG_PARAMS {
+        let a = action[i];
+        if !a.is_finite() {
+            return Err(ConfigError::NotFinite { field: format!("action[{i}] ({})", CPG_PARAM_NAMES[i]), value: a });
+        }
+        let (lo, hi) = bounds[i];
+        v[i] = lo + (a.clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo);
+    }
+    CpgParams::from_slice(&v)
+}
+
+/// The inverse of [`action_to_cpg`]: physical parameters to an action in `[-1, 1]^18`.
+pub fn cpg_to_action(p: &CpgParams) -> [f64; NUM_CPG_PARAMS] {
+    let bounds = cpg_bounds();
+    let v = p.to_vec();
+    std::array::from_fn(|i| {
+        let (lo, hi) = bounds[i];
+        (2.0 * (v[i] - lo) / (hi - lo) - 1.0).clamp(-1.0, 1.0)
+    })
+}
+
+#[cfg(test)]
+mod action_tests {
+    use super::*;
+
+    #[test]
+    fn action_map_round_trips_and_hits_the_bounds() {
+        let p = Gait::Ripple.default_params().expand();
+        let a = cpg_to_action(&p);
+        let q = action_to_cpg(&a).unwrap();
+        for (x, y) in p.to_vec().iter().zip(q.to_vec()) {
+            assert!((x - y).abs() < 1e-12);
+        }
+        let lo = action_to_cpg(&[-1.0; 18]).unwrap();
+        assert_eq!(lo.a[0], A_RANGE.0);
+        assert_eq!(lo.h, H_RANGE.0);
+        let hi = action_to_cpg(&[5.0; 18]).unwrap();
+        assert_eq!(hi.b[3], B_RANGE.1);
+        let mut bad = [0.0; 18];
+        bad[4] = f64::NAN;
+        assert!(action_to_cpg(&bad).unwrap_err().to_string().contains("action[4]"));
+        assert!(action_to_cpg(&[0.0; 3]).unwrap_err().to_string().contains("shape"));
+    }
+}

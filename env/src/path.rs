@@ -345,3 +345,118 @@ mod tests {
         }
     }
 }
+
+/// Waypoints of a path made of straight segments and constant-curvature arcs, from the origin
+/// heading `+x`, sampled every `spacing` metres. Each segment is `(curvature, length)`
+/// (curvature 0 = straight).
+pub fn waypoints_from_segments(segments: &[(f64, f64)], spacing: f64) -> Vec<[f64; 2]> {
+    let mut pts = vec![[0.0, 0.0]];
+    let (mut x, mut y, mut th) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for &(c, len) in segments {
+        let n = (len / spacing).ceil().max(1.0) as usize;
+        let ds = len / n as f64;
+        for _ in 0..n {
+            if c.abs() < 1e-12 {
+                x += ds * th.cos();
+                y += ds * th.sin();
+            } else {
+                let th2 = th + c * ds;
+                x += (th2.sin() - th.sin()) / c;
+                y -= (th2.cos() - th.cos()) / c;
+                th = th2;
+            }
+            pts.push([x, y]);
+        }
+    }
+    pts
+}
+
+/// Number of evaluation paths shipped in `env/data/paths.json`.
+pub const NUM_EVALUATION_PATHS: usize = 3;
+
+/// Waypoints of evaluation path `n` (1-based, `1..=3`), built from `env/data/paths.json`
+/// (embedded at compile time; shapes documented there).
+pub fn evaluation_path(n: usize) -> Result<Vec<[f64; 2]>, ConfigError> {
+    if n == 0 || n > NUM_EVALUATION_PATHS {
+        return Err(ConfigError::OutOfRange {
+            field: "path".into(),
+            value: n as f64,
+            allowed: format!("1..={NUM_EVALUATION_PATHS}"),
+        });
+    }
+    let data: serde_json::Value = serde_json::from_str(include_str!("../data/paths.json")).expect("embedded paths.json parses");
+    let segs: Vec<(f64, f64)> = data["paths"][n - 1]["segments"]
+        .as_array()
+        .expect("segments")
+        .iter()
+        .map(|s| {
+            let kind = s[0].as_str().expect("segment kind");
+            if kind == "straight" {
+                (0.0, s[1].as_f64().expect("length"))
+            } else {
+                (s[1].as_f64().expect("curvature"), s[2].as_f64().expect("length"))
+            }
+        })
+        .collect();
+    Ok(waypoints_from_segments(&segs, 0.05))
+}
+
+/// A random smooth path for training: from the origin heading `+x`, 3 to 5 segments, each a
+/// straight or an arc with curvature in `[-0.8, 0.8]` 1/m (total turn per arc at most 90 deg),
+/// 1.5 to 3.5 m long. Same seed, same path.
+pub fn random_path(seed: u64) -> Vec<[f64; 2]> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x9a7b_1c2d_3e4f_5061);
+    let n = rng.random_range(3..=5);
+    let mut segs = vec![(0.0, 1.0)];
+    for _ in 0..n {
+        let len: f64 = rng.random_range(1.5..3.5);
+        let c: f64 = if rng.random_bool(0.3) { 0.0 } else { rng.random_range(-0.8..0.8) };
+        let c = c.clamp(-std::f64::consts::FRAC_PI_2 / len, std::f64::consts::FRAC_PI_2 / len);
+        segs.push((c, len));
+    }
+    waypoints_from_segments(&segs, 0.05)
+}
+
+#[cfg(test)]
+mod path_set_tests {
+    use super::*;
+
+    #[test]
+    fn evaluation_paths_have_left_and_right_turns_and_a_tight_curve() {
+        let mut left = false;
+        let mut right = false;
+        let mut max_c: f64 = 0.0;
+        for n in 1..=3 {
+            let w = evaluation_path(n).unwrap();
+            let p = Polyline::new(&w).unwrap();
+            assert!(p.length() > 6.0, "path {n} length {}", p.length());
+            for t in w.windows(3) {
+                let a = V2::new(t[1][0] - t[0][0], t[1][1] - t[0][1]);
+                let b = V2::new(t[2][0] - t[1][0], t[2][1] - t[1][1]);
+                let turn = (a.x * b.y - a.y * b.x).atan2(a.dot(&b));
+                let c = turn / b.norm();
+                left |= c > 0.1;
+                right |= c < -0.1;
+                max_c = max_c.max(c.abs());
+            }
+        }
+        assert!(left && right && max_c >= 0.5, "left {left} right {right} max curvature {max_c}");
+        assert!(evaluation_path(0).is_err() && evaluation_path(4).is_err());
+    }
+
+    #[test]
+    fn random_paths_are_seeded() {
+        assert_eq!(random_path(3), random_path(3));
+        assert_ne!(random_path(3), random_path(4));
+        assert!(Polyline::new(&random_path(5)).unwrap().length() > 5.0);
+    }
+
+    #[test]
+    fn segments_make_exact_arcs() {
+        let w = waypoints_from_segments(&[(0.5, std::f64::consts::PI)], 0.01);
+        let end = w.last().unwrap();
+        // Half a circle of radius 2: ends at (0, 4).
+        assert!((end[0]).abs() < 1e-9 && (end[1] - 4.0).abs() < 1e-9, "{end:?}");
+    }
+}

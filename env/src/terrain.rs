@@ -12,6 +12,7 @@ use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
+use crate::path::{Polyline, V2};
 use crate::robot::{ROBOT_GROUP, SENSOR_GROUP, TERRAIN_GROUP};
 
 /// Obstacle heights used by the paper's GA sweep (m); 0 is flat ground.
@@ -25,6 +26,10 @@ pub enum TerrainKind {
     Flat,
     /// A Poisson field of box obstacles of one height.
     Obstacles,
+    /// The evaluation course: a Poisson field around the task's path whose obstacle heights
+    /// rise linearly with the arc length of the nearest path point, from 0 at the start to
+    /// `course_max_height` at the end.
+    Course,
 }
 
 impl TerrainKind {
@@ -33,9 +38,10 @@ impl TerrainKind {
         match s {
             "flat" => Ok(TerrainKind::Flat),
             "obstacles" => Ok(TerrainKind::Obstacles),
+            "course" => Ok(TerrainKind::Course),
             other => Err(ConfigError::invalid(
                 "terrain",
-                format!("unknown terrain {other:?}; allowed: flat, obstacles"),
+                format!("unknown terrain {other:?}; allowed: flat, obstacles, course"),
             )),
         }
     }
@@ -60,6 +66,12 @@ pub struct TerrainConfig {
     pub clear_radius: f64,
     /// Friction of the ground and the obstacles. Default 1.0.
     pub friction: f64,
+    /// Height (m) the course's obstacles reach at the end of the path, in `[0, 0.15]`.
+    /// Default 0.10.
+    pub course_max_height: f64,
+    /// Margin (m) around the path's bounding box over which the course places obstacles.
+    /// Default 1.5.
+    pub course_margin: f64,
 }
 
 impl Default for TerrainConfig {
@@ -72,6 +84,8 @@ impl Default for TerrainConfig {
             arena: [-3.0, 12.0, -8.0, 8.0],
             clear_radius: 0.6,
             friction: 1.0,
+            course_max_height: 0.10,
+            course_margin: 1.5,
         }
     }
 }
@@ -107,7 +121,14 @@ impl TerrainConfig {
             ));
         }
         ConfigError::check_range("terrain.clear_radius", self.clear_radius, 0.0, 10.0)?;
-        ConfigError::check_range("terrain.friction", self.friction, 0.0, 5.0)
+        ConfigError::check_range("terrain.friction", self.friction, 0.0, 5.0)?;
+        ConfigError::check_range("terrain.course_max_height", self.course_max_height, 0.0, 0.15)?;
+        ConfigError::check_range("terrain.course_margin", self.course_margin, 0.0, 20.0)
+    }
+
+    /// The evaluation course of the given density around the task's path.
+    pub fn course(density: f64) -> TerrainConfig {
+        TerrainConfig { kind: TerrainKind::Course, density, ..Default::default() }
     }
 }
 
@@ -134,12 +155,30 @@ pub struct Terrain {
 }
 
 impl Terrain {
-    /// Generates the terrain of `config` for `seed` (same seed, same field).
-    pub fn generate(config: &TerrainConfig, seed: u64) -> Terrain {
+    /// Generates the terrain of `config` for `seed` (same seed, same field). `path` is the
+    /// task's path, used by the course.
+    pub fn generate(config: &TerrainConfig, seed: u64, path: &Polyline) -> Terrain {
         let mut obstacles = Vec::new();
-        if config.kind == TerrainKind::Obstacles && config.obstacle_height > 0.0 && config.density > 0.0 {
+        let active = match config.kind {
+            TerrainKind::Flat => false,
+            TerrainKind::Obstacles => config.obstacle_height > 0.0,
+            TerrainKind::Course => config.course_max_height > 0.0,
+        };
+        if active && config.density > 0.0 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7e44_a1b2_c3d4_e5f6);
-            let [x0, x1, y0, y1] = config.arena;
+            let [x0, x1, y0, y1] = if config.kind == TerrainKind::Course {
+                let m = config.course_margin;
+                let xs = path.points().iter().map(|p| p.x);
+                let ys = path.points().iter().map(|p| p.y);
+                [
+                    xs.clone().fold(f64::INFINITY, f64::min) - m,
+                    xs.fold(f64::NEG_INFINITY, f64::max) + m,
+                    ys.clone().fold(f64::INFINITY, f64::min) - m,
+                    ys.fold(f64::NEG_INFINITY, f64::max) + m,
+                ]
+            } else {
+                config.arena
+            };
             let mean = config.density * (x1 - x0) * (y1 - y0);
             let n = Poisson::new(mean).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);
             for _ in 0..n {
@@ -152,12 +191,16 @@ impl Terrain {
                 if (cx * cx + cy * cy).sqrt() < config.clear_radius + reach {
                     continue;
                 }
-                obstacles.push(BoxObstacle {
-                    center: [cx, cy],
-                    half: [sx / 2.0, sy / 2.0],
-                    yaw,
-                    height: config.obstacle_height,
-                });
+                let height = if config.kind == TerrainKind::Course {
+                    let s = path.project(V2::new(cx, cy)).s;
+                    config.course_max_height * s / path.length()
+                } else {
+                    config.obstacle_height
+                };
+                if height < 0.002 {
+                    continue;
+                }
+                obstacles.push(BoxObstacle { center: [cx, cy], half: [sx / 2.0, sy / 2.0], yaw, height });
             }
         }
         Terrain { obstacles, friction: config.friction }
@@ -219,9 +262,10 @@ mod tests {
     #[test]
     fn poisson_field_is_seeded_and_has_the_expected_density() {
         let cfg = TerrainConfig::obstacles(0.05, 2.0);
-        let a = Terrain::generate(&cfg, 3);
-        let b = Terrain::generate(&cfg, 3);
-        let c = Terrain::generate(&cfg, 4);
+        let line = Polyline::arc(0.0, 10.0, 0.1);
+        let a = Terrain::generate(&cfg, 3, &line);
+        let b = Terrain::generate(&cfg, 3, &line);
+        let c = Terrain::generate(&cfg, 4, &line);
         assert_eq!(a, b);
         assert_ne!(a, c);
         let area = 15.0 * 16.0;
@@ -232,7 +276,21 @@ mod tests {
             assert_eq!(o.height, 0.05);
             assert!((o.center[0].powi(2) + o.center[1].powi(2)).sqrt() > 0.6);
         }
-        assert!(Terrain::generate(&TerrainConfig::flat(), 3).obstacles.is_empty());
+        assert!(Terrain::generate(&TerrainConfig::flat(), 3, &line).obstacles.is_empty());
+    }
+
+    #[test]
+    fn course_heights_rise_along_the_path() {
+        let path = Polyline::arc(0.0, 10.0, 0.1);
+        let t = Terrain::generate(&TerrainConfig::course(2.0), 1, &path);
+        assert!(t.obstacles.len() > 50);
+        for o in &t.obstacles {
+            let s = o.center[0].clamp(0.0, 10.0);
+            assert!((o.height - 0.1 * s / 10.0).abs() < 1e-9);
+            assert!(o.center[1].abs() <= 1.5 + 1e-9);
+        }
+        let late = t.obstacles.iter().filter(|o| o.center[0] > 9.0).map(|o| o.height).fold(0.0, f64::max);
+        assert!(late > 0.09, "heights reach ~0.1 m at the end: {late}");
     }
 
     #[test]

@@ -24,7 +24,8 @@ struct Cli {
 
 #[derive(clap::Args, Clone)]
 struct SimArgs {
-    /// Terrain: flat or obstacles (a seeded Poisson field of boxes).
+    /// Terrain: flat, obstacles (a seeded Poisson field of boxes) or course (heights rising
+    /// along the path to 0.10 m).
     #[arg(long, default_value = "flat")]
     terrain: String,
     /// Obstacle height (m), in [0, 0.15].
@@ -47,6 +48,7 @@ impl SimArgs {
         cfg.terrain = match TerrainKind::parse(&self.terrain)? {
             TerrainKind::Flat => TerrainConfig::flat(),
             TerrainKind::Obstacles => TerrainConfig::obstacles(self.obstacle_height, self.density),
+            TerrainKind::Course => TerrainConfig::course(self.density),
         };
         // Range checks apply whatever the terrain, so a typo is never silently ignored.
         ConfigError::check_range("--obstacle-height", self.obstacle_height, 0.0, 0.15)?;
