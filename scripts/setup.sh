@@ -19,3 +19,5 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   .venv/bin/python -m pip install --quiet -r scripts/requirements.txt
   echo "$want" > "$stamp"
 fi
+echo "== installing the hexcpg Python package (editable, release extension)"
+.venv/bin/python -m pip install --quiet --no-build-isolation -e .

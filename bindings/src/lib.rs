@@ -7,9 +7,13 @@
 use std::sync::Mutex;
 
 use hexcpg_env::batch::BatchEpisodes;
-use hexcpg_env::params::{action_to_cpg, cpg_bounds, cpg_to_action, CpgParams, Gait, CPG_PARAM_NAMES};
+use hexcpg_env::params::{
+    action_to_cpg, cpg_bounds, cpg_to_action, CpgParams, Gait, CPG_PARAM_NAMES,
+};
 use hexcpg_env::path::{evaluation_path, random_path, NUM_EVALUATION_PATHS};
-use hexcpg_env::{ConfigError, Episode, EpisodeConfig, Observation, StepResult, OBS_DIM, OBS_NAMES};
+use hexcpg_env::{
+    ConfigError, Episode, EpisodeConfig, Observation, StepResult, OBS_DIM, OBS_NAMES,
+};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -20,7 +24,8 @@ fn value_error(e: ConfigError) -> PyErr {
 }
 
 fn parse_config(json: &str) -> PyResult<EpisodeConfig> {
-    let cfg: EpisodeConfig = serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
+    let cfg: EpisodeConfig =
+        serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
     cfg.validate().map_err(value_error)?;
     Ok(cfg)
 }
@@ -34,7 +39,11 @@ fn obs_matrix<'py>(py: Python<'py>, obs: &[Observation]) -> PyResult<Bound<'py, 
     PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
-fn info_dict<'py>(py: Python<'py>, r: &StepResult, params: &CpgParams) -> PyResult<Bound<'py, PyDict>> {
+fn info_dict<'py>(
+    py: Python<'py>,
+    r: &StepResult,
+    params: &CpgParams,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let i = &r.info;
     d.set_item("reward_line_integral", i.reward_line_integral)?;
@@ -61,7 +70,9 @@ fn info_dict<'py>(py: Python<'py>, r: &StepResult, params: &CpgParams) -> PyResu
 }
 
 fn action_slice(a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
-    Ok(a.as_slice().map_err(|e| PyValueError::new_err(format!("action: {e}")))?.to_vec())
+    Ok(a.as_slice()
+        .map_err(|e| PyValueError::new_err(format!("action: {e}")))?
+        .to_vec())
 }
 
 /// One episode of the simulator.
@@ -76,8 +87,12 @@ impl EpisodeHandle {
     #[new]
     fn new(py: Python<'_>, seed: u64, config_json: &str) -> PyResult<Self> {
         let cfg = parse_config(config_json)?;
-        let (ep, _) = py.detach(|| Episode::reset(seed, &cfg)).map_err(value_error)?;
-        Ok(EpisodeHandle { inner: Mutex::new(ep) })
+        let (ep, _) = py
+            .detach(|| Episode::reset(seed, &cfg))
+            .map_err(value_error)?;
+        Ok(EpisodeHandle {
+            inner: Mutex::new(ep),
+        })
     }
 
     /// The current observation (float32, length `OBS_DIM`).
@@ -115,7 +130,16 @@ impl EpisodeHandle {
             .terrain()
             .obstacles
             .iter()
-            .map(|o| vec![o.center[0], o.center[1], o.half[0], o.half[1], o.yaw, o.height])
+            .map(|o| {
+                vec![
+                    o.center[0],
+                    o.center[1],
+                    o.half[0],
+                    o.half[1],
+                    o.yaw,
+                    o.height,
+                ]
+            })
             .collect();
         if rows.is_empty() {
             return Ok(PyArray2::zeros(py, [0, 6], false));
@@ -150,8 +174,15 @@ impl EpisodeHandle {
         py: Python<'py>,
         params: CpgParams,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, Bound<'py, PyDict>)> {
-        let r = py.detach(|| self.inner.lock().unwrap().step(&params)).map_err(value_error)?;
-        Ok((obs_array(py, &r.observation), r.reward, r.terminated, info_dict(py, &r, &params)?))
+        let r = py
+            .detach(|| self.inner.lock().unwrap().step(&params))
+            .map_err(value_error)?;
+        Ok((
+            obs_array(py, &r.observation),
+            r.reward,
+            r.terminated,
+            info_dict(py, &r, &params)?,
+        ))
     }
 }
 
@@ -166,10 +197,23 @@ struct BatchHandle {
 impl BatchHandle {
     /// One episode per `(seed, config_json)` on `threads` threads (0 = one per core).
     #[new]
-    fn new(py: Python<'_>, seeds: Vec<u64>, config_jsons: Vec<String>, threads: usize) -> PyResult<Self> {
-        let cfgs = config_jsons.iter().map(|c| parse_config(c)).collect::<PyResult<Vec<_>>>()?;
-        let (b, obs) = py.detach(|| BatchEpisodes::from_seeds(&seeds, &cfgs, threads)).map_err(value_error)?;
-        Ok(BatchHandle { inner: Mutex::new(b), initial: Mutex::new(obs) })
+    fn new(
+        py: Python<'_>,
+        seeds: Vec<u64>,
+        config_jsons: Vec<String>,
+        threads: usize,
+    ) -> PyResult<Self> {
+        let cfgs = config_jsons
+            .iter()
+            .map(|c| parse_config(c))
+            .collect::<PyResult<Vec<_>>>()?;
+        let (b, obs) = py
+            .detach(|| BatchEpisodes::from_seeds(&seeds, &cfgs, threads))
+            .map_err(value_error)?;
+        Ok(BatchHandle {
+            inner: Mutex::new(b),
+            initial: Mutex::new(obs),
+        })
     }
 
     /// Observations at construction, shape `(n, OBS_DIM)`.
@@ -177,32 +221,62 @@ impl BatchHandle {
         obs_matrix(py, &self.initial.lock().unwrap())
     }
 
-    /// Steps every episode with its row of `actions` (`(n, 18)` in `[-1, 1]`); returns
-    /// `(obs (n, OBS_DIM), rewards (n,), terminated (n,), infos)`.
+    /// Steps the episodes at `indices`, each with its row of `actions` (`(k, 18)` in
+    /// `[-1, 1]`); returns `(obs (k, OBS_DIM), rewards (k,), terminated (k,), infos)`.
     #[allow(clippy::type_complexity)]
     fn step_actions<'py>(
         &self,
         py: Python<'py>,
+        indices: Vec<usize>,
         actions: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>, Vec<Bound<'py, PyDict>>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Vec<Bound<'py, PyDict>>,
+    )> {
         let a = actions.as_array();
         if a.ncols() != 18 {
-            return Err(PyValueError::new_err(format!("actions: expected shape (n, 18), got (n, {})", a.ncols())));
+            return Err(PyValueError::new_err(format!(
+                "actions: expected shape (n, 18), got (n, {})",
+                a.ncols()
+            )));
         }
         let params = a
             .rows()
             .into_iter()
             .enumerate()
             .map(|(i, row)| {
-                action_to_cpg(&row.to_vec()).map_err(|e| PyValueError::new_err(format!("actions[{i}]: {e}")))
+                action_to_cpg(&row.to_vec())
+                    .map_err(|e| PyValueError::new_err(format!("actions[{i}]: {e}")))
             })
             .collect::<PyResult<Vec<_>>>()?;
-        let rs = py.detach(|| self.inner.lock().unwrap().step(&params)).map_err(value_error)?;
+        let rs = py
+            .detach(|| self.inner.lock().unwrap().step_indices(&indices, &params))
+            .map_err(value_error)?;
+        if rs.is_empty() {
+            let none: Vec<f64> = vec![];
+            return Ok((
+                PyArray2::zeros(py, [0, OBS_DIM], false),
+                none.into_pyarray(py),
+                Vec::<bool>::new().into_pyarray(py),
+                vec![],
+            ));
+        }
         let obs: Vec<Observation> = rs.iter().map(|r| r.observation.clone()).collect();
         let rewards: Vec<f64> = rs.iter().map(|r| r.reward).collect();
         let terms: Vec<bool> = rs.iter().map(|r| r.terminated).collect();
-        let infos = rs.iter().zip(&params).map(|(r, p)| info_dict(py, r, p)).collect::<PyResult<Vec<_>>>()?;
-        Ok((obs_matrix(py, &obs)?, rewards.into_pyarray(py), terms.into_pyarray(py), infos))
+        let infos = rs
+            .iter()
+            .zip(&params)
+            .map(|(r, p)| info_dict(py, r, p))
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok((
+            obs_matrix(py, &obs)?,
+            rewards.into_pyarray(py),
+            terms.into_pyarray(py),
+            infos,
+        ))
     }
 
     /// Resets the episodes at `indices` with their seeds and configs; returns their observations.
@@ -213,8 +287,18 @@ impl BatchHandle {
         seeds: Vec<u64>,
         config_jsons: Vec<String>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let cfgs = config_jsons.iter().map(|c| parse_config(c)).collect::<PyResult<Vec<_>>>()?;
-        let obs = py.detach(|| self.inner.lock().unwrap().reset_each(&indices, &seeds, &cfgs)).map_err(value_error)?;
+        let cfgs = config_jsons
+            .iter()
+            .map(|c| parse_config(c))
+            .collect::<PyResult<Vec<_>>>()?;
+        let obs = py
+            .detach(|| {
+                self.inner
+                    .lock()
+                    .unwrap()
+                    .reset_each(&indices, &seeds, &cfgs)
+            })
+            .map_err(value_error)?;
         if obs.is_empty() {
             return Ok(PyArray2::zeros(py, [0, OBS_DIM], false));
         }
@@ -229,13 +313,22 @@ impl BatchHandle {
 
 /// Maps an action in `[-1, 1]^18` to the 18 physical CPG parameters (clipping finite values).
 #[pyfunction]
-fn action_to_params<'py>(py: Python<'py>, action: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    Ok(action_to_cpg(&action_slice(&action)?).map_err(value_error)?.to_vec().into_pyarray(py))
+fn action_to_params<'py>(
+    py: Python<'py>,
+    action: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    Ok(action_to_cpg(&action_slice(&action)?)
+        .map_err(value_error)?
+        .to_vec()
+        .into_pyarray(py))
 }
 
 /// Maps the 18 physical CPG parameters to an action in `[-1, 1]^18`.
 #[pyfunction]
-fn params_to_action<'py>(py: Python<'py>, params: PyReadonlyArray1<'py, f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn params_to_action<'py>(
+    py: Python<'py>,
+    params: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let p = CpgParams::from_slice(&action_slice(&params)?).map_err(value_error)?;
     Ok(cpg_to_action(&p).to_vec().into_pyarray(py))
 }
@@ -243,7 +336,12 @@ fn params_to_action<'py>(py: Python<'py>, params: PyReadonlyArray1<'py, f64>) ->
 /// The 18 parameters of a named gait (`tripod`, `ripple`, `wave`) at its default step.
 #[pyfunction]
 fn gait_params<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    Ok(Gait::parse(name).map_err(value_error)?.default_params().expand().to_vec().into_pyarray(py))
+    Ok(Gait::parse(name)
+        .map_err(value_error)?
+        .default_params()
+        .expand()
+        .to_vec()
+        .into_pyarray(py))
 }
 
 /// `(lower, upper)` bounds of the 18 parameters.

@@ -27,14 +27,22 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, ConfigError> {
 
 impl BatchEpisodes {
     /// Resets `n` episodes with seeds `seed + i` on a pool of `threads` threads.
-    pub fn reset(n: usize, seed: u64, config: &EpisodeConfig, threads: usize) -> Result<(BatchEpisodes, Vec<Observation>), ConfigError> {
+    pub fn reset(
+        n: usize,
+        seed: u64,
+        config: &EpisodeConfig,
+        threads: usize,
+    ) -> Result<(BatchEpisodes, Vec<Observation>), ConfigError> {
         if n == 0 {
             return Err(ConfigError::invalid("num_envs", "need at least 1 episode"));
         }
         config.validate()?;
         let pool = thread_pool(threads)?;
         let results: Result<Vec<(Episode, Observation)>, ConfigError> = pool.install(|| {
-            (0..n).into_par_iter().map(|i| Episode::reset(seed.wrapping_add(i as u64), config)).collect()
+            (0..n)
+                .into_par_iter()
+                .map(|i| Episode::reset(seed.wrapping_add(i as u64), config))
+                .collect()
         });
         let (episodes, obs) = results?.into_iter().unzip();
         Ok((BatchEpisodes { episodes, pool }, obs))
@@ -61,25 +69,96 @@ impl BatchEpisodes {
         if params.len() != self.episodes.len() {
             return Err(ConfigError::invalid(
                 "params",
-                format!("expected {} parameter sets, got {}", self.episodes.len(), params.len()),
+                format!(
+                    "expected {} parameter sets, got {}",
+                    self.episodes.len(),
+                    params.len()
+                ),
             ));
         }
         for (i, p) in params.iter().enumerate() {
-            p.validate().map_err(|e| ConfigError::invalid(&format!("params[{i}]"), e.to_string()))?;
+            p.validate()
+                .map_err(|e| ConfigError::invalid(&format!("params[{i}]"), e.to_string()))?;
             if self.episodes[i].is_terminated() {
-                return Err(ConfigError::invalid(&format!("params[{i}]"), "episode has terminated; reset it first"));
+                return Err(ConfigError::invalid(
+                    &format!("params[{i}]"),
+                    "episode has terminated; reset it first",
+                ));
             }
         }
         let episodes = &mut self.episodes;
         self.pool.install(|| {
-            episodes.par_iter_mut().zip(params.par_iter()).map(|(ep, p)| ep.step(p)).collect()
+            episodes
+                .par_iter_mut()
+                .zip(params.par_iter())
+                .map(|(ep, p)| ep.step(p))
+                .collect()
         })
     }
 
+    /// Steps only the episodes at `indices` (distinct, in range), each with its parameters, in
+    /// parallel; the others are left as they are.
+    pub fn step_indices(
+        &mut self,
+        indices: &[usize],
+        params: &[CpgParams],
+    ) -> Result<Vec<StepResult>, ConfigError> {
+        if indices.len() != params.len() {
+            return Err(ConfigError::invalid(
+                "params",
+                "one parameter set per index",
+            ));
+        }
+        let mut seen = vec![false; self.episodes.len()];
+        for (&i, p) in indices.iter().zip(params) {
+            if i >= self.episodes.len() || seen[i] {
+                return Err(ConfigError::invalid(
+                    "index",
+                    format!("{i}: out of range 0..{} or repeated", self.episodes.len()),
+                ));
+            }
+            seen[i] = true;
+            p.validate()
+                .map_err(|e| ConfigError::invalid(&format!("params[{i}]"), e.to_string()))?;
+            if self.episodes[i].is_terminated() {
+                return Err(ConfigError::invalid(
+                    &format!("params[{i}]"),
+                    "episode has terminated; reset it first",
+                ));
+            }
+        }
+        let mut slot: Vec<Option<&CpgParams>> = vec![None; self.episodes.len()];
+        for (&i, p) in indices.iter().zip(params) {
+            slot[i] = Some(p);
+        }
+        let episodes = &mut self.episodes;
+        let mut out: Vec<(usize, StepResult)> = self.pool.install(|| {
+            episodes
+                .par_iter_mut()
+                .zip(slot.par_iter())
+                .enumerate()
+                .filter_map(|(i, (ep, p))| p.map(|p| ep.step(p).map(|r| (i, r))))
+                .collect::<Result<Vec<_>, ConfigError>>()
+        })?;
+        // Return in the order of `indices`.
+        let order: std::collections::HashMap<usize, usize> =
+            indices.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+        out.sort_by_key(|(i, _)| order[i]);
+        Ok(out.into_iter().map(|(_, r)| r).collect())
+    }
+
     /// Resets episode `i` with a new seed and configuration.
-    pub fn reset_one(&mut self, i: usize, seed: u64, config: &EpisodeConfig) -> Result<Observation, ConfigError> {
+    pub fn reset_one(
+        &mut self,
+        i: usize,
+        seed: u64,
+        config: &EpisodeConfig,
+    ) -> Result<Observation, ConfigError> {
         if i >= self.episodes.len() {
-            return Err(ConfigError::invalid("index", format!("{i} is out of range 0..{}", self.episodes.len())));
+            return Err(ConfigError::invalid(
+                "index",
+                format!("{i} is out of range 0..{}", self.episodes.len()),
+            ));
         }
         let (ep, obs) = Episode::reset(seed, config)?;
         self.episodes[i] = ep;
@@ -95,16 +174,26 @@ impl BatchEpisodes {
         configs: &[EpisodeConfig],
     ) -> Result<Vec<Observation>, ConfigError> {
         if indices.len() != seeds.len() || indices.len() != configs.len() {
-            return Err(ConfigError::invalid("reset", "indices, seeds and configs must have the same length"));
+            return Err(ConfigError::invalid(
+                "reset",
+                "indices, seeds and configs must have the same length",
+            ));
         }
         for (&i, c) in indices.iter().zip(configs) {
             if i >= self.episodes.len() {
-                return Err(ConfigError::invalid("index", format!("{i} is out of range 0..{}", self.episodes.len())));
+                return Err(ConfigError::invalid(
+                    "index",
+                    format!("{i} is out of range 0..{}", self.episodes.len()),
+                ));
             }
             c.validate()?;
         }
         let fresh: Result<Vec<(Episode, Observation)>, ConfigError> = self.pool.install(|| {
-            seeds.par_iter().zip(configs.par_iter()).map(|(&s, c)| Episode::reset(s, c)).collect()
+            seeds
+                .par_iter()
+                .zip(configs.par_iter())
+                .map(|(&s, c)| Episode::reset(s, c))
+                .collect()
         });
         let mut out = Vec::with_capacity(indices.len());
         for (&i, (ep, obs)) in indices.iter().zip(fresh?) {
@@ -115,16 +204,27 @@ impl BatchEpisodes {
     }
 
     /// Builds a batch from per-episode seeds and configurations on a pool of `threads` threads.
-    pub fn from_seeds(seeds: &[u64], configs: &[EpisodeConfig], threads: usize) -> Result<(BatchEpisodes, Vec<Observation>), ConfigError> {
+    pub fn from_seeds(
+        seeds: &[u64],
+        configs: &[EpisodeConfig],
+        threads: usize,
+    ) -> Result<(BatchEpisodes, Vec<Observation>), ConfigError> {
         if seeds.is_empty() || seeds.len() != configs.len() {
-            return Err(ConfigError::invalid("num_envs", "need at least 1 episode, and one config per seed"));
+            return Err(ConfigError::invalid(
+                "num_envs",
+                "need at least 1 episode, and one config per seed",
+            ));
         }
         for c in configs {
             c.validate()?;
         }
         let pool = thread_pool(threads)?;
         let results: Result<Vec<(Episode, Observation)>, ConfigError> = pool.install(|| {
-            seeds.par_iter().zip(configs.par_iter()).map(|(&s, c)| Episode::reset(s, c)).collect()
+            seeds
+                .par_iter()
+                .zip(configs.par_iter())
+                .map(|(&s, c)| Episode::reset(s, c))
+                .collect()
         });
         let (episodes, obs) = results?.into_iter().unzip();
         Ok((BatchEpisodes { episodes, pool }, obs))
@@ -133,6 +233,7 @@ impl BatchEpisodes {
     /// Runs a closure on every episode in parallel on this batch's pool.
     pub fn par_map<T: Send>(&mut self, f: impl Fn(&mut Episode) -> T + Sync + Send) -> Vec<T> {
         let episodes = &mut self.episodes;
-        self.pool.install(|| episodes.par_iter_mut().map(f).collect())
+        self.pool
+            .install(|| episodes.par_iter_mut().map(f).collect())
     }
 }

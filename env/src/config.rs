@@ -26,7 +26,12 @@ pub struct PhysicsConfig {
 
 impl Default for PhysicsConfig {
     fn default() -> Self {
-        PhysicsConfig { rate_hz: 240.0, solver_iterations: 2, joints: JointKind::Impulse, warmstart_joints: true }
+        PhysicsConfig {
+            rate_hz: 240.0,
+            solver_iterations: 2,
+            joints: JointKind::Impulse,
+            warmstart_joints: true,
+        }
     }
 }
 
@@ -110,8 +115,18 @@ impl EpisodeConfig {
     /// Validates every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::check_range("physics.rate_hz", self.physics.rate_hz, 60.0, 2000.0)?;
-        ConfigError::check_range("physics.solver_iterations", self.physics.solver_iterations as f64, 1.0, 32.0)?;
-        ConfigError::check_range("control_period", self.control_period, 1.0 / self.physics.rate_hz, 10.0)?;
+        ConfigError::check_range(
+            "physics.solver_iterations",
+            self.physics.solver_iterations as f64,
+            1.0,
+            32.0,
+        )?;
+        ConfigError::check_range(
+            "control_period",
+            self.control_period,
+            1.0 / self.physics.rate_hz,
+            10.0,
+        )?;
         self.cpg.validate()?;
         self.geometry.validate()?;
         self.robot.validate()?;
@@ -120,9 +135,10 @@ impl EpisodeConfig {
             TaskConfig::Curvature { c } => ConfigError::check_range("task.c", *c, -2.0, 2.0)?,
             TaskConfig::Path { waypoints } => {
                 Polyline::new(waypoints).map_err(|e| match e {
-                    ConfigError::Invalid { field, message } => {
-                        ConfigError::Invalid { field: format!("task.{field}"), message }
-                    }
+                    ConfigError::Invalid { field, message } => ConfigError::Invalid {
+                        field: format!("task.{field}"),
+                        message,
+                    },
                     other => other,
                 })?;
             }

@@ -84,7 +84,13 @@ impl Coupling {
 
 impl Default for CpgConfig {
     fn default() -> Self {
-        CpgConfig { gamma: 20.0, lambda: 6.0, f_gait: 1.0, d: 2.0, coupling: Coupling::All }
+        CpgConfig {
+            gamma: 20.0,
+            lambda: 6.0,
+            f_gait: 1.0,
+            d: 2.0,
+            coupling: Coupling::All,
+        }
     }
 }
 
@@ -142,7 +148,10 @@ impl Cycle {
             return [1.0, 0.0];
         }
         let e = self.d / 2.0;
-        [u.signum() * (u / r).abs().powf(e), -w.signum() * (w / r).abs().powf(e)]
+        [
+            u.signum() * (u / r).abs().powf(e),
+            -w.signum() * (w / r).abs().powf(e),
+        ]
     }
 
     /// Inverse phase map `f^-1(p, q)` onto the cycle `H = 1`.
@@ -221,13 +230,22 @@ impl Cpg {
     /// The limit cycle of leg `i` under `params`.
     #[inline]
     pub fn cycle(&self, params: &CpgParams, i: usize) -> Cycle {
-        Cycle { a: params.a[i], b: params.b[i], cx: 0.0, cy: -params.h, d: self.config.d }
+        Cycle {
+            a: params.a[i],
+            b: params.b[i],
+            cx: 0.0,
+            cy: -params.h,
+            d: self.config.d,
+        }
     }
 
     /// A network started on its limit cycles, phase-locked: leg `i` at phase
     /// `theta0 + Phi_i` (`Phi_i` from [`CpgParams::leg_phase_offsets`]).
     pub fn new_locked(config: CpgConfig, params: &CpgParams, theta0: f64) -> Cpg {
-        let mut cpg = Cpg { z: [[0.0; 2]; NUM_LEGS], config };
+        let mut cpg = Cpg {
+            z: [[0.0; 2]; NUM_LEGS],
+            config,
+        };
         let phi = params.leg_phase_offsets();
         for i in 0..NUM_LEGS {
             cpg.z[i] = cpg.cycle(params, i).point_at(theta0 + phi[i]);
@@ -237,8 +255,15 @@ impl Cpg {
 
     /// A network started from arbitrary states (normalised coordinates `uw[i]`, each component
     /// in `[-STATE_CLAMP, STATE_CLAMP]`), e.g. a random start.
-    pub fn new_from_normalised(config: CpgConfig, params: &CpgParams, uw: [[f64; 2]; NUM_LEGS]) -> Cpg {
-        let mut cpg = Cpg { z: [[0.0; 2]; NUM_LEGS], config };
+    pub fn new_from_normalised(
+        config: CpgConfig,
+        params: &CpgParams,
+        uw: [[f64; 2]; NUM_LEGS],
+    ) -> Cpg {
+        let mut cpg = Cpg {
+            z: [[0.0; 2]; NUM_LEGS],
+            config,
+        };
         for i in 0..NUM_LEGS {
             let c = cpg.cycle(params, i);
             cpg.z[i] = [c.cx + c.a * uw[i][0], c.cy + c.b * uw[i][1]];
@@ -327,7 +352,8 @@ mod tests {
 
     fn random_cpg(params: &CpgParams, seed: u64) -> Cpg {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let uw = std::array::from_fn(|_| [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)]);
+        let uw =
+            std::array::from_fn(|_| [rng.random_range(-2.0..2.0), rng.random_range(-2.0..2.0)]);
         Cpg::new_from_normalised(CpgConfig::default(), params, uw)
     }
 
@@ -348,13 +374,22 @@ mod tests {
     #[test]
     fn phase_map_and_inverse_round_trip() {
         for d in [2.0, 3.0, 4.0] {
-            let c = Cycle { a: 0.07, b: 0.04, cx: 0.0, cy: -0.2, d };
+            let c = Cycle {
+                a: 0.07,
+                b: 0.04,
+                cx: 0.0,
+                cy: -0.2,
+                d,
+            };
             for k in 0..64 {
                 let theta = k as f64 * 2.0 * PI / 64.0;
                 let p = c.point_at(theta);
                 assert!((c.h_value(p) - 1.0).abs() < 1e-9, "point on cycle, d={d}");
                 let back = c.phase(p);
-                assert!(wrap_pi(back - theta).abs() < 1e-9, "d={d} theta={theta} back={back}");
+                assert!(
+                    wrap_pi(back - theta).abs() < 1e-9,
+                    "d={d} theta={theta} back={back}"
+                );
                 let pq = c.phase_map(p);
                 let p2 = c.inverse_phase_map(pq);
                 assert!((p2[0] - p[0]).abs() < 1e-12 && (p2[1] - p[1]).abs() < 1e-12);
@@ -367,7 +402,13 @@ mod tests {
 
     #[test]
     fn phase_convention_stance_moves_backward() {
-        let c = Cycle { a: 0.08, b: 0.05, cx: 0.0, cy: -0.2, d: 2.0 };
+        let c = Cycle {
+            a: 0.08,
+            b: 0.05,
+            cx: 0.0,
+            cy: -0.2,
+            d: 2.0,
+        };
         let p0 = c.point_at(0.0);
         assert!((p0[0] - 0.08).abs() < 1e-12, "theta=0 at the front");
         let mid = c.point_at(PI / 2.0);
@@ -396,13 +437,18 @@ mod tests {
         let before = cpg.phases(&params)[0];
         run(&mut cpg, &params, 0.25);
         let after = cpg.phases(&params)[0];
-        assert!((wrap_pi(after - before) - PI / 2.0).abs() < 0.01, "{before} -> {after}");
+        assert!(
+            (wrap_pi(after - before) - PI / 2.0).abs() < 0.01,
+            "{before} -> {after}"
+        );
     }
 
     #[test]
     fn phase_locks_within_three_cycles_for_every_gait_and_while_turning() {
-        let mut cases: Vec<CpgParams> =
-            [Gait::Tripod, Gait::Ripple, Gait::Wave].iter().map(|g| g.default_params().expand()).collect();
+        let mut cases: Vec<CpgParams> = [Gait::Tripod, Gait::Ripple, Gait::Wave]
+            .iter()
+            .map(|g| g.default_params().expand())
+            .collect();
         for g in [Gait::Tripod, Gait::Ripple, Gait::Wave] {
             let mut p: PgmParams = g.default_params();
             p.a1 = 0.12;

@@ -24,11 +24,35 @@ pub const OBS_DIM: usize = 29;
 
 /// Names of the entries of [`Observation::to_vec`], in order.
 pub const OBS_NAMES: [&str; OBS_DIM] = [
-    "curvature_cmd", "roughness_E", "M_leg_scale", "M_degraded_leg", "M_degraded_strength", "M_degraded_locked",
-    "roll", "pitch", "yaw_rate", "vel_x_body", "vel_y_body", "vel_z_body", "height", "cross_track",
-    "heading_error", "lookahead_x_body", "lookahead_y_body", "cos_phase_0", "sin_phase_0", "cos_phase_1",
-    "sin_phase_1", "cos_phase_2", "sin_phase_2", "cos_phase_3", "sin_phase_3", "cos_phase_4", "sin_phase_4",
-    "cos_phase_5", "sin_phase_5",
+    "curvature_cmd",
+    "roughness_E",
+    "M_leg_scale",
+    "M_degraded_leg",
+    "M_degraded_strength",
+    "M_degraded_locked",
+    "roll",
+    "pitch",
+    "yaw_rate",
+    "vel_x_body",
+    "vel_y_body",
+    "vel_z_body",
+    "height",
+    "cross_track",
+    "heading_error",
+    "lookahead_x_body",
+    "lookahead_y_body",
+    "cos_phase_0",
+    "sin_phase_0",
+    "cos_phase_1",
+    "sin_phase_1",
+    "cos_phase_2",
+    "sin_phase_2",
+    "cos_phase_3",
+    "sin_phase_3",
+    "cos_phase_4",
+    "sin_phase_4",
+    "cos_phase_5",
+    "sin_phase_5",
 ];
 
 /// What the robot observes at the end of a control period.
@@ -227,9 +251,13 @@ impl Episode {
         ip.num_solver_iterations = config.physics.solver_iterations;
         ip.warmstart_joints = config.physics.warmstart_joints;
         let (path, field) = match &config.task {
-            TaskConfig::Curvature { c } => {
-                (Polyline::arc(*c, 60.0, 0.05), Some(CurvatureField { c: *c, k_e: config.k_e }))
-            }
+            TaskConfig::Curvature { c } => (
+                Polyline::arc(*c, 60.0, 0.05),
+                Some(CurvatureField {
+                    c: *c,
+                    k_e: config.k_e,
+                }),
+            ),
             TaskConfig::Path { waypoints } => (Polyline::new(waypoints)?, None),
         };
         let terrain = Terrain::generate(&config.terrain, seed, &path);
@@ -343,7 +371,14 @@ impl Episode {
         let rb = &self.world.bodies[self.robot.body];
         let t = rb.translation();
         let (roll, pitch, yaw) = quat_to_rpy(rb.rotation());
-        BodyPose { x: t.x as f64, y: t.y as f64, z: t.z as f64, roll, pitch, yaw }
+        BodyPose {
+            x: t.x as f64,
+            y: t.y as f64,
+            z: t.z as f64,
+            roll,
+            pitch,
+            yaw,
+        }
     }
 
     /// Simulated time of the stepped periods (s).
@@ -356,7 +391,10 @@ impl Episode {
     pub fn step(&mut self, params: &CpgParams) -> Result<StepResult, ConfigError> {
         params.validate()?;
         if self.is_terminated() {
-            return Err(ConfigError::invalid("step", "the episode has terminated; reset it first"));
+            return Err(ConfigError::invalid(
+                "step",
+                "the episode has terminated; reset it first",
+            ));
         }
         if self.periods == 0 {
             // Start the oscillators phase-locked on the first parameters' cycles.
@@ -381,7 +419,8 @@ impl Episode {
         self.last_sample_xy = xy;
         let elapsed = (self.sim_time() - t_before).max(self.dt);
         self.last_yaw_rate = (self.yaw_change - yaw_before) / elapsed;
-        self.trajectory.push([self.sim_time(), pose.x, pose.y, pose.yaw]);
+        self.trajectory
+            .push([self.sim_time(), pose.x, pose.y, pose.yaw]);
         let proj = self.tracker.update(&self.path, xy);
         self.cross_track_sum += proj.signed_distance.abs();
         if self.field.is_none() {
@@ -403,7 +442,12 @@ impl Episode {
             physics_steps: self.settle_steps + self.physics_steps,
             max_joint_error: self.max_joint_error,
         };
-        Ok(StepResult { observation, reward, terminated: self.is_terminated(), info })
+        Ok(StepResult {
+            observation,
+            reward,
+            terminated: self.is_terminated(),
+            info,
+        })
     }
 
     /// Leg IK of the CPG's current foot targets; sends the 18 joint targets to the motors.
@@ -418,7 +462,11 @@ impl Episode {
             }
             q[i] = sol.q;
         }
-        self.robot.set_joint_targets(&q, &mut self.world.impulse_joints, &mut self.world.multibody_joints);
+        self.robot.set_joint_targets(
+            &q,
+            &mut self.world.impulse_joints,
+            &mut self.world.multibody_joints,
+        );
     }
 
     fn physics_step(&mut self) {
@@ -459,7 +507,9 @@ impl Episode {
         if cos_tilt < self.config.fall_tilt_deg.to_radians().cos() || body_down {
             self.fell = true;
         }
-        let err = self.robot.max_joint_error(&self.world.bodies, &self.world.impulse_joints);
+        let err = self
+            .robot
+            .max_joint_error(&self.world.bodies, &self.world.impulse_joints);
         if err > self.max_joint_error {
             self.max_joint_error = err;
         }
@@ -485,8 +535,14 @@ impl Episode {
         let xy = V2::new(pose.x, pose.y);
         let hm = self.height_map();
         let roughness = hm.roughness([pose.x, pose.y], self.config.heightmap.roughness_radius);
-        let proj = self.path.project_window(xy, self.tracker.s - PathTracker::BACK, self.tracker.s + PathTracker::AHEAD);
-        let pp = self.path.pure_pursuit(xy, pose.yaw, proj.s, self.config.lookahead);
+        let proj = self.path.project_window(
+            xy,
+            self.tracker.s - PathTracker::BACK,
+            self.tracker.s + PathTracker::AHEAD,
+        );
+        let pp = self
+            .path
+            .pure_pursuit(xy, pose.yaw, proj.s, self.config.lookahead);
         let curvature_cmd = match &self.field {
             Some(f) => f.c,
             None => pp.curvature,
@@ -515,10 +571,18 @@ impl Episode {
         let t = self.sim_time().max(1e-12);
         EpisodeSummary {
             distance_m: (V2::new(pose.x, pose.y) - self.start_xy).norm(),
-            final_pose: PlanarPose { x: pose.x, y: pose.y, yaw: pose.yaw },
+            final_pose: PlanarPose {
+                x: pose.x,
+                y: pose.y,
+                yaw: pose.yaw,
+            },
             mean_speed_mps: self.arc_length / t,
             yaw_rate_radps: self.yaw_change / t,
-            realized_curvature: if self.arc_length > 1e-6 { self.yaw_change / self.arc_length } else { 0.0 },
+            realized_curvature: if self.arc_length > 1e-6 {
+                self.yaw_change / self.arc_length
+            } else {
+                0.0
+            },
             fitness: self.fitness,
             fell: self.fell,
             reached_goal: self.reached_goal,
@@ -526,7 +590,11 @@ impl Episode {
             physics_steps: self.physics_steps,
             max_joint_error_mm: self.max_joint_error * 1000.0,
             ik_clamps: self.ik_clamps,
-            mean_cross_track_m: if self.periods > 0 { self.cross_track_sum / self.periods as f64 } else { 0.0 },
+            mean_cross_track_m: if self.periods > 0 {
+                self.cross_track_sum / self.periods as f64
+            } else {
+                0.0
+            },
         }
     }
 
@@ -538,7 +606,12 @@ impl Episode {
 
 /// Runs one episode with fixed parameters for `seconds` of simulated time (or until it
 /// terminates) and returns its summary.
-pub fn rollout(seed: u64, config: &EpisodeConfig, params: &CpgParams, seconds: f64) -> Result<Episode, ConfigError> {
+pub fn rollout(
+    seed: u64,
+    config: &EpisodeConfig,
+    params: &CpgParams,
+    seconds: f64,
+) -> Result<Episode, ConfigError> {
     params.validate()?;
     ConfigError::check_range("seconds", seconds, 0.0, 1e5)?;
     let (mut ep, _) = Episode::reset(seed, config)?;

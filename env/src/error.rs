@@ -40,7 +40,10 @@ impl ConfigError {
     /// Checks that `value` is finite and within `[lo, hi]`.
     pub fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
         if !value.is_finite() {
-            return Err(ConfigError::NotFinite { field: field.to_string(), value });
+            return Err(ConfigError::NotFinite {
+                field: field.to_string(),
+                value,
+            });
         }
         if value < lo || value > hi {
             return Err(ConfigError::OutOfRange {
@@ -54,6 +57,9 @@ impl ConfigError {
 
     /// Builds an [`ConfigError::Invalid`] error.
     pub fn invalid(field: &str, message: impl Into<String>) -> ConfigError {
-        ConfigError::Invalid { field: field.to_string(), message: message.into() }
+        ConfigError::Invalid {
+            field: field.to_string(),
+            message: message.into(),
+        }
     }
 }

@@ -85,7 +85,10 @@ impl LegLengths {
         let c2 = ((d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
         let q2 = c2.acos();
         let q1 = (-z).atan2(rho) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
-        IkSolution { q: [q0, q1, q2], clamped }
+        IkSolution {
+            q: [q0, q1, q2],
+            clamped,
+        }
     }
 
     /// Forward kinematics: foot position relative to the hip (body frame) for angles `q`.
@@ -103,7 +106,11 @@ mod tests {
     use super::*;
     use std::f64::consts::FRAC_PI_2;
 
-    const LEG: LegLengths = LegLengths { coxa: 0.08, femur: 0.20, tibia: 0.28 };
+    const LEG: LegLengths = LegLengths {
+        coxa: 0.08,
+        femur: 0.20,
+        tibia: 0.28,
+    };
 
     fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
         ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
@@ -126,7 +133,10 @@ mod tests {
                         let rho = (out * out + fwd * fwd).sqrt() - LEG.coxa;
                         let d = (rho * rho + z * z).sqrt();
                         let yaw = fwd.atan2(out);
-                        let reachable = rho >= 0.0 && d >= LEG.min_reach() && d <= LEG.max_reach() && yaw.abs() <= COXA_LIMIT;
+                        let reachable = rho >= 0.0
+                            && d >= LEG.min_reach()
+                            && d <= LEG.max_reach()
+                            && yaw.abs() <= COXA_LIMIT;
                         if reachable {
                             assert!(!sol.clamped, "{t:?} psi {psi} d {d}");
                             let back = LEG.forward(sol.q, psi);
@@ -144,14 +154,22 @@ mod tests {
     #[test]
     fn unreachable_targets_are_clamped_onto_the_workspace() {
         let psi = -FRAC_PI_2;
-        for t in [[0.0, -1.0, -0.5], [0.0, -0.08, 0.0], [0.0, 0.0, 0.0], [0.0, -0.3, -2.0]] {
+        for t in [
+            [0.0, -1.0, -0.5],
+            [0.0, -0.08, 0.0],
+            [0.0, 0.0, 0.0],
+            [0.0, -0.3, -2.0],
+        ] {
             let sol = LEG.solve(t, psi);
             assert!(sol.clamped, "{t:?}");
             assert!(sol.q.iter().all(|q| q.is_finite()));
             let back = LEG.forward(sol.q, psi);
             let rho = (back[0] * back[0] + back[1] * back[1]).sqrt() - LEG.coxa;
             let d = (rho * rho + back[2] * back[2]).sqrt();
-            assert!(d <= LEG.max_reach() + 1e-9 && d >= LEG.min_reach() - 1e-9, "d = {d}");
+            assert!(
+                d <= LEG.max_reach() + 1e-9 && d >= LEG.min_reach() - 1e-9,
+                "d = {d}"
+            );
         }
         // Behind the hip: the coxa limit clamps.
         let sol = LEG.solve([0.3, 0.05, -0.2], psi);

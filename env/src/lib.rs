@@ -18,8 +18,10 @@ pub mod robot;
 pub mod sensing;
 pub mod terrain;
 
-pub use error::ConfigError;
-pub use config::{EpisodeConfig, PhysicsConfig, TaskConfig};
-pub use episode::{rollout, Episode, EpisodeSummary, Observation, StepInfo, StepResult, OBS_DIM, OBS_NAMES};
-pub use params::{CpgParams, Gait, PgmParams};
 pub use batch::BatchEpisodes;
+pub use config::{EpisodeConfig, PhysicsConfig, TaskConfig};
+pub use episode::{
+    rollout, Episode, EpisodeSummary, Observation, StepInfo, StepResult, OBS_DIM, OBS_NAMES,
+};
+pub use error::ConfigError;
+pub use params::{CpgParams, Gait, PgmParams};

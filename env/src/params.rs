@@ -54,7 +54,9 @@ pub fn cpg_bounds() -> [(f64, f64); NUM_CPG_PARAMS] {
 
 /// Lower and upper bound of each of the 9 PGM parameters, in vector order.
 pub fn pgm_bounds() -> [(f64, f64); NUM_PGM_PARAMS] {
-    [A_RANGE, A_RANGE, B_RANGE, H_RANGE, K_RANGE, K_RANGE, K_RANGE, K_RANGE, K_RANGE]
+    [
+        A_RANGE, A_RANGE, B_RANGE, H_RANGE, K_RANGE, K_RANGE, K_RANGE, K_RANGE, K_RANGE,
+    ]
 }
 
 /// The 18 CPG parameters: per-leg step length `a_i` and step height `b_i`, the five phase
@@ -138,7 +140,13 @@ impl Gait {
     /// The default straight-walking PGM parameters of this gait: `a = 0.08`, `b = 0.06`,
     /// `h = 0.20` (the prototype's tripod of DESIGN.md section 1a).
     pub fn default_params(self) -> PgmParams {
-        PgmParams { a1: 0.08, a2: 0.08, b: 0.06, h: 0.20, k: self.k() }
+        PgmParams {
+            a1: 0.08,
+            a2: 0.08,
+            b: 0.06,
+            h: 0.20,
+            k: self.k(),
+        }
     }
 }
 
@@ -165,7 +173,12 @@ impl CpgParams {
                 format!("expected {NUM_CPG_PARAMS} values, got {}", v.len()),
             ));
         }
-        let mut p = CpgParams { a: [0.0; 6], b: [0.0; 6], k: [0.0; 5], h: v[17] };
+        let mut p = CpgParams {
+            a: [0.0; 6],
+            b: [0.0; 6],
+            k: [0.0; 5],
+            h: v[17],
+        };
         p.a.copy_from_slice(&v[0..6]);
         p.b.copy_from_slice(&v[6..12]);
         p.k.copy_from_slice(&v[12..17]);
@@ -217,7 +230,13 @@ impl PgmParams {
                 format!("expected {NUM_PGM_PARAMS} values, got {}", v.len()),
             ));
         }
-        let p = PgmParams { a1: v[0], a2: v[1], b: v[2], h: v[3], k: [v[4], v[5], v[6], v[7], v[8]] };
+        let p = PgmParams {
+            a1: v[0],
+            a2: v[1],
+            b: v[2],
+            h: v[3],
+            k: [v[4], v[5], v[6], v[7], v[8]],
+        };
         p.validate()?;
         Ok(p)
     }
@@ -265,7 +284,13 @@ impl PgmParams {
             a2: self.a1,
             b: self.b,
             h: self.h,
-            k: [wrap_2pi(-k[4]), wrap_2pi(-k[3]), wrap_2pi(-k[2]), wrap_2pi(-k[1]), wrap_2pi(-k[0])],
+            k: [
+                wrap_2pi(-k[4]),
+                wrap_2pi(-k[3]),
+                wrap_2pi(-k[2]),
+                wrap_2pi(-k[1]),
+                wrap_2pi(-k[0]),
+            ],
         }
     }
 }
@@ -276,7 +301,13 @@ mod tests {
 
     #[test]
     fn expansion_maps_sides_and_copies_shared_values() {
-        let p = PgmParams { a1: 0.1, a2: 0.05, b: 0.07, h: 0.22, k: [1.0, 2.0, 3.0, 4.0, 5.0] };
+        let p = PgmParams {
+            a1: 0.1,
+            a2: 0.05,
+            b: 0.07,
+            h: 0.22,
+            k: [1.0, 2.0, 3.0, 4.0, 5.0],
+        };
         let c = p.expand();
         assert_eq!(c.a, [0.1, 0.1, 0.1, 0.05, 0.05, 0.05]);
         assert_eq!(c.b, [0.07; 6]);
@@ -290,7 +321,13 @@ mod tests {
 
     #[test]
     fn mirror_is_an_involution_and_tripod_is_symmetric() {
-        let p = PgmParams { a1: 0.1, a2: 0.05, b: 0.07, h: 0.22, k: [1.0, 2.0, 3.0, 4.0, 5.0] };
+        let p = PgmParams {
+            a1: 0.1,
+            a2: 0.05,
+            b: 0.07,
+            h: 0.22,
+            k: [1.0, 2.0, 3.0, 4.0, 5.0],
+        };
         let m = p.mirror();
         assert_eq!((m.a1, m.a2), (0.05, 0.1));
         let mm = m.mirror();
@@ -311,7 +348,10 @@ mod tests {
         let e = p.validate().unwrap_err();
         assert!(e.to_string().contains("b = 0.5"), "{e}");
         p.b = f64::NAN;
-        assert!(matches!(p.validate().unwrap_err(), ConfigError::NotFinite { .. }));
+        assert!(matches!(
+            p.validate().unwrap_err(),
+            ConfigError::NotFinite { .. }
+        ));
         let e = CpgParams::from_slice(&[0.05; 17]).unwrap_err();
         assert!(e.to_string().contains("expected 18"), "{e}");
         let mut v = Gait::Tripod.default_params().expand().to_vec();
@@ -341,7 +381,10 @@ pub fn action_to_cpg(action: &[f64]) -> Result<CpgParams, ConfigError> {
     if action.len() != NUM_CPG_PARAMS {
         return Err(ConfigError::invalid(
             "action",
-            format!("expected shape ({NUM_CPG_PARAMS},), got {} values", action.len()),
+            format!(
+                "expected shape ({NUM_CPG_PARAMS},), got {} values",
+                action.len()
+            ),
         ));
     }
     let bounds = cpg_bounds();
@@ -349,7 +392,10 @@ pub fn action_to_cpg(action: &[f64]) -> Result<CpgParams, ConfigError> {
     for i in 0..NUM_CPG_PARAMS {
         let a = action[i];
         if !a.is_finite() {
-            return Err(ConfigError::NotFinite { field: format!("action[{i}] ({})", CPG_PARAM_NAMES[i]), value: a });
+            return Err(ConfigError::NotFinite {
+                field: format!("action[{i}] ({})", CPG_PARAM_NAMES[i]),
+                value: a,
+            });
         }
         let (lo, hi) = bounds[i];
         v[i] = lo + (a.clamp(-1.0, 1.0) + 1.0) * 0.5 * (hi - lo);
@@ -386,7 +432,13 @@ mod action_tests {
         assert_eq!(hi.b[3], B_RANGE.1);
         let mut bad = [0.0; 18];
         bad[4] = f64::NAN;
-        assert!(action_to_cpg(&bad).unwrap_err().to_string().contains("action[4]"));
-        assert!(action_to_cpg(&[0.0; 3]).unwrap_err().to_string().contains("shape"));
+        assert!(action_to_cpg(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("action[4]"));
+        assert!(action_to_cpg(&[0.0; 3])
+            .unwrap_err()
+            .to_string()
+            .contains("shape"));
     }
 }

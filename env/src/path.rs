@@ -84,7 +84,10 @@ impl Polyline {
             if !w[0].is_finite() || !w[1].is_finite() {
                 return Err(ConfigError::invalid(
                     &format!("waypoints[{i}]"),
-                    format!("coordinates must be finite numbers, got [{}, {}]", w[0], w[1]),
+                    format!(
+                        "coordinates must be finite numbers, got [{}, {}]",
+                        w[0], w[1]
+                    ),
                 ));
             }
             let p = V2::new(w[0], w[1]);
@@ -93,7 +96,10 @@ impl Polyline {
             }
         }
         if points.len() < 2 {
-            return Err(ConfigError::invalid("waypoints", "all points coincide: the path has zero length"));
+            return Err(ConfigError::invalid(
+                "waypoints",
+                "all points coincide: the path has zero length",
+            ));
         }
         let mut cum = vec![0.0; points.len()];
         for i in 1..points.len() {
@@ -162,7 +168,15 @@ impl Polyline {
                 let tan = t / len;
                 let cross = tan.x * (p.y - q.y) - tan.y * (p.x - q.x);
                 let dist = d2.sqrt();
-                best = Some((d2, Projection { s, point: q, tangent: tan, signed_distance: if cross >= 0.0 { dist } else { -dist } }));
+                best = Some((
+                    d2,
+                    Projection {
+                        s,
+                        point: q,
+                        tangent: tan,
+                        signed_distance: if cross >= 0.0 { dist } else { -dist },
+                    },
+                ));
             }
         }
         best.expect("a path has at least one segment").1
@@ -176,7 +190,11 @@ impl Polyline {
     /// Point at arc length `s` (clamped to the path).
     pub fn point_at(&self, s: f64) -> V2 {
         let s = s.clamp(0.0, self.length());
-        let i = self.cum.partition_point(|&c| c <= s).saturating_sub(1).min(self.points.len() - 2);
+        let i = self
+            .cum
+            .partition_point(|&c| c <= s)
+            .saturating_sub(1)
+            .min(self.points.len() - 2);
         let (a, b, len) = self.segment(i);
         a + (b - a) * ((s - self.cum[i]) / len)
     }
@@ -220,7 +238,11 @@ impl Polyline {
         let xl = c * rel.x + s * rel.y;
         let yl = -s * rel.x + c * rel.y;
         let d2 = (xl * xl + yl * yl).max(1e-6);
-        PurePursuit { goal, goal_body: [xl, yl], curvature: 2.0 * yl / d2 }
+        PurePursuit {
+            goal,
+            goal_body: [xl, yl],
+            curvature: 2.0 * yl / d2,
+        }
     }
 }
 
@@ -308,7 +330,10 @@ mod tests {
         assert!(path.direction(&path.project(V2::new(1.0, 1.0)), 1.0).y < 0.0);
         // Errors for bad input.
         assert!(Polyline::new(&[[0.0, 0.0]]).is_err());
-        assert!(Polyline::new(&[[0.0, 0.0], [f64::NAN, 1.0]]).unwrap_err().to_string().contains("waypoints[1]"));
+        assert!(Polyline::new(&[[0.0, 0.0], [f64::NAN, 1.0]])
+            .unwrap_err()
+            .to_string()
+            .contains("waypoints[1]"));
         assert!(Polyline::new(&[[1.0, 1.0], [1.0, 1.0]]).is_err());
     }
 
@@ -384,7 +409,8 @@ pub fn evaluation_path(n: usize) -> Result<Vec<[f64; 2]>, ConfigError> {
             allowed: format!("1..={NUM_EVALUATION_PATHS}"),
         });
     }
-    let data: serde_json::Value = serde_json::from_str(include_str!("../data/paths.json")).expect("embedded paths.json parses");
+    let data: serde_json::Value = serde_json::from_str(include_str!("../data/paths.json"))
+        .expect("embedded paths.json parses");
     let segs: Vec<(f64, f64)> = data["paths"][n - 1]["segments"]
         .as_array()
         .expect("segments")
@@ -394,7 +420,10 @@ pub fn evaluation_path(n: usize) -> Result<Vec<[f64; 2]>, ConfigError> {
             if kind == "straight" {
                 (0.0, s[1].as_f64().expect("length"))
             } else {
-                (s[1].as_f64().expect("curvature"), s[2].as_f64().expect("length"))
+                (
+                    s[1].as_f64().expect("curvature"),
+                    s[2].as_f64().expect("length"),
+                )
             }
         })
         .collect();
@@ -411,8 +440,15 @@ pub fn random_path(seed: u64) -> Vec<[f64; 2]> {
     let mut segs = vec![(0.0, 1.0)];
     for _ in 0..n {
         let len: f64 = rng.random_range(1.5..3.5);
-        let c: f64 = if rng.random_bool(0.3) { 0.0 } else { rng.random_range(-0.8..0.8) };
-        let c = c.clamp(-std::f64::consts::FRAC_PI_2 / len, std::f64::consts::FRAC_PI_2 / len);
+        let c: f64 = if rng.random_bool(0.3) {
+            0.0
+        } else {
+            rng.random_range(-0.8..0.8)
+        };
+        let c = c.clamp(
+            -std::f64::consts::FRAC_PI_2 / len,
+            std::f64::consts::FRAC_PI_2 / len,
+        );
         segs.push((c, len));
     }
     waypoints_from_segments(&segs, 0.05)
@@ -441,7 +477,10 @@ mod path_set_tests {
                 max_c = max_c.max(c.abs());
             }
         }
-        assert!(left && right && max_c >= 0.5, "left {left} right {right} max curvature {max_c}");
+        assert!(
+            left && right && max_c >= 0.5,
+            "left {left} right {right} max curvature {max_c}"
+        );
         assert!(evaluation_path(0).is_err() && evaluation_path(4).is_err());
     }
 
@@ -457,6 +496,9 @@ mod path_set_tests {
         let w = waypoints_from_segments(&[(0.5, std::f64::consts::PI)], 0.01);
         let end = w.last().unwrap();
         // Half a circle of radius 2: ends at (0, 4).
-        assert!((end[0]).abs() < 1e-9 && (end[1] - 4.0).abs() < 1e-9, "{end:?}");
+        assert!(
+            (end[0]).abs() < 1e-9 && (end[1] - 4.0).abs() < 1e-9,
+            "{end:?}"
+        );
     }
 }

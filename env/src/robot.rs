@@ -66,8 +66,19 @@ impl Default for RobotGeometry {
         RobotGeometry {
             body_size: [0.50, 0.30, 0.08],
             body_mass: 8.0,
-            hips: [[0.20, -0.15], [0.0, -0.15], [-0.20, -0.15], [-0.20, 0.15], [0.0, 0.15], [0.20, 0.15]],
-            leg: LegLengths { coxa: 0.08, femur: 0.20, tibia: 0.28 },
+            hips: [
+                [0.20, -0.15],
+                [0.0, -0.15],
+                [-0.20, -0.15],
+                [-0.20, 0.15],
+                [0.0, 0.15],
+                [0.20, 0.15],
+            ],
+            leg: LegLengths {
+                coxa: 0.08,
+                femur: 0.20,
+                tibia: 0.28,
+            },
             link_mass: 0.3,
             link_inertia: 0.03,
             foot_radius: 0.02,
@@ -137,12 +148,22 @@ impl Default for RobotModel {
 impl RobotModel {
     /// The standard robot: unit leg scale, no degraded leg.
     pub fn standard() -> RobotModel {
-        RobotModel { leg_scale: 1.0, degraded_leg: None, degraded_strength: 1.0, degraded_locked: false }
+        RobotModel {
+            leg_scale: 1.0,
+            degraded_leg: None,
+            degraded_strength: 1.0,
+            degraded_locked: false,
+        }
     }
 
     /// The degraded robot of the `weak-leg` preset: the right middle leg (RM) at 30 % strength.
     pub fn weak_leg() -> RobotModel {
-        RobotModel { leg_scale: 1.0, degraded_leg: Some(1), degraded_strength: 0.3, degraded_locked: false }
+        RobotModel {
+            leg_scale: 1.0,
+            degraded_leg: Some(1),
+            degraded_strength: 0.3,
+            degraded_locked: false,
+        }
     }
 
     /// Looks up a named preset: `standard` or `weak-leg`.
@@ -273,13 +294,23 @@ impl Hexapod {
     pub fn leg_setups(geom: &RobotGeometry, model: &RobotModel) -> [LegSetup; NUM_LEGS] {
         std::array::from_fn(|i| {
             let s = model.leg_scale;
-            let lengths = LegLengths { coxa: geom.leg.coxa * s, femur: geom.leg.femur * s, tibia: geom.leg.tibia * s };
+            let lengths = LegLengths {
+                coxa: geom.leg.coxa * s,
+                femur: geom.leg.femur * s,
+                tibia: geom.leg.tibia * s,
+            };
             let yaw = RobotGeometry::leg_yaw(i);
             let reach = geom.neutral_reach * s;
             let neutral = [reach * yaw.cos(), reach * yaw.sin()];
-            let q_stand = lengths.solve([neutral[0], neutral[1], -geom.stand_height], yaw).q;
+            let q_stand = lengths
+                .solve([neutral[0], neutral[1], -geom.stand_height], yaw)
+                .q;
             let degraded = model.degraded_leg == Some(i);
-            let f = if degraded { model.degraded_strength } else { 1.0 };
+            let f = if degraded {
+                model.degraded_strength
+            } else {
+                1.0
+            };
             LegSetup {
                 hip: [geom.hips[i][0], geom.hips[i][1], 0.0],
                 yaw,
@@ -305,9 +336,13 @@ impl Hexapod {
         multibody_joints: &mut MultibodyJointSet,
     ) -> Hexapod {
         let legs = Self::leg_setups(geom, model);
-        let robot_groups = InteractionGroups::new(ROBOT_GROUP, TERRAIN_GROUP, InteractionTestMode::And);
+        let robot_groups =
+            InteractionGroups::new(ROBOT_GROUP, TERRAIN_GROUP, InteractionTestMode::And);
         let body = bodies.insert(
-            RigidBodyBuilder::dynamic().translation(v3(0.0, 0.0, z0)).can_sleep(false).build(),
+            RigidBodyBuilder::dynamic()
+                .translation(v3(0.0, 0.0, z0))
+                .can_sleep(false)
+                .build(),
         );
         let [sx, sy, sz] = geom.body_size;
         let body_collider = colliders.insert_with_parent(
@@ -323,7 +358,11 @@ impl Hexapod {
         let link_props = |len: f64| {
             // Slender rod about its transverse axes plus the rotor inertia on every axis.
             let rod = (geom.link_mass * len * len / 12.0) as Real;
-            MassProperties::new(Vector::ZERO, geom.link_mass as Real, Vector::new(inertia + rod, inertia + rod, inertia + rod))
+            MassProperties::new(
+                Vector::ZERO,
+                geom.link_mass as Real,
+                Vector::new(inertia + rod, inertia + rod, inertia + rod),
+            )
         };
         let mut joints = Vec::with_capacity(18);
         let mut links = [[body; 3]; NUM_LEGS];
@@ -337,9 +376,15 @@ impl Hexapod {
             let [_, q1, q2] = leg.q_stand;
             let l = leg.lengths;
             let hip = [leg.hip[0], leg.hip[1], z0];
-            let add = |a: [f64; 3], dir: [f64; 3], s: f64| [a[0] + dir[0] * s, a[1] + dir[1] * s, a[2] + dir[2] * s];
+            let add = |a: [f64; 3], dir: [f64; 3], s: f64| {
+                [a[0] + dir[0] * s, a[1] + dir[1] * s, a[2] + dir[2] * s]
+            };
             let femur_dir = [o[0] * q1.cos(), o[1] * q1.cos(), -q1.sin()];
-            let tibia_dir = [o[0] * (q1 + q2).cos(), o[1] * (q1 + q2).cos(), -(q1 + q2).sin()];
+            let tibia_dir = [
+                o[0] * (q1 + q2).cos(),
+                o[1] * (q1 + q2).cos(),
+                -(q1 + q2).sin(),
+            ];
             let femur_joint = add(hip, o, l.coxa);
             let knee = add(femur_joint, femur_dir, l.femur);
             let foot = add(knee, tibia_dir, l.tibia);
@@ -373,7 +418,11 @@ impl Hexapod {
             // Joint anchors: every body has the identity orientation at build time, so a local
             // anchor is the world anchor minus the body's centre.
             let body_c = [0.0, 0.0, z0];
-            let anchors = [(body_c, centres[0], hip), (centres[0], centres[1], femur_joint), (centres[1], centres[2], knee)];
+            let anchors = [
+                (body_c, centres[0], hip),
+                (centres[0], centres[1], femur_joint),
+                (centres[1], centres[2], knee),
+            ];
             let parents = [body, links[i][0], links[i][1]];
             let axes = [[0.0, 0.0, 1.0], p, p];
             for k in 0..3 {
@@ -388,7 +437,12 @@ impl Hexapod {
                     .motor_max_force(max as Real)
                     .build();
                 joints.push(match joint_kind {
-                    JointKind::Impulse => JointRef::Impulse(impulse_joints.insert(parents[k], links[i][k], joint, true)),
+                    JointKind::Impulse => JointRef::Impulse(impulse_joints.insert(
+                        parents[k],
+                        links[i][k],
+                        joint,
+                        true,
+                    )),
                     JointKind::Multibody => JointRef::Multibody(
                         multibody_joints
                             .insert(parents[k], links[i][k], joint, true)
@@ -397,7 +451,15 @@ impl Hexapod {
                 });
             }
         }
-        Hexapod { body, body_collider, feet, links, legs, joints, joint_kind }
+        Hexapod {
+            body,
+            body_collider,
+            feet,
+            links,
+            legs,
+            joints,
+            joint_kind,
+        }
     }
 
     /// Sets the 18 motor targets: `q[i]` are leg `i`'s IK angles; the motors receive
@@ -411,17 +473,31 @@ impl Hexapod {
         for (i, leg) in self.legs.iter().enumerate() {
             let [kp, kd, _] = leg.motor;
             for k in 0..3 {
-                let target = if leg.locked { 0.0 } else { (q[i][k] - leg.q_stand[k]) as Real };
+                let target = if leg.locked {
+                    0.0
+                } else {
+                    (q[i][k] - leg.q_stand[k]) as Real
+                };
                 match &self.joints[3 * i + k] {
                     JointRef::Impulse(h) => {
                         if let Some(j) = impulse_joints.get_mut(*h, false) {
-                            j.data.set_motor_position(JointAxis::AngX, target, kp as Real, kd as Real);
+                            j.data.set_motor_position(
+                                JointAxis::AngX,
+                                target,
+                                kp as Real,
+                                kd as Real,
+                            );
                         }
                     }
                     JointRef::Multibody(h) => {
                         if let Some((mb, link_id)) = multibody_joints.get_mut(*h) {
                             if let Some(link) = mb.link_mut(link_id) {
-                                link.joint.data.set_motor_position(JointAxis::AngX, target, kp as Real, kd as Real);
+                                link.joint.data.set_motor_position(
+                                    JointAxis::AngX,
+                                    target,
+                                    kp as Real,
+                                    kd as Real,
+                                );
                             }
                         }
                     }

@@ -23,7 +23,12 @@ pub struct HeightMapConfig {
 
 impl Default for HeightMapConfig {
     fn default() -> Self {
-        HeightMapConfig { cell: 0.05, half_extent: 0.5, roughness_radius: 0.5, ray_height: 1.0 }
+        HeightMapConfig {
+            cell: 0.05,
+            half_extent: 0.5,
+            roughness_radius: 0.5,
+            ray_height: 1.0,
+        }
     }
 }
 
@@ -32,7 +37,12 @@ impl HeightMapConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         ConfigError::check_range("heightmap.cell", self.cell, 0.005, 1.0)?;
         ConfigError::check_range("heightmap.half_extent", self.half_extent, self.cell, 5.0)?;
-        ConfigError::check_range("heightmap.roughness_radius", self.roughness_radius, 0.0, 5.0)?;
+        ConfigError::check_range(
+            "heightmap.roughness_radius",
+            self.roughness_radius,
+            0.0,
+            5.0,
+        )?;
         ConfigError::check_range("heightmap.ray_height", self.ray_height, 0.2, 10.0)
     }
 }
@@ -67,18 +77,35 @@ impl HeightMap {
             TERRAIN_GROUP,
             InteractionTestMode::And,
         ));
-        let query = broad_phase.as_query_pipeline(narrow_phase.query_dispatcher(), bodies, colliders, filter);
+        let query = broad_phase.as_query_pipeline(
+            narrow_phase.query_dispatcher(),
+            bodies,
+            colliders,
+            filter,
+        );
         let top = config.ray_height as Real;
         let mut heights = Vec::with_capacity(n * n);
         for iy in -half_cells..=half_cells {
             for ix in -half_cells..=half_cells {
                 let x = center[0] + ix as f64 * config.cell;
                 let y = center[1] + iy as f64 * config.cell;
-                let ray = Ray::new(Vector::new(x as Real, y as Real, top), Vector::new(0.0, 0.0, -1.0));
-                heights.push(query.cast_ray(&ray, top + 1.0, true).map(|(_, toi)| top - toi));
+                let ray = Ray::new(
+                    Vector::new(x as Real, y as Real, top),
+                    Vector::new(0.0, 0.0, -1.0),
+                );
+                heights.push(
+                    query
+                        .cast_ray(&ray, top + 1.0, true)
+                        .map(|(_, toi)| top - toi),
+                );
             }
         }
-        HeightMap { center, cell: config.cell, n, heights }
+        HeightMap {
+            center,
+            cell: config.cell,
+            n,
+            heights,
+        }
     }
 
     /// The paper's roughness estimate `E`: mean height of the cells that hold a measurement

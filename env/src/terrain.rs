@@ -98,7 +98,12 @@ impl TerrainConfig {
 
     /// An obstacle field of the given height and density.
     pub fn obstacles(height: f64, density: f64) -> TerrainConfig {
-        TerrainConfig { kind: TerrainKind::Obstacles, obstacle_height: height, density, ..Default::default() }
+        TerrainConfig {
+            kind: TerrainKind::Obstacles,
+            obstacle_height: height,
+            density,
+            ..Default::default()
+        }
     }
 
     /// Validates; the error names the field.
@@ -106,29 +111,49 @@ impl TerrainConfig {
         ConfigError::check_range("terrain.obstacle_height", self.obstacle_height, 0.0, 0.15)?;
         ConfigError::check_range("terrain.density", self.density, 0.0, 20.0)?;
         ConfigError::check_range("terrain.footprint[0]", self.footprint[0], 0.02, 2.0)?;
-        ConfigError::check_range("terrain.footprint[1]", self.footprint[1], self.footprint[0], 2.0)?;
+        ConfigError::check_range(
+            "terrain.footprint[1]",
+            self.footprint[1],
+            self.footprint[0],
+            2.0,
+        )?;
         for (i, v) in self.arena.iter().enumerate() {
             ConfigError::check_range(&format!("terrain.arena[{i}]"), *v, -200.0, 200.0)?;
         }
         if self.arena[1] <= self.arena[0] || self.arena[3] <= self.arena[2] {
-            return Err(ConfigError::invalid("terrain.arena", "need x_min < x_max and y_min < y_max"));
+            return Err(ConfigError::invalid(
+                "terrain.arena",
+                "need x_min < x_max and y_min < y_max",
+            ));
         }
         let area = (self.arena[1] - self.arena[0]) * (self.arena[3] - self.arena[2]);
         if self.kind == TerrainKind::Obstacles && area * self.density > 50_000.0 {
             return Err(ConfigError::invalid(
                 "terrain.density",
-                format!("arena area x density = {:.0} expected obstacles; at most 50000", area * self.density),
+                format!(
+                    "arena area x density = {:.0} expected obstacles; at most 50000",
+                    area * self.density
+                ),
             ));
         }
         ConfigError::check_range("terrain.clear_radius", self.clear_radius, 0.0, 10.0)?;
         ConfigError::check_range("terrain.friction", self.friction, 0.0, 5.0)?;
-        ConfigError::check_range("terrain.course_max_height", self.course_max_height, 0.0, 0.15)?;
+        ConfigError::check_range(
+            "terrain.course_max_height",
+            self.course_max_height,
+            0.0,
+            0.15,
+        )?;
         ConfigError::check_range("terrain.course_margin", self.course_margin, 0.0, 20.0)
     }
 
     /// The evaluation course of the given density around the task's path.
     pub fn course(density: f64) -> TerrainConfig {
-        TerrainConfig { kind: TerrainKind::Course, density, ..Default::default() }
+        TerrainConfig {
+            kind: TerrainKind::Course,
+            density,
+            ..Default::default()
+        }
     }
 }
 
@@ -180,7 +205,9 @@ impl Terrain {
                 config.arena
             };
             let mean = config.density * (x1 - x0) * (y1 - y0);
-            let n = Poisson::new(mean).map(|p| p.sample(&mut rng) as usize).unwrap_or(0);
+            let n = Poisson::new(mean)
+                .map(|p| p.sample(&mut rng) as usize)
+                .unwrap_or(0);
             for _ in 0..n {
                 let cx = rng.random_range(x0..x1);
                 let cy = rng.random_range(y0..y1);
@@ -200,16 +227,32 @@ impl Terrain {
                 if height < 0.002 {
                     continue;
                 }
-                obstacles.push(BoxObstacle { center: [cx, cy], half: [sx / 2.0, sy / 2.0], yaw, height });
+                obstacles.push(BoxObstacle {
+                    center: [cx, cy],
+                    half: [sx / 2.0, sy / 2.0],
+                    yaw,
+                    height,
+                });
             }
         }
-        Terrain { obstacles, friction: config.friction }
+        Terrain {
+            obstacles,
+            friction: config.friction,
+        }
     }
 
     /// Inserts the terrain as one fixed body: a ground slab with its top at `z = 0` and the
     /// boxes on it. Its colliders collide only with the robot and are seen by sensor rays.
-    pub fn insert(&self, bodies: &mut RigidBodySet, colliders: &mut ColliderSet) -> RigidBodyHandle {
-        let groups = InteractionGroups::new(TERRAIN_GROUP, ROBOT_GROUP | SENSOR_GROUP, InteractionTestMode::And);
+    pub fn insert(
+        &self,
+        bodies: &mut RigidBodySet,
+        colliders: &mut ColliderSet,
+    ) -> RigidBodyHandle {
+        let groups = InteractionGroups::new(
+            TERRAIN_GROUP,
+            ROBOT_GROUP | SENSOR_GROUP,
+            InteractionTestMode::And,
+        );
         let ground = bodies.insert(RigidBodyBuilder::fixed().build());
         colliders.insert_with_parent(
             ColliderBuilder::cuboid(200.0, 200.0, 0.5)
@@ -222,14 +265,22 @@ impl Terrain {
         );
         for o in &self.obstacles {
             colliders.insert_with_parent(
-                ColliderBuilder::cuboid(o.half[0] as Real, o.half[1] as Real, (o.height / 2.0) as Real)
-                    .position(Pose::new(
-                        Vector::new(o.center[0] as Real, o.center[1] as Real, (o.height / 2.0) as Real),
-                        Vector::new(0.0, 0.0, o.yaw as Real),
-                    ))
-                    .friction(self.friction as Real)
-                    .collision_groups(groups)
-                    .build(),
+                ColliderBuilder::cuboid(
+                    o.half[0] as Real,
+                    o.half[1] as Real,
+                    (o.height / 2.0) as Real,
+                )
+                .position(Pose::new(
+                    Vector::new(
+                        o.center[0] as Real,
+                        o.center[1] as Real,
+                        (o.height / 2.0) as Real,
+                    ),
+                    Vector::new(0.0, 0.0, o.yaw as Real),
+                ))
+                .friction(self.friction as Real)
+                .collision_groups(groups)
+                .build(),
                 ground,
                 bodies,
             );
@@ -276,7 +327,9 @@ mod tests {
             assert_eq!(o.height, 0.05);
             assert!((o.center[0].powi(2) + o.center[1].powi(2)).sqrt() > 0.6);
         }
-        assert!(Terrain::generate(&TerrainConfig::flat(), 3, &line).obstacles.is_empty());
+        assert!(Terrain::generate(&TerrainConfig::flat(), 3, &line)
+            .obstacles
+            .is_empty());
     }
 
     #[test]
@@ -289,17 +342,30 @@ mod tests {
             assert!((o.height - 0.1 * s / 10.0).abs() < 1e-9);
             assert!(o.center[1].abs() <= 1.5 + 1e-9);
         }
-        let late = t.obstacles.iter().filter(|o| o.center[0] > 9.0).map(|o| o.height).fold(0.0, f64::max);
+        let late = t
+            .obstacles
+            .iter()
+            .filter(|o| o.center[0] > 9.0)
+            .map(|o| o.height)
+            .fold(0.0, f64::max);
         assert!(late > 0.09, "heights reach ~0.1 m at the end: {late}");
     }
 
     #[test]
     fn bad_values_are_errors() {
         let mut cfg = TerrainConfig::obstacles(0.5, 2.0);
-        assert!(cfg.validate().unwrap_err().to_string().contains("terrain.obstacle_height"));
+        assert!(cfg
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("terrain.obstacle_height"));
         cfg.obstacle_height = 0.05;
         cfg.density = -1.0;
-        assert!(cfg.validate().unwrap_err().to_string().contains("terrain.density"));
+        assert!(cfg
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("terrain.density"));
         cfg.density = 2.0;
         cfg.arena = [1.0, 0.0, 0.0, 1.0];
         assert!(cfg.validate().is_err());

@@ -18,8 +18,16 @@ fn tripod_walks_straight_on_flat_ground() {
     let s = ep.summary();
     assert!(!s.fell);
     assert!(s.distance_m >= 4.0, "distance {}", s.distance_m);
-    assert!(s.final_pose.y.abs() <= 0.75, "lateral drift {}", s.final_pose.y);
-    assert!(s.max_joint_error_mm < 10.0, "joint error {} mm", s.max_joint_error_mm);
+    assert!(
+        s.final_pose.y.abs() <= 0.75,
+        "lateral drift {}",
+        s.final_pose.y
+    );
+    assert!(
+        s.max_joint_error_mm < 10.0,
+        "joint error {} mm",
+        s.max_joint_error_mm
+    );
     assert_eq!(s.physics_steps, 4800);
     assert_eq!(s.ik_clamps, 0);
 }
@@ -27,7 +35,13 @@ fn tripod_walks_straight_on_flat_ground() {
 #[test]
 fn every_gait_walks_forward() {
     for g in [Gait::Tripod, Gait::Ripple, Gait::Wave] {
-        let ep = rollout(0, &EpisodeConfig::default(), &g.default_params().expand(), 10.0).unwrap();
+        let ep = rollout(
+            0,
+            &EpisodeConfig::default(),
+            &g.default_params().expand(),
+            10.0,
+        )
+        .unwrap();
         let s = ep.summary();
         assert!(!s.fell, "{g:?} fell");
         assert!(s.final_pose.x > 1.5, "{g:?} reached x = {}", s.final_pose.x);
@@ -38,13 +52,27 @@ fn every_gait_walks_forward() {
 fn unequal_step_lengths_turn_the_robot() {
     let mut max_curv: f64 = 0.0;
     for (a1, a2) in [(0.12, 0.04), (0.10, 0.06), (0.04, 0.12), (0.06, 0.10)] {
-        let p = PgmParams { a1, a2, ..Gait::Tripod.default_params() };
-        let s = rollout(0, &EpisodeConfig::default(), &p.expand(), 10.0).unwrap().summary();
+        let p = PgmParams {
+            a1,
+            a2,
+            ..Gait::Tripod.default_params()
+        };
+        let s = rollout(0, &EpisodeConfig::default(), &p.expand(), 10.0)
+            .unwrap()
+            .summary();
         assert!(!s.fell);
         if a1 > a2 {
-            assert!(s.yaw_rate_radps > 0.05, "a1 > a2 should turn left: {}", s.yaw_rate_radps);
+            assert!(
+                s.yaw_rate_radps > 0.05,
+                "a1 > a2 should turn left: {}",
+                s.yaw_rate_radps
+            );
         } else {
-            assert!(s.yaw_rate_radps < -0.05, "a1 < a2 should turn right: {}", s.yaw_rate_radps);
+            assert!(
+                s.yaw_rate_radps < -0.05,
+                "a1 < a2 should turn right: {}",
+                s.yaw_rate_radps
+            );
         }
         max_curv = max_curv.max(s.realized_curvature.abs());
     }
@@ -53,9 +81,16 @@ fn unequal_step_lengths_turn_the_robot() {
 
 #[test]
 fn high_stepping_tripod_climbs_obstacle_fields() {
-    let p = PgmParams { b: 0.10, ..Gait::Tripod.default_params() }.expand();
+    let p = PgmParams {
+        b: 0.10,
+        ..Gait::Tripod.default_params()
+    }
+    .expand();
     for h in [0.05, 0.025] {
-        let cfg = EpisodeConfig { terrain: TerrainConfig::obstacles(h, 2.0), ..Default::default() };
+        let cfg = EpisodeConfig {
+            terrain: TerrainConfig::obstacles(h, 2.0),
+            ..Default::default()
+        };
         let ep = rollout(0, &cfg, &p, 20.0).unwrap();
         assert!(ep.terrain().obstacles.len() > 300);
         let s = ep.summary();
@@ -66,13 +101,21 @@ fn high_stepping_tripod_climbs_obstacle_fields() {
 
 #[test]
 fn same_seed_gives_bit_identical_episodes() {
-    let cfg = EpisodeConfig { terrain: TerrainConfig::obstacles(0.05, 2.0), ..Default::default() };
+    let cfg = EpisodeConfig {
+        terrain: TerrainConfig::obstacles(0.05, 2.0),
+        ..Default::default()
+    };
     let run = |seed| {
         let (mut ep, o0) = Episode::reset(seed, &cfg).unwrap();
         let mut obs = vec![o0.to_vec()];
         let mut rewards = vec![];
         for i in 0..12 {
-            let p = PgmParams { a1: 0.06 + 0.005 * i as f64, b: 0.1, ..Gait::Tripod.default_params() }.expand();
+            let p = PgmParams {
+                a1: 0.06 + 0.005 * i as f64,
+                b: 0.1,
+                ..Gait::Tripod.default_params()
+            }
+            .expand();
             let r = ep.step(&p).unwrap();
             obs.push(r.observation.to_vec());
             rewards.push(r.reward.to_bits());
@@ -84,7 +127,16 @@ fn same_seed_gives_bit_identical_episodes() {
     };
     let a = run(7);
     let b = run(7);
-    assert_eq!(a.0.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>(), b.0.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(
+        a.0.iter()
+            .flatten()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>(),
+        b.0.iter()
+            .flatten()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>()
+    );
     assert_eq!(a.1, b.1);
     assert_eq!(a.2, b.2);
     let c = run(8);
@@ -93,9 +145,18 @@ fn same_seed_gives_bit_identical_episodes() {
 
 #[test]
 fn batched_episodes_equal_single_ones() {
-    let cfg = EpisodeConfig { terrain: TerrainConfig::obstacles(0.025, 2.0), ..Default::default() };
+    let cfg = EpisodeConfig {
+        terrain: TerrainConfig::obstacles(0.025, 2.0),
+        ..Default::default()
+    };
     let params: Vec<CpgParams> = (0..3)
-        .map(|i| PgmParams { a1: 0.05 + 0.02 * i as f64, ..Gait::Tripod.default_params() }.expand())
+        .map(|i| {
+            PgmParams {
+                a1: 0.05 + 0.02 * i as f64,
+                ..Gait::Tripod.default_params()
+            }
+            .expand()
+        })
         .collect();
     let (mut batch, obs0) = BatchEpisodes::reset(3, 40, &cfg, 2).unwrap();
     let mut batch_obs = vec![obs0.iter().map(|o| o.to_vec()).collect::<Vec<_>>()];
@@ -117,18 +178,34 @@ fn batched_episodes_equal_single_ones() {
 fn bad_configuration_and_input_are_errors_not_panics() {
     let mut cfg = EpisodeConfig::default();
     cfg.control_period = 0.0;
-    assert!(matches!(Episode::reset(0, &cfg), Err(ConfigError::OutOfRange { ref field, .. }) if field == "control_period"));
+    assert!(
+        matches!(Episode::reset(0, &cfg), Err(ConfigError::OutOfRange { ref field, .. }) if field == "control_period")
+    );
     let mut cfg = EpisodeConfig::default();
     cfg.terrain.density = 100.0;
-    assert!(Episode::reset(0, &cfg).err().unwrap().to_string().contains("terrain.density"));
+    assert!(Episode::reset(0, &cfg)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("terrain.density"));
     let mut cfg = EpisodeConfig::default();
-    cfg.task = TaskConfig::Path { waypoints: vec![[0.0, 0.0]] };
-    assert!(Episode::reset(0, &cfg).err().unwrap().to_string().contains("task.waypoints"));
+    cfg.task = TaskConfig::Path {
+        waypoints: vec![[0.0, 0.0]],
+    };
+    assert!(Episode::reset(0, &cfg)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("task.waypoints"));
     cfg.task = TaskConfig::Curvature { c: f64::NAN };
     assert!(Episode::reset(0, &cfg).is_err());
     let mut cfg = EpisodeConfig::default();
     cfg.robot.degraded_leg = Some(9);
-    assert!(Episode::reset(0, &cfg).err().unwrap().to_string().contains("robot.degraded_leg"));
+    assert!(Episode::reset(0, &cfg)
+        .err()
+        .unwrap()
+        .to_string()
+        .contains("robot.degraded_leg"));
     // Unknown keys in a JSON config are rejected by serde.
     assert!(serde_json::from_str::<EpisodeConfig>(r#"{"control_perod": 0.5}"#).is_err());
 
@@ -145,7 +222,12 @@ fn bad_configuration_and_input_are_errors_not_panics() {
 
 #[test]
 fn path_task_reaches_the_end_and_terminates() {
-    let cfg = EpisodeConfig { task: TaskConfig::Path { waypoints: vec![[0.0, 0.0], [2.0, 0.0]] }, ..Default::default() };
+    let cfg = EpisodeConfig {
+        task: TaskConfig::Path {
+            waypoints: vec![[0.0, 0.0], [2.0, 0.0]],
+        },
+        ..Default::default()
+    };
     let (mut ep, _) = Episode::reset(0, &cfg).unwrap();
     let mut done = false;
     let mut total = 0.0;
@@ -160,7 +242,10 @@ fn path_task_reaches_the_end_and_terminates() {
     }
     assert!(done, "did not reach the end of a 2 m path");
     assert!(total > 1.2, "line integral {total}");
-    assert!(ep.step(&tripod()).is_err(), "stepping a terminated episode is an error");
+    assert!(
+        ep.step(&tripod()).is_err(),
+        "stepping a terminated episode is an error"
+    );
 }
 
 #[test]
@@ -168,7 +253,12 @@ fn height_map_sees_boxes_and_roughness_follows() {
     let mut bodies = RigidBodySet::new();
     let mut colliders = ColliderSet::new();
     let terrain = Terrain {
-        obstacles: vec![BoxObstacle { center: [0.3, 0.0], half: [0.1, 0.1], yaw: 0.0, height: 0.05 }],
+        obstacles: vec![BoxObstacle {
+            center: [0.3, 0.0],
+            half: [0.1, 0.1],
+            yaw: 0.0,
+            height: 0.05,
+        }],
         friction: 1.0,
     };
     terrain.insert(&mut bodies, &mut colliders);
@@ -176,7 +266,11 @@ fn height_map_sees_boxes_and_roughness_follows() {
     colliders.insert(
         ColliderBuilder::ball(0.2)
             .translation(Vector::new(0.3, 0.0, 0.5))
-            .collision_groups(InteractionGroups::new(ROBOT_GROUP, Group::ALL, InteractionTestMode::And))
+            .collision_groups(InteractionGroups::new(
+                ROBOT_GROUP,
+                Group::ALL,
+                InteractionTestMode::And,
+            ))
             .build(),
     );
     let mut broad = BroadPhaseBvh::new();
@@ -188,7 +282,14 @@ fn height_map_sees_boxes_and_roughness_follows() {
     std::mem::swap(&mut broad, &mut world.broad_phase);
     std::mem::swap(&mut narrow, &mut world.narrow_phase);
     let cfg = HeightMapConfig::default();
-    let hm = HeightMap::measure(&cfg, [0.0, 0.0], &world.bodies, &world.colliders, &broad, &narrow);
+    let hm = HeightMap::measure(
+        &cfg,
+        [0.0, 0.0],
+        &world.bodies,
+        &world.colliders,
+        &broad,
+        &narrow,
+    );
     assert_eq!(hm.n, 21);
     let at = |x: f64, y: f64| {
         let ix = ((x / cfg.cell).round() as i64 + 10) as usize;
@@ -214,7 +315,10 @@ fn height_map_sees_boxes_and_roughness_follows() {
 fn roughness_is_zero_on_flat_ground_and_positive_on_obstacles() {
     let (_, o) = Episode::reset(0, &EpisodeConfig::default()).unwrap();
     assert_eq!(o.roughness, 0.0);
-    let cfg = EpisodeConfig { terrain: TerrainConfig::obstacles(0.05, 2.0), ..Default::default() };
+    let cfg = EpisodeConfig {
+        terrain: TerrainConfig::obstacles(0.05, 2.0),
+        ..Default::default()
+    };
     let mut e = 0.0;
     for seed in 0..5 {
         let (mut ep, _) = Episode::reset(seed, &cfg).unwrap();

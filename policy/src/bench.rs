@@ -47,7 +47,13 @@ pub struct BenchReport {
 /// Runs the benchmark: a tripod walking on flat ground for `seconds` of simulated time, each
 /// part `repeats` times; the fastest repeat of each part is reported (the work is identical
 /// every time, so the spread is machine noise).
-pub fn run(config: &EpisodeConfig, seconds: f64, threads: usize, envs: usize, repeats: usize) -> Result<BenchReport, ConfigError> {
+pub fn run(
+    config: &EpisodeConfig,
+    seconds: f64,
+    threads: usize,
+    envs: usize,
+    repeats: usize,
+) -> Result<BenchReport, ConfigError> {
     ConfigError::check_range("seconds", seconds, 0.5, 1e4)?;
     ConfigError::check_range("threads", threads as f64, 1.0, 1024.0)?;
     ConfigError::check_range("envs", envs as f64, 1.0, 4096.0)?;
@@ -101,6 +107,11 @@ pub fn run(config: &EpisodeConfig, seconds: f64, threads: usize, envs: usize, re
         max_joint_error_mm: worst,
         distance_m: s.distance_m,
         repeats,
-        batched: BatchedFigures { envs, threads, physics_steps_per_s: batched_sps, scaling: batched_sps / single_sps },
+        batched: BatchedFigures {
+            envs,
+            threads,
+            physics_steps_per_s: batched_sps,
+            scaling: batched_sps / single_sps,
+        },
     })
 }

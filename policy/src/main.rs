@@ -16,7 +16,11 @@ use hexcpg_policy::{bench, params_file};
 use serde_json::json;
 
 #[derive(Parser)]
-#[command(name = "hexcpg", version, about = "Hexapod CPG simulator and controllers")]
+#[command(
+    name = "hexcpg",
+    version,
+    about = "Hexapod CPG simulator and controllers"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -122,13 +126,24 @@ fn write_json_atomic(path: &PathBuf, value: &serde_json::Value) -> Result<(), St
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
-        Command::Rollout { gait, params, sim, curvature, seconds, seed, json, trace } => {
+        Command::Rollout {
+            gait,
+            params,
+            sim,
+            curvature,
+            seconds,
+            seed,
+            json,
+            trace,
+        } => {
             let cfg = sim.config(curvature).map_err(|e| e.to_string())?;
             ConfigError::check_range("--seconds", seconds, 0.0, 1e5).map_err(|e| e.to_string())?;
             let (p, pgm) = match &params {
                 Some(path) => {
-                    let text = std::fs::read_to_string(path).map_err(|e| format!("--params {}: {e}", path.display()))?;
-                    let pf = params_file::parse_params(&text).map_err(|e| format!("--params {}: {e}", path.display()))?;
+                    let text = std::fs::read_to_string(path)
+                        .map_err(|e| format!("--params {}: {e}", path.display()))?;
+                    let pf = params_file::parse_params(&text)
+                        .map_err(|e| format!("--params {}: {e}", path.display()))?;
                     (pf.cpg, pf.pgm)
                 }
                 None => {
@@ -159,7 +174,10 @@ fn run(cli: Cli) -> Result<(), String> {
                 write_json_atomic(path, &tr)?;
             }
             if json {
-                println!("{}", serde_json::to_string(&out).map_err(|e| e.to_string())?);
+                println!(
+                    "{}",
+                    serde_json::to_string(&out).map_err(|e| e.to_string())?
+                );
             } else {
                 println!(
                     "{} s on {} (seed {}): distance {:.2} m, final pose ({:.2}, {:.2}, yaw {:.2} rad), speed {:.3} m/s, \
@@ -170,10 +188,18 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Bench { seconds, threads, envs, joints, repeats, json } => {
+        Command::Bench {
+            seconds,
+            threads,
+            envs,
+            joints,
+            repeats,
+            json,
+        } => {
             let mut cfg = EpisodeConfig::default();
             cfg.physics.joints = JointKind::parse(&joints).map_err(|e| e.to_string())?;
-            let r = bench::run(&cfg, seconds, threads, envs.unwrap_or(threads), repeats).map_err(|e| e.to_string())?;
+            let r = bench::run(&cfg, seconds, threads, envs.unwrap_or(threads), repeats)
+                .map_err(|e| e.to_string())?;
             if json {
                 println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
             } else {

@@ -1,0 +1,27 @@
+"""hexcpg: an 18-joint hexapod driven by a task-space CPG, simulated in Rust (rapier3d).
+
+Importing the package registers ``HexCPG-v0`` with Gymnasium::
+
+    import gymnasium, hexcpg
+    env = gymnasium.make("HexCPG-v0", task="path", terrain="obstacles")
+    vec = gymnasium.make_vec("HexCPG-v0", num_envs=4, vectorization_mode="vector_entry_point")
+"""
+
+import gymnasium
+
+from . import _core
+from .env import HexCPGEnv
+from .vector import HexCPGVectorEnv
+
+__all__ = ["HexCPGEnv", "HexCPGVectorEnv", "_core"]
+
+#: Default time limit of ``HexCPG-v0``: 200 control periods (100 s of simulated time).
+MAX_EPISODE_STEPS = 200
+
+if "HexCPG-v0" not in gymnasium.registry:
+    gymnasium.register(
+        id="HexCPG-v0",
+        entry_point="hexcpg.env:HexCPGEnv",
+        vector_entry_point="hexcpg.vector:HexCPGVectorEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )

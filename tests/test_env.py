@@ -1,0 +1,195 @@
+"""HexCPG-v0: Gymnasium/SB3 conformance, determinism, errors, GIL release, vector env, PPO."""
+
+import threading
+import time
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+
+import hexcpg
+from hexcpg import _core
+
+TASKS = [dict(task="curvature", curvature=0.4, terrain="obstacles"), dict(task="path", path=2, terrain="course")]
+
+
+@pytest.mark.parametrize("kwargs", TASKS, ids=["curvature", "path"])
+def test_gymnasium_and_sb3_checkers_pass_without_warnings(kwargs):
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gymnasium.make("HexCPG-v0", render_mode="rgb_array", **kwargs)
+        gym_check(env.unwrapped)
+        sb3_check(gymnasium.make("HexCPG-v0", **kwargs))
+    env.close()
+
+
+def test_make_by_module_path_and_spaces():
+    env = gymnasium.make("hexcpg:HexCPG-v0")
+    assert env.spec.max_episode_steps == hexcpg.MAX_EPISODE_STEPS
+    assert env.action_space == gymnasium.spaces.Box(-1, 1, (18,), np.float32)
+    assert env.observation_space.shape == (29,) and env.observation_space.dtype == np.float32
+    tripod = _core.gait_params("tripod")
+    a = env.unwrapped.params_to_action(tripod)
+    np.testing.assert_allclose(env.unwrapped.action_to_params(a), tripod, atol=1e-6)
+
+
+def rollout(env, seed, n=100):
+    obs, _ = env.reset(seed=seed)
+    env.action_space.seed(seed)
+    out_obs, out_r = [obs], []
+    for _ in range(n):
+        obs, r, term, trunc, _ = env.step(env.action_space.sample())
+        out_obs.append(obs)
+        out_r.append(r)
+        if term or trunc:
+            obs, _ = env.reset()
+            out_obs.append(obs)
+    return np.array(out_obs), np.array(out_r)
+
+
+def test_same_seed_same_trajectory_over_100_random_actions():
+    kw = dict(task="path", path="random", terrain="obstacles", obstacle_height=0.025)
+    a = rollout(gymnasium.make("HexCPG-v0", **kw), 11)
+    b = rollout(gymnasium.make("HexCPG-v0", **kw), 11)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    c = rollout(gymnasium.make("HexCPG-v0", **kw), 12, n=10)
+    assert not np.array_equal(a[0][:5], c[0][:5])
+
+
+def test_vector_env_episode_i_equals_single_env_seeded_seed_plus_i():
+    kw = dict(task="curvature", curvature="random", terrain="obstacles")
+    n, seed, steps = 3, 5, 8
+    venv = gymnasium.make_vec("HexCPG-v0", num_envs=n, vectorization_mode="vector_entry_point", **kw)
+    assert isinstance(venv, gymnasium.vector.VectorEnv)
+    assert venv.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.NEXT_STEP
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (steps, n, 18))
+    vobs, _ = venv.reset(seed=seed)
+    vo, vr, vd = [vobs], [], []
+    for t in range(steps):
+        o, r, term, trunc, info = venv.step(actions[t])
+        vo.append(o)
+        vr.append(r)
+        vd.append(term | trunc)
+    compared = 0
+    for i in range(n):
+        env = gymnasium.make("HexCPG-v0", **kw)
+        o, _ = env.reset(seed=seed + i)
+        assert np.array_equal(o, vo[0][i])
+        for t in range(steps):
+            o, r, term, trunc, _ = env.step(actions[t, i])
+            assert np.array_equal(o, vo[t + 1][i]) and r == vr[t][i], (i, t)
+            assert (term or trunc) == vd[t][i]
+            compared += 1
+            if term or trunc:
+                break
+    assert compared >= n * 3
+
+
+def test_vector_env_autoresets_on_the_next_step():
+    venv = gymnasium.make_vec("HexCPG-v0", num_envs=2, vectorization_mode="vector_entry_point", max_episode_steps=2)
+    venv.reset(seed=0)
+    a = np.zeros((2, 18))
+    _, _, term, trunc, _ = venv.step(a)
+    assert not trunc.any()
+    _, _, term, trunc, _ = venv.step(a)
+    assert trunc.all()
+    obs, r, term, trunc, _ = venv.step(a)
+    assert (r == 0).all() and not (term.any() or trunc.any())
+    assert np.allclose(obs[:, 12], obs[:, 12].mean(), atol=0.05), "fresh episodes stand at the start height"
+
+
+def test_bad_input_is_a_clear_error_and_the_env_stays_usable():
+    env = gymnasium.make("HexCPG-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros(17))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.full(18, np.nan))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.r_[np.zeros(17), np.inf])
+    with pytest.raises(TypeError):
+        env.step(["a"] * 18)
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset(options={"speed": 1})
+    with pytest.raises(ValueError, match="terrain.density"):
+        env.reset(options={"terrain": "obstacles", "density": 100.0})
+    with pytest.raises(ValueError, match="task.c"):
+        env.reset(options={"curvature": 7.0})
+    with pytest.raises(TypeError):
+        gymnasium.make("HexCPG-v0", colour="red")
+    with pytest.raises(ValueError, match="task"):
+        gymnasium.make("HexCPG-v0", task="swim")
+    with pytest.raises(ValueError, match="config.physics: unknown key"):
+        gymnasium.make("HexCPG-v0", config={"physics": {"hz": 100}})
+    with pytest.raises(ValueError, match="control_period"):
+        gymnasium.make("HexCPG-v0", control_period=-1)
+    with pytest.raises(ValueError, match="waypoints"):
+        gymnasium.make("HexCPG-v0", task="path", path=[[0, 0]])
+    with pytest.raises(ValueError, match="path"):
+        gymnasium.make("HexCPG-v0", task="path", path=9)
+    # Still usable after every error.
+    env.reset(seed=1)
+    obs, r, term, trunc, info = env.step(np.zeros(18, dtype=np.float32))
+    assert obs.shape == (29,) and np.isfinite(r)
+    # Python ints and float32 arrays convert.
+    env.step([0] * 18)
+
+
+def test_step_releases_the_gil_two_threads_run_in_parallel():
+    envs = [gymnasium.make("HexCPG-v0") for _ in range(2)]
+    for e in envs:
+        e.reset(seed=0)
+    a = np.zeros(18)
+    n = 30
+
+    def work(e):
+        for _ in range(n):
+            e.step(a)
+
+    ratios = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        work(envs[0])
+        work(envs[1])
+        serial = time.perf_counter() - t0
+        threads = [threading.Thread(target=work, args=(e,)) for e in envs]
+        t0 = time.perf_counter()
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        parallel = time.perf_counter() - t0
+        ratios.append(parallel / serial)
+        if ratios[-1] < 0.8:
+            break
+    # With the GIL held the threads would take as long as the serial run (ratio ~1).
+    assert min(ratios) < 0.8, ratios
+
+
+def test_render_rgb_array_and_record_video(tmp_path):
+    from gymnasium.wrappers import RecordVideo
+
+    env = gymnasium.make("HexCPG-v0", task="path", path=1, terrain="course", render_mode="rgb_array")
+    env = RecordVideo(env, str(tmp_path), episode_trigger=lambda i: True, disable_logger=True)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    for _ in range(4):
+        env.step(np.zeros(18))
+    env.close()
+    assert list(tmp_path.glob("*.mp4")), "RecordVideo wrote no video"
+
+
+def test_short_ppo_run_completes():
+    from stable_baselines3 import PPO
+
+    env = gymnasium.make("HexCPG-v0", task="path", path="random", max_episode_steps=20)
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0, verbose=0, device="cpu")
+    model.learn(total_timesteps=192)
+    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
+    assert action.shape == (18,)
