@@ -175,14 +175,14 @@ def test_render_rgb_array_and_record_video(tmp_path):
     from gymnasium.wrappers import RecordVideo
 
     env = gymnasium.make("HexCPG-v0", task="path", path=1, terrain="course", render_mode="rgb_array")
-    env = RecordVideo(env, str(tmp_path), episode_trigger=lambda i: True, disable_logger=True)
+    env = RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda i: True, disable_logger=True)
     env.reset(seed=0)
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     for _ in range(4):
         env.step(np.zeros(18))
     env.close()
-    assert list(tmp_path.glob("*.mp4")), "RecordVideo wrote no video"
+    assert list((tmp_path / "videos").glob("*.mp4")), "RecordVideo wrote no video"
 
 
 def test_short_ppo_run_completes():
