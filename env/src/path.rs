@@ -493,9 +493,9 @@ mod path_set_tests {
 
     #[test]
     fn segments_make_exact_arcs() {
-        let w = waypoints_from_segments(&[(0.5, std::f64::consts::PI)], 0.01);
+        let w = waypoints_from_segments(&[(0.5, 2.0 * std::f64::consts::PI)], 0.01);
         let end = w.last().unwrap();
-        // Half a circle of radius 2: ends at (0, 4).
+        // Half a circle of radius 2 (turn c * L = pi): ends at (0, 4).
         assert!(
             (end[0]).abs() < 1e-9 && (end[1] - 4.0).abs() < 1e-9,
             "{end:?}"
