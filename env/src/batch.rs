@@ -33,19 +33,8 @@ impl BatchEpisodes {
         config: &EpisodeConfig,
         threads: usize,
     ) -> Result<(BatchEpisodes, Vec<Observation>), ConfigError> {
-        if n == 0 {
-            return Err(ConfigError::invalid("num_envs", "need at least 1 episode"));
-        }
-        config.validate()?;
-        let pool = thread_pool(threads)?;
-        let results: Result<Vec<(Episode, Observation)>, ConfigError> = pool.install(|| {
-            (0..n)
-                .into_par_iter()
-                .map(|i| Episode::reset(seed.wrapping_add(i as u64), config))
-                .collect()
-        });
-        let (episodes, obs) = results?.into_iter().unzip();
-        Ok((BatchEpisodes { episodes, pool }, obs))
+        let seeds: Vec<u64> = (0..n).map(|i| seed.wrapping_add(i as u64)).collect();
+        BatchEpisodes::from_seeds(&seeds, &vec![config.clone(); n], threads)
     }
 
     /// Number of episodes.
@@ -76,24 +65,8 @@ impl BatchEpisodes {
                 ),
             ));
         }
-        for (i, p) in params.iter().enumerate() {
-            p.validate()
-                .map_err(|e| ConfigError::invalid(&format!("params[{i}]"), e.to_string()))?;
-            if self.episodes[i].is_terminated() {
-                return Err(ConfigError::invalid(
-                    &format!("params[{i}]"),
-                    "episode has terminated; reset it first",
-                ));
-            }
-        }
-        let episodes = &mut self.episodes;
-        self.pool.install(|| {
-            episodes
-                .par_iter_mut()
-                .zip(params.par_iter())
-                .map(|(ep, p)| ep.step(p))
-                .collect()
-        })
+        let all: Vec<usize> = (0..self.episodes.len()).collect();
+        self.step_indices(&all, params)
     }
 
     /// Steps only the episodes at `indices` (distinct, in range), each with its parameters, in
