@@ -1,7 +1,9 @@
 //! # hexcpg-policy
 //!
-//! Controllers around the simulator (GA, PGM, Pure Pursuit; later issues) and the `hexcpg`
-//! command-line program's building blocks.
+//! Controllers around the simulator and the `hexcpg` command-line program's building blocks:
+//! the GA dataset format, the genetic algorithm and its sweep, the PGM, Pure Pursuit and the
+//! closed-loop controllers, the paper's evaluation.
 
 pub mod bench;
+pub mod dataset;
 pub mod params_file;

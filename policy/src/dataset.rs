@@ -1,0 +1,225 @@
+//! The GA dataset: the library of near-optimal CPG parameters that the PGM learns from.
+//!
+//! One [`Record`] per kept individual of each GA run (DESIGN.md section 6): environment
+//! (obstacle height and measured roughness `E`), behaviour (commanded curvature `B` and the
+//! realized one), robot model `M`, the 9 PGM and 18 CPG parameters, fitness and provenance.
+//! Records with `c > 0` on a left/right-symmetric robot get a mirrored twin with `-c`
+//! ([`PgmParams::mirror`]: `a1` and `a2` swap, the phase pattern is mirrored), flagged
+//! `mirrored: true`.
+//!
+//! The file is JSON (`serde_json`); every field is required, so a file with a missing field is
+//! an error that names it.
+
+use std::path::Path;
+
+use hexcpg_env::params::PgmParams;
+use serde::{Deserialize, Serialize};
+
+/// Value of [`Dataset::format`].
+pub const DATASET_FORMAT: &str = "hexcpg-ga-dataset";
+/// Current [`Dataset::version`].
+pub const DATASET_VERSION: u32 = 1;
+
+/// Where a record came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Provenance {
+    /// Index of the GA run in [`Dataset::runs`].
+    pub run: usize,
+    /// Seed of that GA run.
+    pub seed: u64,
+    /// Generation the individual was evaluated in (the final one for kept individuals).
+    pub generation: usize,
+    /// Rank in the final population (0 = best).
+    pub rank: usize,
+}
+
+/// One kept individual.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Record {
+    /// Obstacle height of the fields it was scored on (m; 0 = flat).
+    pub obstacle_height: f64,
+    /// Measured terrain roughness `E`: the mean over fields and control periods of the
+    /// height-map estimate (DESIGN.md section 4).
+    pub roughness: f64,
+    /// Commanded curvature `B` (1/m, positive = left).
+    pub curvature: f64,
+    /// Realized curvature (yaw change over arc length), mean over fields.
+    pub realized_curvature: f64,
+    /// Robot model preset name (`standard`, `weak-leg`).
+    pub robot: String,
+    /// Robot model features `M` ([`hexcpg_env::robot::RobotModel::features`]).
+    pub model: [f64; 4],
+    /// The 9 PGM parameters.
+    pub pgm: PgmParams,
+    /// The same parameters expanded to the 18 CPG parameters (vector order `a0..a5, b0..b5,
+    /// k1..k5, h`).
+    pub cpg: Vec<f64>,
+    /// Fitness: mean line integral through the curvature's guiding field over the fields (m).
+    pub fitness: f64,
+    /// Fraction of the fields on which the robot fell.
+    pub fell_fraction: f64,
+    /// True for the mirror image of a record with the opposite curvature.
+    pub mirrored: bool,
+    /// Provenance.
+    pub provenance: Provenance,
+}
+
+/// Summary of one GA run (one (height, curvature, robot) triple).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSummary {
+    /// Obstacle height (m).
+    pub obstacle_height: f64,
+    /// Commanded curvature the GA ran for (1/m).
+    pub curvature: f64,
+    /// Robot model preset name.
+    pub robot: String,
+    /// Seed of this run's GA.
+    pub seed: u64,
+    /// Best fitness of each generation.
+    pub best_fitness: Vec<f64>,
+    /// Mean fitness of each generation.
+    pub mean_fitness: Vec<f64>,
+    /// The fixed tripod gait's fitness on the same fields and curvature.
+    pub tripod_fitness: f64,
+    /// The best individual's realized curvature (mean over fields).
+    pub best_realized_curvature: f64,
+    /// The best individual's fraction of fields with a fall.
+    pub best_fell_fraction: f64,
+    /// Rollouts this run spent (tripod included).
+    pub rollouts: u64,
+}
+
+/// A whole dataset file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dataset {
+    /// Always [`DATASET_FORMAT`].
+    pub format: String,
+    /// [`DATASET_VERSION`].
+    pub version: u32,
+    /// The sweep and GA configuration that made it (free-form JSON, for provenance).
+    pub config: serde_json::Value,
+    /// One summary per GA run.
+    pub runs: Vec<RunSummary>,
+    /// The records.
+    pub records: Vec<Record>,
+}
+
+impl Dataset {
+    /// Parses a dataset from JSON text; the error names the missing or bad field.
+    pub fn from_json(text: &str) -> Result<Dataset, String> {
+        let d: Dataset =
+            serde_json::from_str(text).map_err(|e| format!("not a valid GA dataset: {e}"))?;
+        if d.format != DATASET_FORMAT {
+            return Err(format!(
+                "not a valid GA dataset: format is {:?}, expected {DATASET_FORMAT:?}",
+                d.format
+            ));
+        }
+        if d.version != DATASET_VERSION {
+            return Err(format!(
+                "not a valid GA dataset: version {} (this program reads version {DATASET_VERSION})",
+                d.version
+            ));
+        }
+        for (i, r) in d.records.iter().enumerate() {
+            r.pgm
+                .validate()
+                .map_err(|e| format!("not a valid GA dataset: records[{i}].pgm: {e}"))?;
+            for (name, v) in [
+                ("roughness", r.roughness),
+                ("curvature", r.curvature),
+                ("fitness", r.fitness),
+            ] {
+                if !v.is_finite() {
+                    return Err(format!(
+                        "not a valid GA dataset: records[{i}].{name} is not finite"
+                    ));
+                }
+            }
+        }
+        Ok(d)
+    }
+
+    /// Reads a dataset file.
+    pub fn load(path: &Path) -> Result<Dataset, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read dataset {}: {e}", path.display()))?;
+        Dataset::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// The dataset as pretty JSON (f64 values round-trip exactly).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a dataset always serialises")
+    }
+}
+
+/// Writes `text` to `path` atomically: a temporary file in the same folder, fsync, rename.
+/// A crash leaves either the old file or the new one, never half of one.
+pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+    use std::io::Write;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or_else(|| Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| format!("{}: not a file path", path.display()))?
+        .to_string_lossy();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let mut f = std::fs::File::create(&tmp)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    f.write_all(text.as_bytes())
+        .and_then(|_| f.sync_all())
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("cannot write {}: {e}", path.display())
+    })
+}
+
+/// Checks that `path` can be written (creates and removes a probe file beside it), so a long
+/// job fails before it starts rather than after.
+pub fn probe_writable(path: &Path) -> Result<(), String> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or_else(|| Path::new("."));
+    if path.is_dir() {
+        return Err(format!("{} is a folder, not a file path", path.display()));
+    }
+    let probe = dir.join(format!(".hexcpg-probe{}", std::process::id()));
+    std::fs::write(&probe, b"")
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_field_is_named() {
+        let text = r#"{"format":"hexcpg-ga-dataset","version":1,"config":{},"runs":[],
+            "records":[{"obstacle_height":0.0,"roughness":0.0,"curvature":0.0}]}"#;
+        let e = Dataset::from_json(text).unwrap_err();
+        assert!(e.contains("missing field"), "{e}");
+    }
+
+    #[test]
+    fn atomic_write_replaces_the_file() {
+        let dir = std::env::temp_dir().join(format!("hexcpg-ds-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("x.json");
+        write_atomic(&p, "one").unwrap();
+        write_atomic(&p, "two").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
