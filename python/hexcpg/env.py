@@ -16,6 +16,8 @@ from . import _core
 GA_CURVATURES = (0.0, 0.2, 0.286, 0.4, 1.0)
 TASKS = ("curvature", "path")
 TERRAINS = ("flat", "obstacles", "course")
+#: ``terrain="random"`` draws one of ``TERRAINS`` per episode and, for ``"obstacles"``, one of these heights (m).
+RANDOM_OBSTACLE_HEIGHTS = (0.01, 0.025, 0.035, 0.05, 0.10)
 ROBOTS = {
     "standard": {"leg_scale": 1.0, "degraded_leg": None, "degraded_strength": 1.0, "degraded_locked": False},
     "weak-leg": {"leg_scale": 1.0, "degraded_leg": 1, "degraded_strength": 0.3, "degraded_locked": False},
@@ -107,7 +109,7 @@ class HexCPGEnv(gym.Env):
     | ``task`` | ``"curvature"`` | ``"curvature"`` (hold a commanded curvature, the GA's setting) or ``"path"`` |
     | ``curvature`` | ``0.0`` | commanded curvature in [-2, 2] 1/m, or ``"random"`` (a GA curvature with a random sign each reset) |
     | ``path`` | ``"random"`` | for ``task="path"``: ``1``, ``2``, ``3`` (evaluation paths), ``"random"`` (a new seeded path each reset) or a list of ``[x, y]`` waypoints |
-    | ``terrain`` | ``"flat"`` | ``"flat"``, ``"obstacles"`` (Poisson boxes) or ``"course"`` (heights rising along the path to 0.10 m) |
+    | ``terrain`` | ``"flat"`` | ``"flat"``, ``"obstacles"`` (Poisson boxes), ``"course"`` (heights rising along the path to 0.10 m) or ``"random"`` (each reset draws one of the three uniformly from ``np_random``, and for ``"obstacles"`` a height from ``RANDOM_OBSTACLE_HEIGHTS`` = 0.01, 0.025, 0.035, 0.05, 0.10 m, instead of ``obstacle_height``) |
     | ``obstacle_height`` | ``0.05`` | box height for ``"obstacles"``, in [0, 0.15] m |
     | ``density`` | ``2.0`` | obstacles per m^2, in [0, 20] |
     | ``robot`` | ``"standard"`` | ``"standard"``, ``"weak-leg"`` or a dict of the Rust ``RobotModel`` |
@@ -162,10 +164,16 @@ class HexCPGEnv(gym.Env):
         seed = int(rng.integers(0, 2**63 - 1))
         cfg = copy.deepcopy(self._base)
         terrain = opts["terrain"]
+        height = opts["obstacle_height"]
+        if isinstance(terrain, str) and terrain == "random":
+            # Drawn after the episode seed, so the other terrains' draws are unchanged.
+            terrain = TERRAINS[int(rng.integers(len(TERRAINS)))]
+            if terrain == "obstacles":
+                height = RANDOM_OBSTACLE_HEIGHTS[int(rng.integers(len(RANDOM_OBSTACLE_HEIGHTS)))]
         if terrain not in TERRAINS:
-            raise ValueError(f"terrain must be one of {TERRAINS}, got {terrain!r}")
+            raise ValueError(f"terrain must be one of {TERRAINS} or 'random', got {terrain!r}")
         cfg["terrain"]["kind"] = terrain
-        cfg["terrain"]["obstacle_height"] = float(opts["obstacle_height"])
+        cfg["terrain"]["obstacle_height"] = float(height)
         cfg["terrain"]["density"] = float(opts["density"])
         robot = opts["robot"]
         if isinstance(robot, str):
