@@ -7,3 +7,4 @@
 pub mod bench;
 pub mod dataset;
 pub mod params_file;
+pub mod pgm;
