@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 ALGOS = ("ppo", "sac")
-DEFAULT_STEPS = {"ppo": 30_000, "sac": 8_000}
+DEFAULT_STEPS = {"ppo": 50_000, "sac": 12_000}
 ENV_KWARGS = dict(task="path", path="random", terrain="random", robot="standard")
 
 HYPER = {

@@ -1,0 +1,236 @@
+"""Running policies over fixed sets of episodes in the native batch, for the benchmark scripts.
+
+- ``load_policy(spec)``: ``"pgm"`` (the shipped PGM, ``hexcpg.PGMPolicy.default()``),
+  ``"pgm:MODEL.json"``, ``"tripod"`` (the fixed tripod steered by Pure Pursuit) and
+  ``"sb3:MODEL.zip"`` (any stable-baselines3 model; the algorithm is read from the file). Every
+  policy has stable-baselines3's ``predict(obs, state=None, episode_start=None,
+  deterministic=True) -> (actions, state)`` over a batch of observations.
+- ``EpisodeSpec``: one episode (seed, full JSON config, step limit): what ``HexCPGEnv`` builds
+  at a reset, or a row of ``hexcpg._core.evaluation_episodes``.
+- ``run_episodes(policy, specs)``: all episodes together in one ``_core.BatchHandle`` (Rust
+  threads, GIL released), the policy called once per control period on the live episodes;
+  returns one ``EpisodeResult`` per spec, in order. Same specs, same results.
+
+Metrics per episode: ``success`` (reached the path's end), ``fell``, ``steps``, ``sim_time``,
+``time_to_goal`` (simulated seconds, ``None`` unless successful), ``mean_cross_track`` (mean
+absolute cross-track error sampled at 1 Hz: every ``round(1 / control_period)`` control
+periods, the paper's rate), ``return`` (sum of rewards), ``policy_seconds`` (wall time in
+``predict``, shared equally by the episodes of each call).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from typing import Any, Protocol
+
+import numpy as np
+
+from . import _core
+
+POLICY_KINDS = ("pgm", "pgm:MODEL.json", "tripod", "sb3:MODEL.zip")
+
+
+class Policy(Protocol):
+    def predict(self, observation, state=None, episode_start=None, deterministic=True) -> tuple[np.ndarray, Any]: ...
+
+
+@dataclasses.dataclass
+class EpisodeSpec:
+    episode_seed: int
+    config_json: str
+    max_steps: int
+    meta: dict = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass
+class EpisodeResult:
+    success: bool
+    fell: bool
+    steps: int
+    sim_time: float
+    time_to_goal: float | None
+    mean_cross_track: float
+    ret: float
+    policy_seconds: float
+    meta: dict
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["return"] = d.pop("ret")
+        meta = d.pop("meta")
+        return {**meta, **d}
+
+
+# -- policies -------------------------------------------------------------------------------
+class TripodPurePursuit:
+    """The fixed tripod gait (``_core.gait_params("tripod")``) steered by Pure Pursuit: the
+    curvature command ``c = obs[0]`` (Pure Pursuit's, 1 m look-ahead) sets the right and left
+    step lengths ``a_right = a (1 + c w)``, ``a_left = a (1 - c w)`` (``w`` = half the distance
+    between the left and right feet, 0.39 m: a differential-drive law), clipped to the range."""
+
+    def __init__(self, half_width: float = 0.39):
+        self.half_width = float(half_width)
+        self.base = np.asarray(_core.gait_params("tripod"), dtype=np.float64)
+        lo, hi = np.array(_core.param_bounds()).T
+        self.lo, self.hi = lo, hi
+
+    def params(self, c: np.ndarray) -> np.ndarray:
+        c = np.asarray(c, dtype=np.float64).reshape(-1, 1)
+        p = np.repeat(self.base[None, :], len(c), axis=0)
+        a = self.base[0]
+        p[:, 0:3] = a * (1.0 + c * self.half_width)  # RF, RM, RH
+        p[:, 3:6] = a * (1.0 - c * self.half_width)  # LH, LM, LF
+        return np.clip(p, self.lo, self.hi)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        obs = obs.reshape(-1, obs.shape[-1])
+        acts = np.stack([_core.params_to_action(p) for p in self.params(obs[:, 0])]).astype(np.float32)
+        return (acts[0] if single else acts), state
+
+
+class SB3Policy:
+    """A saved stable-baselines3 model; ``algo`` (PPO, SAC, A2C, TD3) is told from the zip."""
+
+    def __init__(self, path: str):
+        import stable_baselines3 as sb3
+        from stable_baselines3.common.save_util import load_from_zip_file
+
+        data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
+        if data is None or "policy_class" not in data:
+            raise ValueError(f"sb3:{path}: not a stable-baselines3 model file")
+        # The zip does not name the algorithm; its saved hyper-parameters tell them apart.
+        if "target_entropy" in data:
+            algo = "sac"
+        elif "policy_delay" in data:
+            algo = "td3"
+        elif "n_epochs" in data:
+            algo = "ppo"
+        elif "n_steps" in data:
+            algo = "a2c"
+        else:
+            raise ValueError(f"sb3:{path}: cannot tell the algorithm of policy class {data['policy_class']!r}")
+        classes = {"ppo": sb3.PPO, "sac": sb3.SAC, "a2c": sb3.A2C, "td3": sb3.TD3}
+        self.algo = algo
+        self.model = classes[algo].load(path, device="cpu")
+        self.path = path
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.model.predict(observation, state=state, episode_start=episode_start,
+                                  deterministic=deterministic)
+
+
+def load_policy(spec: str) -> Policy:
+    """A policy from a spec string (see the module doc); ``ValueError`` names a bad spec."""
+    if not isinstance(spec, str) or not spec:
+        raise TypeError(f"policy spec must be a non-empty string, one of {POLICY_KINDS}; got {spec!r}")
+    kind, _, arg = spec.partition(":")
+    if kind == "tripod" and not arg:
+        return TripodPurePursuit()
+    if kind == "pgm":
+        try:
+            from . import PGMPolicy  # type: ignore[attr-defined]
+        except ImportError:
+            raise ValueError("policy 'pgm': hexcpg.PGMPolicy is not available in this build") from None
+        if not arg:
+            return PGMPolicy.default()
+        for name in ("load", "from_file", "from_json_file"):
+            if hasattr(PGMPolicy, name):
+                return getattr(PGMPolicy, name)(arg)
+        return PGMPolicy(arg)
+    if kind == "sb3" and arg:
+        import os
+
+        if not os.path.isfile(arg):
+            raise ValueError(f"policy {spec!r}: no such model file {arg!r}")
+        return SB3Policy(arg)
+    raise ValueError(f"unknown policy spec {spec!r}; allowed: {', '.join(POLICY_KINDS)}")
+
+
+# -- episodes -------------------------------------------------------------------------------
+def env_episode_specs(env_kwargs: dict, seeds: list[int], max_steps: int, meta: dict | None = None) -> list[EpisodeSpec]:
+    """The episodes ``HexCPGEnv(**env_kwargs).reset(seed=s)`` starts, one per seed."""
+    from gymnasium.utils import seeding
+
+    from .env import HexCPGEnv
+
+    env = HexCPGEnv(**env_kwargs)
+    out = []
+    for s in seeds:
+        rng, _ = seeding.np_random(int(s))
+        ep_seed, cfg = env._episode_spec(env._options(None), rng)
+        out.append(EpisodeSpec(ep_seed, cfg, int(max_steps), dict(meta or {}, seed=int(s))))
+    return out
+
+
+def run_episodes(policy: Policy, specs: list[EpisodeSpec], threads: int = 0, progress=None) -> list[EpisodeResult]:
+    """Runs every spec to its end (termination or ``max_steps``) with ``policy``; see the module doc."""
+    if not specs:
+        return []
+    n = len(specs)
+    cfgs = [json.loads(s.config_json) for s in specs]
+    periods = [float(c["control_period"]) for c in cfgs]
+    sample_every = [max(1, round(1.0 / p)) for p in periods]
+    batch = _core.BatchHandle([int(s.episode_seed) for s in specs], [s.config_json for s in specs], int(threads))
+    obs = np.array(batch.initial_observations(), dtype=np.float32)
+    live = np.ones(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    ret = np.zeros(n)
+    ct_sum = np.zeros(n)
+    ct_n = np.zeros(n, dtype=np.int64)
+    success = np.zeros(n, dtype=bool)
+    fell = np.zeros(n, dtype=bool)
+    sim_time = np.zeros(n)
+    pol_s = np.zeros(n)
+    max_steps = np.array([s.max_steps for s in specs])
+    state = None
+    episode_start = np.ones(n, dtype=bool)
+    while live.any():
+        idx = np.flatnonzero(live)
+        t0 = time.perf_counter()
+        # The policy sees every episode (fixed batch shape, for recurrent states); ended
+        # episodes keep their last observation and their actions are dropped.
+        act, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
+        pol_s[idx] += (time.perf_counter() - t0) / len(idx)
+        episode_start[:] = False
+        act = np.asarray(act, dtype=np.float64).reshape(n, 18)
+        o, r, term, infos = batch.step_actions(idx.tolist(), act[idx])
+        obs[idx] = o
+        for j, i in enumerate(idx):
+            info = infos[j]
+            steps[i] += 1
+            ret[i] += r[j]
+            sim_time[i] = info["sim_time"]
+            if steps[i] % sample_every[i] == 0:
+                ct_sum[i] += abs(info["cross_track"])
+                ct_n[i] += 1
+            if term[j] or steps[i] >= max_steps[i]:
+                live[i] = False
+                success[i] = bool(info["reached_goal"])
+                fell[i] = bool(info["fell"])
+        if progress is not None:
+            progress(int(len(idx)))
+    out = []
+    for i, s in enumerate(specs):
+        out.append(EpisodeResult(
+            success=bool(success[i]), fell=bool(fell[i]), steps=int(steps[i]), sim_time=float(sim_time[i]),
+            time_to_goal=float(sim_time[i]) if success[i] else None,
+            mean_cross_track=float(ct_sum[i] / ct_n[i]) if ct_n[i] else 0.0,
+            ret=float(ret[i]), policy_seconds=float(pol_s[i]), meta=dict(s.meta),
+        ))
+    return out
+
+
+def policy_latency_ms(policy: Policy, obs: np.ndarray, repeats: int = 200) -> float:
+    """Median wall milliseconds of one ``predict`` on one observation (online cost per step)."""
+    o = np.asarray(obs, dtype=np.float32).reshape(1, -1)
+    policy.predict(o, deterministic=True)
+    ts = []
+    for _ in range(int(repeats)):
+        t0 = time.perf_counter()
+        policy.predict(o, deterministic=True)
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts) * 1e3)
