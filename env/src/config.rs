@@ -89,6 +89,13 @@ pub struct EpisodeConfig {
     pub settle_seconds: f64,
     /// Height map and roughness estimate.
     pub heightmap: HeightMapConfig,
+    /// Seconds (in `[0, 10]`) over which a step blends from the previous period's parameters
+    /// to the new ones (linearly; the phase offsets `k` along the shorter arc). Default 0: the
+    /// new parameters act at once (the GA's setting). The closed-loop controllers use 0.25.
+    pub param_ramp_seconds: f64,
+    /// Start the CPG at a phase drawn from the seed instead of phase 0, so that repeated runs
+    /// on the same (e.g. flat) terrain differ. Default false.
+    pub random_start_phase: bool,
 }
 
 impl Default for EpisodeConfig {
@@ -107,6 +114,8 @@ impl Default for EpisodeConfig {
             fall_tilt_deg: 60.0,
             settle_seconds: 0.5,
             heightmap: HeightMapConfig::default(),
+            param_ramp_seconds: 0.0,
+            random_start_phase: false,
         }
     }
 }
@@ -148,6 +157,7 @@ impl EpisodeConfig {
         ConfigError::check_range("goal_radius", self.goal_radius, 0.01, 10.0)?;
         ConfigError::check_range("fall_tilt_deg", self.fall_tilt_deg, 5.0, 180.0)?;
         ConfigError::check_range("settle_seconds", self.settle_seconds, 0.0, 10.0)?;
+        ConfigError::check_range("param_ramp_seconds", self.param_ramp_seconds, 0.0, 10.0)?;
         self.heightmap.validate()
     }
 

@@ -228,6 +228,36 @@ pub struct Episode {
     cross_track_sum: f64,
     trajectory: Vec<[f64; 4]>,
     last_yaw_rate: f64,
+    start_phase: f64,
+}
+
+/// Blend of two parameter sets for the parameter ramp ([`EpisodeConfig::param_ramp_seconds`]):
+/// `a`, `b`, `h` linearly, the phase offsets `k` along the shorter arc (wrapped into
+/// `[0, 2 pi)`); `alpha >= 1` gives `to` exactly, `alpha <= 0` gives `from`.
+pub fn blend_params(from: &CpgParams, to: &CpgParams, alpha: f64) -> CpgParams {
+    if alpha >= 1.0 {
+        return *to;
+    }
+    if alpha <= 0.0 {
+        return *from;
+    }
+    let lerp = |x: f64, y: f64| x + alpha * (y - x);
+    CpgParams {
+        a: std::array::from_fn(|i| lerp(from.a[i], to.a[i])),
+        b: std::array::from_fn(|i| lerp(from.b[i], to.b[i])),
+        k: std::array::from_fn(|i| {
+            crate::params::wrap_2pi(from.k[i] + alpha * wrap_pi(to.k[i] - from.k[i]))
+        }),
+        h: lerp(from.h, to.h),
+    }
+}
+
+/// The CPG's start phase for a seed when [`EpisodeConfig::random_start_phase`] is on: uniform
+/// in `[0, 2 pi)` from a ChaCha8 stream of the seed (independent of the terrain's stream).
+pub fn start_phase_for_seed(seed: u64) -> f64 {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x7374_6172_745f_7068);
+    rng.random_range(0.0..2.0 * std::f64::consts::PI)
 }
 
 fn quat_to_rpy(q: &Rotation) -> (f64, f64, f64) {
@@ -275,7 +305,12 @@ impl Episode {
             &mut world.multibody_joints,
         );
         let params = Gait::Tripod.default_params().expand();
-        let cpg = Cpg::new_locked(config.cpg, &params, 0.0);
+        let start_phase = if config.random_start_phase {
+            start_phase_for_seed(seed)
+        } else {
+            0.0
+        };
+        let cpg = Cpg::new_locked(config.cpg, &params, start_phase);
         let dt = 1.0 / config.physics.rate_hz;
         let mut ep = Episode {
             config: config.clone(),
@@ -306,6 +341,7 @@ impl Episode {
             cross_track_sum: 0.0,
             trajectory: Vec::new(),
             last_yaw_rate: 0.0,
+            start_phase,
         };
         // Settle holding the feet where the (tripod, phase 0) CPG puts them, so that the first
         // step starts without a jump; IK clamps while settling are not counted.
@@ -398,15 +434,25 @@ impl Episode {
         }
         if self.periods == 0 {
             // Start the oscillators phase-locked on the first parameters' cycles.
-            self.cpg = Cpg::new_locked(self.config.cpg, params, 0.0);
+            self.cpg = Cpg::new_locked(self.config.cpg, params, self.start_phase);
         }
+        // The parameter ramp blends from the parameters in force (none before the first step).
+        let from = self.params;
+        let ramp_steps = if self.periods > 0 && self.config.param_ramp_seconds > 0.0 {
+            ((self.config.param_ramp_seconds / self.dt).round() as usize).max(1)
+        } else {
+            0
+        };
         self.params = *params;
         let fitness_before = self.fitness;
         let clamps_before = self.ik_clamps;
         let n = self.config.steps_per_period();
         let yaw_before = self.yaw_change;
         let t_before = self.sim_time();
-        for _ in 0..n {
+        for j in 0..n {
+            if j < ramp_steps {
+                self.params = blend_params(&from, params, (j + 1) as f64 / ramp_steps as f64);
+            }
             self.physics_step();
             if self.fell {
                 break;

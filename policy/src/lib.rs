@@ -5,6 +5,8 @@
 //! closed-loop controllers, the paper's evaluation.
 
 pub mod bench;
+pub mod controller;
 pub mod dataset;
+pub mod evaluate;
 pub mod params_file;
 pub mod pgm;

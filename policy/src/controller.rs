@@ -1,0 +1,378 @@
+//! Closed-loop controllers (DESIGN.md section 8): each control period they map the robot's
+//! observation — terrain roughness `E` from the height map, Pure Pursuit's curvature `B`
+//! (1 m look-ahead) and the robot model `M` — to the 18 CPG parameters.
+//!
+//! - [`PgmController`]: the paper's controller. Beam search over the PGM gives `P*`, the most
+//!   probable parameter set, replanned every period. With a positive switch margin it keeps
+//!   the current phase pattern `k` unless the unconstrained `P*` beats the best set with `k`
+//!   clamped to the current pattern by more than the margin (nats): switching phase patterns
+//!   every 0.5 s made the robot pitch and fall in an earlier attempt. Margin 0 is the paper's
+//!   plain controller.
+//! - [`TripodController`]: the baseline, a fixed tripod gait steered by Pure Pursuit through
+//!   `a1 = a0 (1 + g B)`, `a2 = a0 (1 - g B)` (clamped to the range of `a`), `a0 = 0.08 m`,
+//!   `b = 0.06 m`, `h = 0.20 m`, `g` = [`TRIPOD_STEERING_GAIN`].
+//! - [`OracleController`]: the GA dataset's record nearest to `(E, B)` for the robot's `M`
+//!   (a lookup instead of inference).
+
+use hexcpg_env::params::{CpgParams, Gait, PgmParams, A_RANGE, NUM_PGM_PARAMS};
+use hexcpg_env::Observation;
+
+use crate::dataset::{Dataset, Record};
+use crate::pgm::{var, Context, Evidence, PgmModel};
+
+/// Steering gain `g` (m) of the tripod baseline's law `a1 = a0 (1 + g B)`, `a2 = a0 (1 - g B)`.
+///
+/// Calibrated from a turning test on flat ground (`hexcpg rollout --params` with
+/// `a1 = 0.08 (1 + d)`, `a2 = 0.08 (1 - d)`, tripod phases, `b = 0.06`, `h = 0.20`, 20 s):
+/// the realized curvature is linear in `d`, `kappa = 3.1 d` 1/m (d = 0.1: 0.315, 0.2: 0.624,
+/// 0.3: 0.932, 0.4: 1.237 1/m, the same for seeds 0 and 1), so `g = 1 / 3.1 = 0.32 m` makes
+/// the realized curvature equal the commanded `B`.
+pub const TRIPOD_STEERING_GAIN: f64 = 0.32;
+
+/// Default switch margin (nats) of the PGM controller's phase-pattern hysteresis.
+pub const DEFAULT_SWITCH_MARGIN: f64 = 3.0;
+/// Default beam width `K`.
+pub const DEFAULT_BEAM_WIDTH: usize = 10;
+
+/// The PGM's context of an observation.
+pub fn observation_context(obs: &Observation) -> Context {
+    Context {
+        roughness: obs.roughness,
+        curvature: obs.curvature_cmd,
+        model: obs.model,
+    }
+}
+
+/// A controller run once per control period.
+pub trait Controller: Send {
+    /// Short name (`pgm`, `tripod`, `oracle`).
+    fn name(&self) -> &'static str;
+    /// Forgets any state (a new episode starts).
+    fn reset(&mut self);
+    /// The 9 PGM parameters for this period.
+    fn act_pgm(&mut self, obs: &Observation) -> PgmParams;
+    /// The 18 CPG parameters for this period.
+    fn act(&mut self, obs: &Observation) -> CpgParams {
+        self.act_pgm(obs).expand()
+    }
+}
+
+/// What one PGM decision did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    /// The parameters chosen.
+    pub params: PgmParams,
+    /// Their joint log-probability.
+    pub log_prob: f64,
+    /// The chosen phase pattern differs from the previous period's.
+    pub switched: bool,
+}
+
+/// The PGM controller: beam search -> most probable set `P*`, with the phase-pattern
+/// hysteresis described in the module doc.
+#[derive(Debug, Clone)]
+pub struct PgmController<'a> {
+    /// The model.
+    pub model: &'a PgmModel,
+    /// Beam width `K`.
+    pub beam_width: usize,
+    /// Switch margin (nats); 0 = the paper's plain controller.
+    pub switch_margin: f64,
+    current: Option<PgmParams>,
+    /// Periods whose phase pattern changed (since the last reset).
+    pub switches: usize,
+}
+
+impl<'a> PgmController<'a> {
+    /// A controller with the given beam width and switch margin.
+    pub fn new(model: &'a PgmModel, beam_width: usize, switch_margin: f64) -> Self {
+        PgmController {
+            model,
+            beam_width: beam_width.max(1),
+            switch_margin: switch_margin.max(0.0),
+            current: None,
+            switches: 0,
+        }
+    }
+
+    /// The parameters in force (the last decision).
+    pub fn current(&self) -> Option<PgmParams> {
+        self.current
+    }
+
+    /// One decision for `ctx` given the parameters in force (`None` at an episode's start):
+    /// a pure function of its inputs.
+    pub fn decide(
+        model: &PgmModel,
+        ctx: &Context,
+        current: Option<&PgmParams>,
+        beam_width: usize,
+        switch_margin: f64,
+    ) -> Decision {
+        let free = model.beam_search(ctx, beam_width);
+        let best = &free[0];
+        let Some(cur) = current else {
+            return Decision {
+                params: best.params,
+                log_prob: best.log_prob,
+                switched: false,
+            };
+        };
+        let cur_bins = model.bins_of(cur);
+        let same = best.bins[var::K1..] == cur_bins[var::K1..];
+        if same || switch_margin <= 0.0 {
+            return Decision {
+                params: best.params,
+                log_prob: best.log_prob,
+                switched: !same,
+            };
+        }
+        let mut ev: Evidence = [None; NUM_PGM_PARAMS];
+        for (i, e) in ev.iter_mut().enumerate().skip(var::K1) {
+            *e = Some(cur_bins[i]);
+        }
+        let kept = &model.beam_search_with_evidence(ctx, beam_width, &ev)[0];
+        if best.log_prob > kept.log_prob + switch_margin {
+            Decision {
+                params: best.params,
+                log_prob: best.log_prob,
+                switched: true,
+            }
+        } else {
+            Decision {
+                params: kept.params,
+                log_prob: kept.log_prob,
+                switched: false,
+            }
+        }
+    }
+}
+
+impl Controller for PgmController<'_> {
+    fn name(&self) -> &'static str {
+        "pgm"
+    }
+
+    fn reset(&mut self) {
+        self.current = None;
+        self.switches = 0;
+    }
+
+    fn act_pgm(&mut self, obs: &Observation) -> PgmParams {
+        let d = PgmController::decide(
+            self.model,
+            &observation_context(obs),
+            self.current.as_ref(),
+            self.beam_width,
+            self.switch_margin,
+        );
+        if d.switched {
+            self.switches += 1;
+        }
+        self.current = Some(d.params);
+        d.params
+    }
+}
+
+/// The fixed-tripod baseline steered by Pure Pursuit (module doc).
+#[derive(Debug, Clone, Copy)]
+pub struct TripodController {
+    /// Straight-walking step length `a0` (m).
+    pub a0: f64,
+    /// Steering gain `g` (m).
+    pub gain: f64,
+}
+
+impl Default for TripodController {
+    fn default() -> Self {
+        TripodController {
+            a0: 0.08,
+            gain: TRIPOD_STEERING_GAIN,
+        }
+    }
+}
+
+impl TripodController {
+    /// The tripod parameters for a desired curvature `B`.
+    pub fn params_for(&self, curvature: f64) -> PgmParams {
+        let mut p = Gait::Tripod.default_params();
+        p.a1 = (self.a0 * (1.0 + self.gain * curvature)).clamp(A_RANGE.0, A_RANGE.1);
+        p.a2 = (self.a0 * (1.0 - self.gain * curvature)).clamp(A_RANGE.0, A_RANGE.1);
+        p
+    }
+}
+
+impl Controller for TripodController {
+    fn name(&self) -> &'static str {
+        "tripod"
+    }
+
+    fn reset(&mut self) {}
+
+    fn act_pgm(&mut self, obs: &Observation) -> PgmParams {
+        self.params_for(obs.curvature_cmd)
+    }
+}
+
+/// The oracle: a nearest-neighbour lookup in the GA dataset.
+///
+/// Distance in `(E, B)` with each axis divided by the dataset's standard deviation; among the
+/// records of the nearest record's GA run (same obstacle height, curvature, robot and mirror
+/// flag: the individuals the GA kept for that situation) the fittest is returned. Only records
+/// whose model features equal the observation's `M` are used (all records when none match).
+#[derive(Debug, Clone)]
+pub struct OracleController<'a> {
+    records: &'a [Record],
+    scale: (f64, f64),
+}
+
+impl<'a> OracleController<'a> {
+    /// An oracle over a dataset (at least one record).
+    pub fn new(dataset: &'a Dataset) -> Result<Self, String> {
+        let r = &dataset.records;
+        if r.is_empty() {
+            return Err("the oracle needs a dataset with at least one record".into());
+        }
+        let n = r.len() as f64;
+        let sd = |f: &dyn Fn(&Record) -> f64| {
+            let m = r.iter().map(f).sum::<f64>() / n;
+            let v = r.iter().map(|x| (f(x) - m).powi(2)).sum::<f64>() / n;
+            if v > 1e-18 {
+                v.sqrt()
+            } else {
+                1.0
+            }
+        };
+        Ok(OracleController {
+            records: r,
+            scale: (sd(&|x| x.roughness), sd(&|x| x.curvature)),
+        })
+    }
+
+    /// The record chosen for a context.
+    pub fn lookup(&self, ctx: &Context) -> &'a Record {
+        let any_match = self.records.iter().any(|r| r.model == ctx.model);
+        let usable = |r: &&Record| !any_match || r.model == ctx.model;
+        let dist = |r: &Record| {
+            ((r.roughness - ctx.roughness) / self.scale.0).powi(2)
+                + ((r.curvature - ctx.curvature) / self.scale.1).powi(2)
+        };
+        let nearest = self
+            .records
+            .iter()
+            .filter(usable)
+            .min_by(|a, b| dist(a).total_cmp(&dist(b)))
+            .expect("at least one usable record");
+        let same_run = |r: &&Record| {
+            r.obstacle_height == nearest.obstacle_height
+                && r.curvature == nearest.curvature
+                && r.robot == nearest.robot
+                && r.mirrored == nearest.mirrored
+        };
+        self.records
+            .iter()
+            .filter(usable)
+            .filter(same_run)
+            .max_by(|a, b| a.fitness.total_cmp(&b.fitness))
+            .unwrap_or(nearest)
+    }
+}
+
+impl Controller for OracleController<'_> {
+    fn name(&self) -> &'static str {
+        "oracle"
+    }
+
+    fn reset(&mut self) {}
+
+    fn act_pgm(&mut self, obs: &Observation) -> PgmParams {
+        self.lookup(&observation_context(obs)).pgm
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pgm::synthetic;
+
+    fn obs(e: f64, c: f64) -> Observation {
+        let (ep, mut o) =
+            hexcpg_env::Episode::reset(0, &hexcpg_env::EpisodeConfig::default()).unwrap();
+        drop(ep);
+        o.roughness = e;
+        o.curvature_cmd = c;
+        o
+    }
+
+    #[test]
+    fn tripod_law_turns_the_right_way_and_clamps() {
+        let t = TripodController::default();
+        let p = t.params_for(0.5);
+        assert!(p.a1 > p.a2);
+        assert_eq!(p.k, Gait::Tripod.k());
+        let q = t.params_for(-0.5);
+        assert_eq!((q.a1, q.a2), (p.a2, p.a1));
+        let big = t.params_for(100.0);
+        assert_eq!((big.a1, big.a2), (A_RANGE.1, A_RANGE.0));
+        big.validate().unwrap();
+    }
+
+    #[test]
+    fn pgm_controller_hysteresis_keeps_the_pattern_unless_beaten_by_the_margin() {
+        let m = synthetic::model(300);
+        let smooth = Context {
+            roughness: 0.0,
+            curvature: 0.0,
+            model: [1.0, 0.0, 1.0, 0.0],
+        };
+        let rough = Context {
+            roughness: 0.0095,
+            ..smooth
+        };
+        let tripod = PgmController::decide(&m, &smooth, None, 5, 3.0);
+        assert_eq!(tripod.params.k, Gait::Tripod.k());
+        let plain = PgmController::decide(&m, &rough, Some(&tripod.params), 5, 0.0);
+        assert!(plain.switched, "margin 0 follows P*");
+        let free = m.beam_search(&rough, 5)[0].log_prob;
+        // A huge margin never switches; the kept set has the current phases.
+        let kept = PgmController::decide(&m, &rough, Some(&tripod.params), 5, 1e9);
+        assert!(!kept.switched);
+        assert_eq!(kept.params.k, tripod.params.k);
+        assert!(kept.log_prob <= free);
+        // A margin below the gap switches.
+        let gap = free - kept.log_prob;
+        let sw = PgmController::decide(&m, &rough, Some(&tripod.params), 5, gap * 0.5);
+        assert!(sw.switched && gap > 0.0);
+        // The trait object path replans every period and counts switches.
+        let mut c = PgmController::new(&m, 5, 0.0);
+        c.act(&obs(0.0, 0.0));
+        c.act(&obs(0.0095, 0.0));
+        assert_eq!(c.switches, 1);
+        c.reset();
+        assert!(c.current().is_none());
+    }
+
+    #[test]
+    fn oracle_returns_the_fittest_record_of_the_nearest_run() {
+        let mut ds = synthetic::dataset(50, 1);
+        for (i, r) in ds.records.iter_mut().enumerate() {
+            r.fitness = i as f64;
+        }
+        let o = OracleController::new(&ds).unwrap();
+        let ctx = Context {
+            roughness: 0.004,
+            curvature: 0.38,
+            model: [1.0, 0.0, 1.0, 0.0],
+        };
+        let r = o.lookup(&ctx);
+        assert_eq!(r.curvature, 0.4);
+        let best = ds
+            .records
+            .iter()
+            .filter(|x| x.obstacle_height == r.obstacle_height && x.curvature == 0.4)
+            .map(|x| x.fitness)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(r.fitness, best);
+        assert!(OracleController::new(&synthetic::dataset(0, 1)).is_err());
+    }
+}

@@ -1,0 +1,881 @@
+//! The paper's evaluation (DESIGN.md section 9): 3 paths x 2 terrains (flat and the non-flat
+//! course whose obstacle heights rise along the path to 0.10 m) x 10 runs, for each controller
+//! (PGM, tripod baseline, oracle), episodes in parallel.
+//!
+//! - **Episodes.** [`evaluation_config`] is the exact episode configuration (a path task, Pure
+//!   Pursuit with 1 m look-ahead, the parameter ramp, a random CPG start phase so that flat
+//!   runs differ) and [`episode_seed`] the seed of each (terrain, path, run): both are pure
+//!   functions, so the Python RL benchmark replays the same episodes
+//!   (`hexcpg._core.evaluation_episodes`). Every controller meets the same episodes.
+//! - **Time limit.** A run may last [`time_limit_s`] = path length / [`MIN_MEAN_SPEED`]
+//!   (0.1 m/s, about a third of the tripod's 0.32 m/s): 83 s for path 1, 75 s for path 2, 95 s
+//!   for path 3.
+//! - **Measures.** Success = reaching the path's end (within the episode's goal radius, 0.3 m).
+//!   Cross-track error = distance from the body to the nearest point of the path, sampled at
+//!   1 Hz of simulated time; a run's error is the mean of its samples (a run that ends before
+//!   its first sample uses its final distance). Tables: mean over all runs, over all runs but
+//!   the one with the largest error, and over the successful runs only.
+//! - **Same seed, same report**: the episodes are independent and collected in order, so the
+//!   report does not depend on the thread count.
+
+use std::path::Path;
+
+use hexcpg_env::path::{evaluation_path, Polyline, V2};
+use hexcpg_env::robot::RobotModel;
+use hexcpg_env::terrain::TerrainConfig;
+use hexcpg_env::{ConfigError, Episode, EpisodeConfig, TaskConfig};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{Controller, OracleController, PgmController, TripodController};
+use crate::dataset::Dataset;
+use crate::pgm::PgmModel;
+
+/// Slowest mean speed (m/s) a run may average before its time limit.
+pub const MIN_MEAN_SPEED: f64 = 0.1;
+/// Default parameter ramp (s) of the evaluation episodes.
+pub const DEFAULT_PARAM_RAMP: f64 = 0.25;
+/// Obstacle density of the non-flat course (obstacles per m^2).
+pub const COURSE_DENSITY: f64 = 2.0;
+
+/// Paper's Table I (average cross-track error, all runs, m): flat, then non-flat, paths 1-3.
+pub const PAPER_ALL: [[f64; 3]; 2] = [[0.35, 0.45, 0.49], [0.81, 0.66, 0.58]];
+/// Paper's Table II (worst run removed).
+pub const PAPER_WORST_REMOVED: [[f64; 3]; 2] = [[0.34, 0.44, 0.47], [0.61, 0.59, 0.52]];
+/// Paper's Table III (successful runs only): error (None = no success) and successes of 10.
+pub const PAPER_SUCCESS: [[(Option<f64>, usize); 3]; 2] = [
+    [(Some(0.35), 10), (Some(0.45), 10), (Some(0.49), 10)],
+    [(Some(0.59), 5), (Some(0.37), 1), (None, 0)],
+];
+
+/// The evaluation's two terrains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EvalTerrain {
+    /// Flat ground.
+    Flat,
+    /// The course: Poisson obstacles whose heights rise along the path to 0.10 m.
+    Nonflat,
+}
+
+impl EvalTerrain {
+    /// `flat` or `nonflat`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EvalTerrain::Flat => "flat",
+            EvalTerrain::Nonflat => "nonflat",
+        }
+    }
+
+    /// Index (0 flat, 1 non-flat) used by [`episode_seed`] and the paper's tables.
+    pub fn index(self) -> usize {
+        match self {
+            EvalTerrain::Flat => 0,
+            EvalTerrain::Nonflat => 1,
+        }
+    }
+
+    /// Parses `flat` or `nonflat` (also `non-flat`, `course`).
+    pub fn parse(s: &str) -> Result<EvalTerrain, ConfigError> {
+        match s.trim() {
+            "flat" => Ok(EvalTerrain::Flat),
+            "nonflat" | "non-flat" | "course" => Ok(EvalTerrain::Nonflat),
+            other => Err(ConfigError::invalid(
+                "terrains",
+                format!("unknown terrain {other:?}; allowed: flat, nonflat"),
+            )),
+        }
+    }
+}
+
+/// A path of the evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PathSpec {
+    /// 1..=3 for the evaluation paths, 0 for a user path.
+    pub id: usize,
+    /// Name (`1`, `2`, `3`, or the file's stem).
+    pub name: String,
+    /// Waypoints (m).
+    pub waypoints: Vec<[f64; 2]>,
+}
+
+impl PathSpec {
+    /// Evaluation path `n` (1..=3) of `env/data/paths.json`.
+    pub fn evaluation(n: usize) -> Result<PathSpec, ConfigError> {
+        Ok(PathSpec {
+            id: n,
+            name: n.to_string(),
+            waypoints: evaluation_path(n)?,
+        })
+    }
+
+    /// A path from JSON `{"waypoints": [[x, y], ...]}`: at least 2 finite points.
+    pub fn from_json(text: &str, name: &str) -> Result<PathSpec, String> {
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| format!("not a valid path file: {e}"))?;
+        let arr = v
+            .get("waypoints")
+            .and_then(|w| w.as_array())
+            .ok_or("not a valid path file: expected {\"waypoints\": [[x, y], ...]}")?;
+        let mut wps = Vec::with_capacity(arr.len());
+        for (i, p) in arr.iter().enumerate() {
+            let xy = p.as_array().filter(|a| a.len() == 2).ok_or_else(|| {
+                format!("waypoints[{i}] must be a pair [x, y]")
+            })?;
+            let mut q = [0.0; 2];
+            for (j, c) in xy.iter().enumerate() {
+                q[j] = c
+                    .as_f64()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| format!("waypoints[{i}][{j}] = {c} is not a finite number"))?;
+            }
+            wps.push(q);
+        }
+        Polyline::new(&wps).map_err(|e| format!("path: {e}"))?;
+        Ok(PathSpec {
+            id: 0,
+            name: name.to_string(),
+            waypoints: wps,
+        })
+    }
+
+    /// Reads a path file.
+    pub fn load(path: &Path) -> Result<PathSpec, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read --path {}: {e}", path.display()))?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "custom".into());
+        PathSpec::from_json(&text, &stem).map_err(|e| format!("--path {}: {e}", path.display()))
+    }
+
+    /// Path length (m).
+    pub fn length(&self) -> f64 {
+        Polyline::new(&self.waypoints)
+            .map(|p| p.length())
+            .unwrap_or(0.0)
+    }
+}
+
+/// The exact episode configuration of an evaluation episode: a path task on flat ground or the
+/// course (density [`COURSE_DENSITY`]), robot `robot`, parameter ramp `param_ramp_seconds`,
+/// a random CPG start phase; everything else at the environment's defaults (0.5 s control
+/// period, Pure Pursuit look-ahead 1 m, goal radius 0.3 m).
+pub fn evaluation_config(
+    terrain: EvalTerrain,
+    waypoints: &[[f64; 2]],
+    robot: &RobotModel,
+    param_ramp_seconds: f64,
+) -> Result<EpisodeConfig, ConfigError> {
+    let mut cfg = EpisodeConfig::default();
+    cfg.terrain = match terrain {
+        EvalTerrain::Flat => TerrainConfig::flat(),
+        EvalTerrain::Nonflat => TerrainConfig::course(COURSE_DENSITY),
+    };
+    cfg.task = TaskConfig::Path {
+        waypoints: waypoints.to_vec(),
+    };
+    cfg.robot = robot.clone();
+    cfg.param_ramp_seconds = param_ramp_seconds;
+    cfg.random_start_phase = true;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of evaluation episode (terrain, path, run):
+/// `splitmix64(seed ^ splitmix64(terrain_index << 40 | path_id << 20 | run))` with
+/// `terrain_index` 0 flat / 1 non-flat, `path_id` 1..=3 (0 for a user path), run 0-based, and
+/// `splitmix64` the standard SplitMix64 finaliser (Steele et al.).
+pub fn episode_seed(seed: u64, terrain: EvalTerrain, path_id: usize, run: usize) -> u64 {
+    let key = ((terrain.index() as u64) << 40) | ((path_id as u64 & 0xF_FFFF) << 20) | (run as u64 & 0xF_FFFF);
+    splitmix64(seed ^ splitmix64(key))
+}
+
+/// Time limit (s) of a run on a path of `length` m: `length / MIN_MEAN_SPEED`.
+pub fn time_limit_s(length: f64) -> f64 {
+    length / MIN_MEAN_SPEED
+}
+
+/// One evaluation episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeSpec {
+    /// Terrain.
+    pub terrain: EvalTerrain,
+    /// Path id (1..=3, 0 for a user path).
+    pub path: usize,
+    /// Path name.
+    pub path_name: String,
+    /// Run index (0-based).
+    pub run: usize,
+    /// The episode's seed ([`episode_seed`]).
+    pub episode_seed: u64,
+    /// The episode configuration ([`evaluation_config`]).
+    pub config: EpisodeConfig,
+    /// Control periods before the time limit.
+    pub max_steps: usize,
+}
+
+/// The evaluation's episodes: terrains (outer) x paths x runs (inner).
+pub fn evaluation_episodes(
+    seed: u64,
+    paths: &[PathSpec],
+    terrains: &[EvalTerrain],
+    runs: usize,
+    robot: &RobotModel,
+    param_ramp_seconds: f64,
+) -> Result<Vec<EpisodeSpec>, ConfigError> {
+    ConfigError::check_range("runs", runs as f64, 1.0, 1000.0)?;
+    ConfigError::check_range("param_ramp", param_ramp_seconds, 0.0, 10.0)?;
+    let mut out = Vec::new();
+    for &t in terrains {
+        for p in paths {
+            let config = evaluation_config(t, &p.waypoints, robot, param_ramp_seconds)?;
+            let max_steps = (time_limit_s(p.length()) / config.control_period).ceil() as usize;
+            for run in 0..runs {
+                out.push(EpisodeSpec {
+                    terrain: t,
+                    path: p.id,
+                    path_name: p.name.clone(),
+                    run,
+                    episode_seed: episode_seed(seed, t, p.id, run),
+                    config: config.clone(),
+                    max_steps,
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// What one controller did in one episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// Terrain.
+    pub terrain: EvalTerrain,
+    /// Path id.
+    pub path: usize,
+    /// Controller name.
+    pub controller: String,
+    /// Run index.
+    pub run: usize,
+    /// Episode seed.
+    pub episode_seed: u64,
+    /// Reached the path's end.
+    pub success: bool,
+    /// Fell.
+    pub fell: bool,
+    /// Neither: the time limit ended it.
+    pub timed_out: bool,
+    /// Simulated time of the run (s).
+    pub time_s: f64,
+    /// Mean of the 1 Hz cross-track samples (m).
+    pub mean_cross_track_m: f64,
+    /// Largest 1 Hz cross-track sample (m).
+    pub max_cross_track_m: f64,
+    /// Fraction of the path's length covered (arc length of the closest point / length).
+    pub progress: f64,
+    /// Control periods whose phase pattern differed from the previous one.
+    pub phase_switches: usize,
+    /// Mean roughness `E` seen.
+    pub mean_roughness: f64,
+    /// Body `[t, x, y]` at 1 Hz (mm resolution).
+    pub trajectory: Vec<[f64; 3]>,
+}
+
+/// Runs one controller through one episode.
+pub fn run_episode(
+    spec: &EpisodeSpec,
+    controller: &mut dyn Controller,
+) -> Result<EpisodeResult, ConfigError> {
+    let (mut ep, mut obs) = Episode::reset(spec.episode_seed, &spec.config)?;
+    controller.reset();
+    let path = Polyline::new(&spec.config.task_waypoints())?;
+    let per_sample = ((1.0 / spec.config.control_period).round() as usize).max(1);
+    let mut samples = Vec::new();
+    let mut e_sum = 0.0;
+    let mut switches = 0;
+    let mut last_k: Option<[f64; 5]> = None;
+    let mut steps = 0;
+    let mut done = false;
+    while steps < spec.max_steps && !done {
+        e_sum += obs.roughness;
+        let pgm = controller.act_pgm(&obs);
+        if let Some(k) = last_k {
+            if k != pgm.k {
+                switches += 1;
+            }
+        }
+        last_k = Some(pgm.k);
+        let r = ep.step(&pgm.expand())?;
+        steps += 1;
+        obs = r.observation;
+        done = r.terminated;
+        if steps % per_sample == 0 {
+            let p = r.info.pose;
+            samples.push(path.project(V2::new(p.x, p.y)).signed_distance.abs());
+        }
+    }
+    let pose = ep.body_pose();
+    if samples.is_empty() {
+        samples.push(path.project(V2::new(pose.x, pose.y)).signed_distance.abs());
+    }
+    let s = ep.summary();
+    let round = |x: f64| (x * 1000.0).round() / 1000.0;
+    let trajectory = ep
+        .trajectory()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| i % per_sample == 0 || *i + 1 == ep.trajectory().len())
+        .map(|(_, t)| [round(t[0]), round(t[1]), round(t[2])])
+        .collect();
+    let progress = path.project(V2::new(pose.x, pose.y)).s / path.length();
+    Ok(EpisodeResult {
+        terrain: spec.terrain,
+        path: spec.path,
+        controller: controller.name().to_string(),
+        run: spec.run,
+        episode_seed: spec.episode_seed,
+        success: s.reached_goal,
+        fell: s.fell,
+        timed_out: !s.reached_goal && !s.fell,
+        time_s: s.sim_seconds,
+        mean_cross_track_m: samples.iter().sum::<f64>() / samples.len() as f64,
+        max_cross_track_m: samples.iter().cloned().fold(0.0, f64::max),
+        progress: if s.reached_goal { 1.0 } else { progress.min(1.0) },
+        phase_switches: switches,
+        mean_roughness: e_sum / steps.max(1) as f64,
+        trajectory,
+    })
+}
+
+/// Helper to read a path task's waypoints.
+trait TaskWaypoints {
+    fn task_waypoints(&self) -> Vec<[f64; 2]>;
+}
+
+impl TaskWaypoints for EpisodeConfig {
+    fn task_waypoints(&self) -> Vec<[f64; 2]> {
+        match &self.task {
+            TaskConfig::Path { waypoints } => waypoints.clone(),
+            TaskConfig::Curvature { .. } => vec![],
+        }
+    }
+}
+
+/// Which controller to evaluate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    /// The PGM controller.
+    Pgm,
+    /// The fixed-tripod baseline.
+    Tripod,
+    /// The GA-dataset lookup.
+    Oracle,
+}
+
+impl ControllerKind {
+    /// Parses `pgm`, `tripod` or `oracle`.
+    pub fn parse(s: &str) -> Result<ControllerKind, ConfigError> {
+        match s.trim() {
+            "pgm" => Ok(ControllerKind::Pgm),
+            "tripod" => Ok(ControllerKind::Tripod),
+            "oracle" => Ok(ControllerKind::Oracle),
+            other => Err(ConfigError::invalid(
+                "controllers",
+                format!("unknown controller {other:?}; allowed: pgm, tripod, oracle"),
+            )),
+        }
+    }
+
+    /// `pgm`, `tripod` or `oracle`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Pgm => "pgm",
+            ControllerKind::Tripod => "tripod",
+            ControllerKind::Oracle => "oracle",
+        }
+    }
+}
+
+/// Evaluation settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalSettings {
+    /// Seed of [`episode_seed`].
+    pub seed: u64,
+    /// Runs per (terrain, path).
+    pub runs: usize,
+    /// Controllers, in table order.
+    pub controllers: Vec<ControllerKind>,
+    /// Beam width `K` of the PGM controller.
+    pub beam_width: usize,
+    /// Switch margin (nats) of the PGM controller.
+    pub switch_margin: f64,
+    /// Parameter ramp (s) of the episodes.
+    pub param_ramp: f64,
+    /// Robot model preset name.
+    pub robot: String,
+}
+
+/// One row of the report: a controller on a (terrain, path).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// `flat` or `nonflat`.
+    pub terrain: EvalTerrain,
+    /// Path id (1..=3; 0 for a user path).
+    pub path: usize,
+    /// Path name.
+    pub path_name: String,
+    /// Controller name.
+    pub controller: String,
+    /// Runs.
+    pub runs: usize,
+    /// Runs that reached the path's end.
+    pub successes: usize,
+    /// Runs that fell.
+    pub falls: usize,
+    /// Runs stopped by the time limit.
+    pub timeouts: usize,
+    /// Mean cross-track error over all runs (m).
+    pub mean_cross_track_m: f64,
+    /// Same without the run with the largest error (all runs when there is only one).
+    pub mean_cross_track_worst_removed_m: f64,
+    /// Over the successful runs only; `null` when none succeeded.
+    pub mean_cross_track_success_m: Option<f64>,
+    /// Mean time to the goal of the successful runs (s); `null` when none succeeded.
+    pub mean_time_to_goal_s: Option<f64>,
+    /// Mean fraction of the path covered.
+    pub mean_progress: f64,
+    /// Mean phase-pattern switches per run.
+    pub mean_phase_switches: f64,
+}
+
+/// The evaluation report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    /// Settings.
+    pub settings: EvalSettings,
+    /// Time limit per path id (s).
+    pub time_limits_s: Vec<(usize, f64)>,
+    /// One row per (terrain, path, controller).
+    pub results: Vec<Row>,
+    /// Every episode (with 1 Hz trajectories).
+    pub episodes: Vec<EpisodeResult>,
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// Aggregates episodes into a row.
+pub fn aggregate(eps: &[&EpisodeResult], path_name: &str) -> Row {
+    let errs: Vec<f64> = eps.iter().map(|e| e.mean_cross_track_m).collect();
+    let mut sorted = errs.clone();
+    sorted.sort_by(f64::total_cmp);
+    let worst_removed = if sorted.len() > 1 {
+        mean(&sorted[..sorted.len() - 1])
+    } else {
+        mean(&sorted)
+    };
+    let succ: Vec<&&EpisodeResult> = eps.iter().filter(|e| e.success).collect();
+    let succ_err: Vec<f64> = succ.iter().map(|e| e.mean_cross_track_m).collect();
+    let succ_t: Vec<f64> = succ.iter().map(|e| e.time_s).collect();
+    Row {
+        terrain: eps[0].terrain,
+        path: eps[0].path,
+        path_name: path_name.to_string(),
+        controller: eps[0].controller.clone(),
+        runs: eps.len(),
+        successes: succ.len(),
+        falls: eps.iter().filter(|e| e.fell).count(),
+        timeouts: eps.iter().filter(|e| e.timed_out).count(),
+        mean_cross_track_m: mean(&errs),
+        mean_cross_track_worst_removed_m: worst_removed,
+        mean_cross_track_success_m: (!succ.is_empty()).then(|| mean(&succ_err)),
+        mean_time_to_goal_s: (!succ.is_empty()).then(|| mean(&succ_t)),
+        mean_progress: mean(&eps.iter().map(|e| e.progress).collect::<Vec<_>>()),
+        mean_phase_switches: mean(
+            &eps.iter()
+                .map(|e| e.phase_switches as f64)
+                .collect::<Vec<_>>(),
+        ),
+    }
+}
+
+/// Runs the evaluation on a pool of `threads` threads (0 = rayon's default), with an indicatif
+/// progress bar on stderr when `progress` is true.
+pub fn evaluate(
+    specs: &[EpisodeSpec],
+    settings: &EvalSettings,
+    model: Option<&PgmModel>,
+    dataset: Option<&Dataset>,
+    threads: usize,
+    progress: bool,
+) -> Result<EvalReport, String> {
+    let oracle = match dataset {
+        Some(d) => Some(OracleController::new(d)?),
+        None => None,
+    };
+    for c in &settings.controllers {
+        match c {
+            ControllerKind::Pgm if model.is_none() => return Err("the pgm controller needs a model (--model)".into()),
+            ControllerKind::Oracle if oracle.is_none() => return Err("the oracle controller needs a GA dataset (--dataset)".into()),
+            _ => {}
+        }
+    }
+    let jobs: Vec<(usize, ControllerKind)> = specs
+        .iter()
+        .enumerate()
+        .flat_map(|(i, _)| settings.controllers.iter().map(move |&c| (i, c)))
+        .collect();
+    let pb = if progress {
+        let pb = ProgressBar::new(jobs.len() as u64);
+        pb.set_style(
+            ProgressStyle::with_template(
+                "evaluate [{elapsed_precise}] {bar:40} {pos}/{len} episodes (eta {eta})",
+            )
+            .expect("valid template"),
+        );
+        pb
+    } else {
+        ProgressBar::hidden()
+    };
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if threads > 0 {
+        builder = builder.num_threads(threads);
+    }
+    let pool = builder.build().map_err(|e| format!("thread pool: {e}"))?;
+    let results: Result<Vec<EpisodeResult>, String> = pool.install(|| {
+        jobs.par_iter()
+            .map(|&(i, kind)| {
+                let spec = &specs[i];
+                let r = match kind {
+                    ControllerKind::Pgm => {
+                        let mut c = PgmController::new(
+                            model.expect("checked"),
+                            settings.beam_width,
+                            settings.switch_margin,
+                        );
+                        run_episode(spec, &mut c)
+                    }
+                    ControllerKind::Tripod => run_episode(spec, &mut TripodController::default()),
+                    ControllerKind::Oracle => {
+                        run_episode(spec, &mut oracle.clone().expect("checked"))
+                    }
+                };
+                pb.inc(1);
+                r.map_err(|e| e.to_string())
+            })
+            .collect()
+    });
+    pb.finish_and_clear();
+    let episodes = results?;
+    let mut rows = Vec::new();
+    let mut seen: Vec<(EvalTerrain, usize)> = Vec::new();
+    let mut limits = Vec::new();
+    for s in specs {
+        if !seen.contains(&(s.terrain, s.path)) {
+            seen.push((s.terrain, s.path));
+        }
+        if !limits.iter().any(|(p, _)| *p == s.path) {
+            limits.push((s.path, s.max_steps as f64 * s.config.control_period));
+        }
+    }
+    for (t, p) in &seen {
+        let name = specs
+            .iter()
+            .find(|s| s.terrain == *t && s.path == *p)
+            .map(|s| s.path_name.clone())
+            .unwrap_or_default();
+        for c in &settings.controllers {
+            let eps: Vec<&EpisodeResult> = episodes
+                .iter()
+                .filter(|e| e.terrain == *t && e.path == *p && e.controller == c.name())
+                .collect();
+            if !eps.is_empty() {
+                rows.push(aggregate(&eps, &name));
+            }
+        }
+    }
+    Ok(EvalReport {
+        settings: settings.clone(),
+        time_limits_s: limits,
+        results: rows,
+        episodes,
+    })
+}
+
+impl EvalReport {
+    /// The `--json` object: settings, time limits and the rows (no per-episode data).
+    pub fn summary_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "settings": self.settings,
+            "time_limits_s": self.time_limits_s,
+            "results": self.results,
+        })
+    }
+
+    fn row(&self, t: EvalTerrain, p: usize, c: &str) -> Option<&Row> {
+        self.results
+            .iter()
+            .find(|r| r.terrain == t && r.path == p && r.controller == c)
+    }
+
+    /// Tables I, II, III in the paper's layout (paper's figures in brackets on the PGM rows),
+    /// a "where it stands" block and a "PGM vs tripod" block on the non-flat course.
+    pub fn tables(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let mut paths: Vec<(usize, String)> = Vec::new();
+        let mut terrains: Vec<EvalTerrain> = Vec::new();
+        for r in &self.results {
+            if !paths.iter().any(|(p, _)| *p == r.path) {
+                paths.push((r.path, r.path_name.clone()));
+            }
+            if !terrains.contains(&r.terrain) {
+                terrains.push(r.terrain);
+            }
+        }
+        let ctrls: Vec<&str> = self.settings.controllers.iter().map(|c| c.name()).collect();
+        let paper_idx = |p: usize| (1..=3).contains(&p).then(|| p - 1);
+        let header = |out: &mut String, title: &str| {
+            let _ = writeln!(out, "\n{title}");
+            let _ = write!(out, "{:<10}{:<9}", "terrain", "ctrl");
+            for (_, n) in &paths {
+                let _ = write!(out, "{:>20}", format!("path {n}"));
+            }
+            let _ = writeln!(out);
+        };
+        let tname = |t: EvalTerrain| if t == EvalTerrain::Flat { "flat" } else { "non-flat" };
+        for (ti, title) in [
+            "Table I: average cross-track error (m), all runs [paper]",
+            "Table II: average cross-track error (m), worst run removed [paper]",
+            "Table III: average cross-track error (m), successful runs only (successes) [paper]",
+        ]
+        .iter()
+        .enumerate()
+        {
+            header(&mut out, title);
+            for &t in &terrains {
+                for c in &ctrls {
+                    let _ = write!(out, "{:<10}{:<9}", tname(t), c);
+                    for (p, _) in &paths {
+                        let cell = match self.row(t, *p, c) {
+                            None => "-".to_string(),
+                            Some(r) => {
+                                let own = match ti {
+                                    0 => format!("{:.2}", r.mean_cross_track_m),
+                                    1 => format!("{:.2}", r.mean_cross_track_worst_removed_m),
+                                    _ => match r.mean_cross_track_success_m {
+                                        Some(v) => format!("{v:.2} ({})", r.successes),
+                                        None => format!("n/a ({})", r.successes),
+                                    },
+                                };
+                                let paper = match (paper_idx(*p), *c == "pgm") {
+                                    (Some(i), true) => {
+                                        let k = t.index();
+                                        match ti {
+                                            0 => format!(" [{:.2}]", PAPER_ALL[k][i]),
+                                            1 => format!(" [{:.2}]", PAPER_WORST_REMOVED[k][i]),
+                                            _ => match PAPER_SUCCESS[k][i] {
+                                                (Some(v), n) => format!(" [{v:.2} ({n})]"),
+                                                (None, n) => format!(" [n/a ({n})]"),
+                                            },
+                                        }
+                                    }
+                                    _ => String::new(),
+                                };
+                                format!("{own}{paper}")
+                            }
+                        };
+                        let _ = write!(out, "{cell:>20}");
+                    }
+                    let _ = writeln!(out);
+                }
+            }
+        }
+        let _ = writeln!(out, "\nfalls / time-outs per row:");
+        for r in &self.results {
+            let _ = writeln!(
+                out,
+                "  {:<8} path {:<3} {:<7} {:>2}/{} successes, {} falls, {} time-outs, mean time to goal {}",
+                tname(r.terrain),
+                r.path_name,
+                r.controller,
+                r.successes,
+                r.runs,
+                r.falls,
+                r.timeouts,
+                r.mean_time_to_goal_s
+                    .map(|t| format!("{t:.1} s"))
+                    .unwrap_or_else(|| "n/a".into())
+            );
+        }
+        // Where it stands.
+        if ctrls.contains(&"pgm") {
+            let _ = writeln!(out, "\nWhere it stands (PGM vs the paper's PGM):");
+            for &t in &terrains {
+                for (p, n) in &paths {
+                    let (Some(i), Some(r)) = (paper_idx(*p), self.row(t, *p, "pgm")) else {
+                        continue;
+                    };
+                    let k = t.index();
+                    let err_ok = r.mean_cross_track_m <= PAPER_ALL[k][i];
+                    let need = if t == EvalTerrain::Flat {
+                        r.runs
+                    } else {
+                        ((PAPER_SUCCESS[k][i].1 as f64) * r.runs as f64 / 10.0).ceil() as usize
+                    };
+                    let succ_ok = r.successes >= need;
+                    let _ = writeln!(
+                        out,
+                        "  {:<8} path {n}: error {:.2} m vs paper {:.2} m ({}), successes {}/{} vs required {} ({})",
+                        tname(t),
+                        r.mean_cross_track_m,
+                        PAPER_ALL[k][i],
+                        if err_ok { "at most the paper's" } else { "WORSE than the paper's" },
+                        r.successes,
+                        r.runs,
+                        need,
+                        if succ_ok { "met" } else { "NOT met" }
+                    );
+                }
+            }
+        }
+        if ctrls.contains(&"pgm") && ctrls.contains(&"tripod") && terrains.contains(&EvalTerrain::Nonflat) {
+            let _ = writeln!(out, "\nPGM vs tripod on the non-flat course:");
+            let (mut sp, mut st, mut ep, mut et, mut n) = (0, 0, 0.0, 0.0, 0);
+            for (p, name) in &paths {
+                let (Some(a), Some(b)) = (
+                    self.row(EvalTerrain::Nonflat, *p, "pgm"),
+                    self.row(EvalTerrain::Nonflat, *p, "tripod"),
+                ) else {
+                    continue;
+                };
+                sp += a.successes;
+                st += b.successes;
+                ep += a.mean_cross_track_m;
+                et += b.mean_cross_track_m;
+                n += 1;
+                let _ = writeln!(
+                    out,
+                    "  path {name}: successes {} vs {} ({:+}), cross-track {:.2} vs {:.2} m ({:+.2} m, {:+.0} %)",
+                    a.successes,
+                    b.successes,
+                    a.successes as i64 - b.successes as i64,
+                    a.mean_cross_track_m,
+                    b.mean_cross_track_m,
+                    a.mean_cross_track_m - b.mean_cross_track_m,
+                    100.0 * (a.mean_cross_track_m - b.mean_cross_track_m) / b.mean_cross_track_m
+                );
+            }
+            if n > 0 {
+                let verdict = if sp > st || (sp == st && ep < et) {
+                    "the PGM beats the tripod"
+                } else if sp == st && ep == et {
+                    "a tie"
+                } else {
+                    "the PGM does NOT beat the tripod"
+                };
+                let _ = writeln!(
+                    out,
+                    "  all paths: successes {sp} vs {st} ({:+}), mean cross-track {:.2} vs {:.2} m ({:+.0} %): {verdict}",
+                    sp as i64 - st as i64,
+                    ep / n as f64,
+                    et / n as f64,
+                    100.0 * (ep - et) / et
+                );
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn episode_seeds_are_distinct_and_pure() {
+        let mut all = Vec::new();
+        for t in [EvalTerrain::Flat, EvalTerrain::Nonflat] {
+            for p in 1..=3 {
+                for r in 0..10 {
+                    all.push(episode_seed(0, t, p, r));
+                }
+            }
+        }
+        let n = all.len();
+        all.sort_unstable();
+        all.dedup();
+        assert_eq!(all.len(), n);
+        assert_eq!(
+            episode_seed(5, EvalTerrain::Flat, 2, 3),
+            episode_seed(5, EvalTerrain::Flat, 2, 3)
+        );
+        assert_ne!(
+            episode_seed(5, EvalTerrain::Flat, 2, 3),
+            episode_seed(6, EvalTerrain::Flat, 2, 3)
+        );
+    }
+
+    #[test]
+    fn path_files_are_checked() {
+        assert!(PathSpec::from_json(r#"{"waypoints": [[0,0],[1,0]]}"#, "x").is_ok());
+        let e = PathSpec::from_json(r#"{"waypoints": [[0,0]]}"#, "x").unwrap_err();
+        assert!(e.contains("2"), "{e}");
+        let e = PathSpec::from_json(r#"{"waypoints": [[0,0],[1,null]]}"#, "x").unwrap_err();
+        assert!(e.contains("waypoints[1][1]"), "{e}");
+        let e = PathSpec::from_json(r#"{"waypoints": [[0,0],[1,NaN]]}"#, "x").unwrap_err();
+        assert!(e.contains("not a valid path file"), "{e}");
+        assert!(PathSpec::from_json(r#"{"points": []}"#, "x").is_err());
+    }
+
+    #[test]
+    fn the_report_does_not_depend_on_the_thread_count() {
+        let paths = vec![PathSpec::from_json(r#"{"waypoints": [[0,0],[1.5,0],[2.5,0.5]]}"#, "short").unwrap()];
+        let specs = evaluation_episodes(
+            3,
+            &paths,
+            &[EvalTerrain::Flat, EvalTerrain::Nonflat],
+            2,
+            &RobotModel::standard(),
+            DEFAULT_PARAM_RAMP,
+        )
+        .unwrap();
+        let settings = EvalSettings {
+            seed: 3,
+            runs: 2,
+            controllers: vec![ControllerKind::Tripod],
+            beam_width: 10,
+            switch_margin: 3.0,
+            param_ramp: DEFAULT_PARAM_RAMP,
+            robot: "standard".into(),
+        };
+        let a = evaluate(&specs, &settings, None, None, 1, false).unwrap();
+        let b = evaluate(&specs, &settings, None, None, 2, false).unwrap();
+        assert_eq!(
+            serde_json::to_string(&a).unwrap(),
+            serde_json::to_string(&b).unwrap()
+        );
+        assert_eq!(a.results.len(), 2);
+        // Random start phases: the two flat runs differ.
+        let flat: Vec<_> = a.episodes.iter().filter(|e| e.terrain == EvalTerrain::Flat).collect();
+        assert_ne!(flat[0].trajectory, flat[1].trajectory);
+        assert!(a.tables().contains("Table III"));
+        assert!(evaluate(&specs, &EvalSettings { controllers: vec![ControllerKind::Pgm], ..settings }, None, None, 1, false).is_err());
+    }
+}
