@@ -3,7 +3,9 @@
 
 Environment: ``HexCPG-v0`` with ``task="path"``, a new random path (``path="random"``) and a new
 random terrain (``terrain="random"``: flat, Poisson boxes of a GA height, or the rising course)
-every episode, the standard robot, 200 control periods (100 s) per episode at most. Observation
+every episode, the standard robot, 200 control periods (100 s) per episode at most, and the
+evaluation episodes' dynamics (``EVAL_DYNAMICS``: the 0.25 s parameter ramp and a random CPG
+start phase of ``hexcpg evaluate``). Observation
 and action spaces are the env's own: the 29 observations (curvature command, roughness E, robot
 model M, attitude, velocities, path errors, look-ahead point, CPG phases) and the 18 CPG
 parameters in ``[-1, 1]``, the same inputs and outputs the PGM controller has. ``--envs`` episodes
@@ -35,6 +37,20 @@ from pathlib import Path
 ALGOS = ("ppo", "sac")
 DEFAULT_STEPS = {"ppo": 50_000, "sac": 12_000}
 ENV_KWARGS = dict(task="path", path="random", terrain="random", robot="standard")
+#: The evaluation episodes' dynamics (``policy/src/evaluate.rs``: parameters blend over 0.25 s,
+#: the CPG starts at a seeded random phase), so the policies train on what they are tested on.
+EVAL_DYNAMICS = {"param_ramp_seconds": 0.25, "random_start_phase": True}
+
+
+def default_env_kwargs() -> dict:
+    """``ENV_KWARGS`` plus the evaluation's dynamics (those keys this build's config has)."""
+    import json
+
+    from hexcpg import _core
+
+    have = json.loads(_core.default_config_json())
+    cfg = {k: v for k, v in EVAL_DYNAMICS.items() if k in have}
+    return dict(ENV_KWARGS, config=cfg) if cfg else dict(ENV_KWARGS)
 
 HYPER = {
     "ppo": dict(n_steps=256, batch_size=64, n_epochs=10, learning_rate=3e-4, gamma=0.99, gae_lambda=0.95,
@@ -62,7 +78,7 @@ def make_vec_env(num_envs: int, seed: int, max_episode_steps: int, env_kwargs: d
 
     from hexcpg.sb3 import HexCPGSB3VecEnv
 
-    venv = HexCPGSB3VecEnv(num_envs, max_episode_steps=max_episode_steps, **(env_kwargs or ENV_KWARGS))
+    venv = HexCPGSB3VecEnv(num_envs, max_episode_steps=max_episode_steps, **(env_kwargs or default_env_kwargs()))
     venv.seed(seed)
     return VecMonitor(venv)
 
@@ -119,7 +135,7 @@ def train(algo: str, steps: int, seed: int = 0, out: str | Path = "results/rl", 
     meta = {
         "algo": algo,
         "env_id": "HexCPG-v0",
-        "env_kwargs": env_kwargs or ENV_KWARGS,
+        "env_kwargs": env_kwargs or default_env_kwargs(),
         "max_episode_steps": max_episode_steps,
         "num_envs": num_envs,
         "seed": seed,

@@ -12,10 +12,12 @@
   returns one ``EpisodeResult`` per spec, in order. Same specs, same results.
 
 Metrics per episode: ``success`` (reached the path's end), ``fell``, ``steps``, ``sim_time``,
-``time_to_goal`` (simulated seconds, ``None`` unless successful), ``mean_cross_track`` (mean
-absolute cross-track error sampled at 1 Hz: every ``round(1 / control_period)`` control
-periods, the paper's rate), ``return`` (sum of rewards), ``policy_seconds`` (wall time in
-``predict``, shared equally by the episodes of each call).
+``time_to_goal`` (simulated seconds, ``None`` unless successful), ``mean_cross_track`` (the
+distance from the body to the nearest point of the path, sampled at 1 Hz of simulated time:
+every ``round(1 / control_period)`` control periods; a run that ends before its first sample
+uses its final distance: the definition of ``hexcpg evaluate``, ``policy/src/evaluate.rs``),
+``return`` (sum of rewards), ``policy_seconds`` (wall time in ``predict``, shared equally by
+the episodes of each call).
 """
 
 from __future__ import annotations
@@ -65,13 +67,14 @@ class EpisodeResult:
 
 # -- policies -------------------------------------------------------------------------------
 class TripodPurePursuit:
-    """The fixed tripod gait (``_core.gait_params("tripod")``) steered by Pure Pursuit: the
-    curvature command ``c = obs[0]`` (Pure Pursuit's, 1 m look-ahead) sets the right and left
-    step lengths ``a_right = a (1 + c w)``, ``a_left = a (1 - c w)`` (``w`` = half the distance
-    between the left and right feet, 0.39 m: a differential-drive law), clipped to the range."""
+    """The fixed tripod gait (``_core.gait_params("tripod")``: a0 = 0.08, b = 0.06, h = 0.20 m,
+    k = pi) steered by Pure Pursuit: the curvature command ``B = obs[0]`` (1 m look-ahead) sets
+    the right and left step lengths ``a1 = a0 (1 + g B)``, ``a2 = a0 (1 - g B)``, clipped to the
+    range of ``a``, with gain ``g = 0.35 m``: the law and gain of the Rust ``TripodController``
+    (``policy/src/controller.rs``, calibrated there by a turning test)."""
 
-    def __init__(self, half_width: float = 0.39):
-        self.half_width = float(half_width)
+    def __init__(self, gain: float = 0.35):
+        self.half_width = float(gain)
         self.base = np.asarray(_core.gait_params("tripod"), dtype=np.float64)
         lo, hi = np.array(_core.param_bounds()).T
         self.lo, self.hi = lo, hi
@@ -166,6 +169,20 @@ def env_episode_specs(env_kwargs: dict, seeds: list[int], max_steps: int, meta: 
     return out
 
 
+def polyline_distance(waypoints, xy) -> float:
+    """Distance from the point ``xy`` to the nearest point of the polyline ``waypoints``."""
+    w = np.asarray(waypoints, dtype=np.float64)
+    keep = np.ones(len(w), dtype=bool)
+    keep[1:] = np.linalg.norm(np.diff(w, axis=0), axis=1) > 1e-9
+    w = w[keep]
+    a, b = w[:-1], w[1:]
+    t = b - a
+    p = np.asarray(xy, dtype=np.float64)
+    u = np.clip(np.einsum("ij,ij->i", p - a, t) / np.einsum("ij,ij->i", t, t), 0.0, 1.0)
+    q = a + t * u[:, None]
+    return float(np.sqrt(np.min(np.sum((p - q) ** 2, axis=1))))
+
+
 def run_episodes(policy: Policy, specs: list[EpisodeSpec], threads: int = 0, progress=None) -> list[EpisodeResult]:
     """Runs every spec to its end (termination or ``max_steps``) with ``policy``; see the module doc."""
     if not specs:
@@ -174,6 +191,12 @@ def run_episodes(policy: Policy, specs: list[EpisodeSpec], threads: int = 0, pro
     cfgs = [json.loads(s.config_json) for s in specs]
     periods = [float(c["control_period"]) for c in cfgs]
     sample_every = [max(1, round(1.0 / p)) for p in periods]
+    waypoints = [c["task"].get("waypoints") if isinstance(c.get("task"), dict) else None for c in cfgs]
+
+    def distance(i, info):
+        if waypoints[i] is None:
+            return abs(info["cross_track"])
+        return polyline_distance(waypoints[i], (info["pose"]["x"], info["pose"]["y"]))
     batch = _core.BatchHandle([int(s.episode_seed) for s in specs], [s.config_json for s in specs], int(threads))
     obs = np.array(batch.initial_observations(), dtype=np.float32)
     live = np.ones(n, dtype=bool)
@@ -205,10 +228,12 @@ def run_episodes(policy: Policy, specs: list[EpisodeSpec], threads: int = 0, pro
             ret[i] += r[j]
             sim_time[i] = info["sim_time"]
             if steps[i] % sample_every[i] == 0:
-                ct_sum[i] += abs(info["cross_track"])
+                ct_sum[i] += distance(i, info)
                 ct_n[i] += 1
             if term[j] or steps[i] >= max_steps[i]:
                 live[i] = False
+                if ct_n[i] == 0:
+                    ct_sum[i], ct_n[i] = distance(i, info), 1
                 success[i] = bool(info["reached_goal"])
                 fell[i] = bool(info["fell"])
         if progress is not None:

@@ -1,0 +1,325 @@
+#!/usr/bin/env python3
+"""The PGM against reinforcement learning and the baselines, on the paper's evaluation protocol.
+
+Protocol: the episodes of ``hexcpg evaluate`` (3 evaluation paths x 2 terrains, flat and the
+non-flat course of rising obstacles, x 10 runs, the same episode seeds and step limits, from
+``hexcpg._core.evaluation_episodes``). Controllers:
+
+- ``pgm``     the shipped PGM (``hexcpg.PGMPolicy.default()``, or ``--pgm-model``) inferring the 18
+              CPG parameters from (E, B, M) every control period;
+- ``ppo``, ``sac``  stable-baselines3 policies trained by ``scripts/train_rl.py`` on random
+              paths and terrains (``--ppo-model``/``--sac-model``; ``--train`` trains them first);
+- ``tripod``  the fixed tripod gait steered by Pure Pursuit;
+- ``oracle``  the GA-lookup controller: the dataset's parameters nearest to (E, B).
+
+Every controller runs through the same Rust episodes (the native batch, all runs of a cell
+together) and the same metrics (``hexcpg.benchmarking``): mean absolute cross-track error
+sampled at 1 Hz, successes (reached the path's end), time to goal (successful runs), falls.
+The cost table gives the offline compute (GA rollouts or RL env steps, in simulated seconds,
+and CPU seconds where recorded) and the online compute per control step (median ``predict``
+latency on one observation, and its share of the 0.5 s control period).
+
+Outputs under ``--out`` (default ``results/benchmark``): ``benchmark.json`` (everything the
+tables print, plus per-episode rows) and ``benchmark.png`` (bar charts). ``--smoke`` runs a tiny
+version (tiny RL budgets trained on the spot, 1 path, 1 run per terrain) for the test suite.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "scripts"))
+
+CONTROLLERS = ("pgm", "ppo", "sac", "tripod", "oracle")
+TERRAINS = ("flat", "nonflat")
+METRICS = {
+    "mean_cross_track_m": ("mean cross-track error (m), mean over runs", "{:.3f}"),
+    "successes": ("successes (reached the path's end) / runs", "{}"),
+    "time_to_goal_s": ("time to goal (s), mean over successful runs", "{:.1f}"),
+    "falls": ("falls / runs", "{}"),
+}
+
+
+def _int_list(name, text, lo, hi):
+    try:
+        vals = [int(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise ValueError(f"{name}: expected comma-separated integers, got {text!r}") from None
+    if not vals or any(v < lo or v > hi for v in vals):
+        raise ValueError(f"{name}: each value must be in [{lo}, {hi}], got {text!r}")
+    return vals
+
+
+def protocol_episodes(seed: int, paths: list[int], terrains: list[str], runs: int):
+    """The episodes of ``hexcpg evaluate`` as ``EpisodeSpec``s (meta: terrain, path, run)."""
+    from hexcpg import _core
+    from hexcpg.benchmarking import EpisodeSpec
+
+    if not hasattr(_core, "evaluation_episodes"):
+        raise SystemExit("error: this build of hexcpg has no _core.evaluation_episodes (the PGM evaluation); "
+                         "rebuild with `pip install -e .` after the evaluation code landed")
+    rows = _core.evaluation_episodes(seed, paths, terrains, runs)
+    return [EpisodeSpec(int(r["episode_seed"]), r["config_json"], int(r["max_steps"]),
+                        {"terrain": r["terrain"], "path": int(r["path"]), "run": int(r["run"])}) for r in rows]
+
+
+def make_policy(name: str, args):
+    from hexcpg.benchmarking import load_policy
+
+    if name == "pgm":
+        return load_policy("pgm:" + args.pgm_model if args.pgm_model else "pgm")
+    if name in ("ppo", "sac"):
+        path = getattr(args, f"{name}_model")
+        if not os.path.isfile(path):
+            raise SystemExit(f"error: --{name}-model {path}: no such file; run scripts/train_rl.py first or pass --train")
+        return load_policy("sb3:" + path)
+    if name == "tripod":
+        return load_policy("tripod")
+    if name == "oracle":
+        return load_policy("oracle" + (":" + args.dataset if args.dataset else ""))
+    raise ValueError(name)
+
+
+def aggregate(rows: list[dict]) -> dict:
+    runs = len(rows)
+    succ = [r for r in rows if r["success"]]
+    return {
+        "runs": runs,
+        "mean_cross_track_m": float(np.mean([r["mean_cross_track"] for r in rows])) if rows else None,
+        "successes": len(succ),
+        "time_to_goal_s": float(np.mean([r["time_to_goal"] for r in succ])) if succ else None,
+        "falls": sum(1 for r in rows if r["fell"]),
+    }
+
+
+def cells_of(specs):
+    seen = []
+    for s in specs:
+        c = (s.meta["terrain"], s.meta["path"])
+        if c not in seen:
+            seen.append(c)
+    return seen
+
+
+def print_tables(result: dict) -> str:
+    text = render_tables(result)
+    print(text, flush=True)
+    return text
+
+
+def render_tables(result: dict) -> str:
+    """The metric and cost tables (markdown) of a result, as printed."""
+    lines = []
+    cells = [tuple(c) for c in result["cells"]]
+    names = [c for c in result["controllers"]]
+    head = "| controller | " + " | ".join(f"{t} p{p}" for t, p in cells) + " | all |"
+    sep = "|---" * (len(cells) + 2) + "|"
+    for key, (title, fmt) in METRICS.items():
+        lines.append(f"\n{title}:\n")
+        lines.append(head)
+        lines.append(sep)
+        for name in names:
+            agg = result["aggregates"][name]
+            vals = []
+            for t, p in cells + [("all", 0)]:
+                a = agg[f"{t}/{p}"] if t != "all" else agg["all"]
+                v = a[key]
+                if v is None:
+                    vals.append("n/a")
+                elif key in ("successes", "falls"):
+                    vals.append(f"{v}/{a['runs']}")
+                else:
+                    vals.append(fmt.format(v))
+            lines.append(f"| {name} | " + " | ".join(vals) + " |")
+    lines.append("\ncost (offline: compute to build the controller; online: per 0.5 s control step):\n")
+    lines.append("| controller | offline work | offline simulated s | offline CPU s | online ms / step | % of period |")
+    lines.append("|---|---|---|---|---|---|")
+    for name in names:
+        c = result["cost"][name]
+        cpu = "n/a" if c.get("offline_cpu_s") is None else f"{c['offline_cpu_s']:.0f}"
+        sim = "n/a" if c.get("offline_sim_s") is None else f"{c['offline_sim_s']:.0f}"
+        lines.append(f"| {name} | {c['offline_work']} | {sim} | {cpu} | {c['online_ms']:.3f} | "
+                     f"{100 * c['online_ms'] / 1000 / c['control_period_s']:.3f} |")
+    return "\n".join(lines)
+
+
+def plot(result: dict, path: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = [tuple(c) for c in result["cells"]]
+    names = result["controllers"]
+    fig, axes = plt.subplots(1, 4, figsize=(18, 4.2))
+    x = np.arange(len(cells))
+    w = 0.8 / max(1, len(names))
+    for ax, (key, (title, _)) in zip(axes, METRICS.items()):
+        for k, name in enumerate(names):
+            vals = [result["aggregates"][name][f"{t}/{p}"][key] for t, p in cells]
+            vals = [np.nan if v is None else v for v in vals]
+            ax.bar(x + (k - (len(names) - 1) / 2) * w, vals, w, label=name)
+        ax.set_xticks(x, [f"{t}\npath {p}" for t, p in cells])
+        ax.set_title(title, fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"HexCPG benchmark ({result['protocol']['runs']} runs per cell, seed {result['protocol']['seed']})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def offline_cost(name: str, args, rl_meta: dict) -> dict:
+    if name in ("ppo", "sac"):
+        m = rl_meta.get(name) or {}
+        steps = m.get("env_steps")
+        return {"offline_work": f"{steps} RL env steps" if steps else "RL training (unrecorded)",
+                "offline_sim_s": steps * 0.5 if steps else None, "offline_cpu_s": m.get("cpu_seconds")}
+    if name == "tripod":
+        return {"offline_work": "none (hand-set gait)", "offline_sim_s": 0.0, "offline_cpu_s": 0.0}
+    ga = ga_cost(args)
+    work = f"{ga['rollouts']} GA rollouts" if ga.get("rollouts") is not None else "GA dataset (unrecorded)"
+    if name == "pgm":
+        work += " + PGM training"
+    return {"offline_work": work, "offline_sim_s": ga.get("sim_s"), "offline_cpu_s": ga.get("cpu_s")}
+
+
+def ga_cost(args) -> dict:
+    """GA rollouts (and simulated seconds) of the dataset behind the PGM and the oracle."""
+    path = args.dataset
+    if not path:
+        return {}
+    try:
+        d = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return {}
+    rollouts = sum(int(r.get("rollouts", 0)) for r in d.get("runs", []))
+    secs = (d.get("config") or {}).get("seconds") or ((d.get("config") or {}).get("ga") or {}).get("seconds")
+    return {"rollouts": rollouts, "sim_s": rollouts * float(secs) if secs else None,
+            "cpu_s": (d.get("config") or {}).get("cpu_seconds")}
+
+
+def run(args) -> dict:
+    from tqdm import tqdm
+
+    from hexcpg.benchmarking import policy_latency_ms, run_episodes
+
+    t_start = time.perf_counter()
+    rl_meta = {}
+    if args.train:
+        import train_rl
+
+        for algo in ("ppo", "sac"):
+            if algo in args.controllers:
+                steps = args.ppo_steps if algo == "ppo" else args.sac_steps
+                meta = train_rl.train(algo, steps, seed=args.seed, out=args.rl_out, progress=not args.quiet,
+                                      checkpoint_every=0 if args.smoke else 10_000,
+                                      max_episode_steps=args.rl_max_episode_steps)
+                setattr(args, f"{algo}_model", meta["model"])
+    for algo in ("ppo", "sac"):
+        meta_path = Path(getattr(args, f"{algo}_model")).with_suffix(".json")
+        if meta_path.is_file():
+            rl_meta[algo] = json.loads(meta_path.read_text())
+
+    specs = protocol_episodes(args.seed, args.paths, args.terrains, args.runs)
+    cells = cells_of(specs)
+    result = {"protocol": {"seed": args.seed, "paths": args.paths, "terrains": args.terrains, "runs": args.runs,
+                           "episodes": len(specs), "source": "hexcpg._core.evaluation_episodes"},
+              "controllers": list(args.controllers), "cells": [list(c) for c in cells],
+              "aggregates": {}, "cost": {}, "episodes": {}, "rl_training": rl_meta}
+    total = len(args.controllers) * sum(s.max_steps for s in specs)
+    bar = tqdm(total=total, desc="benchmark", unit="step", disable=args.quiet, file=sys.stderr)
+    for name in args.controllers:
+        policy = make_policy(name, args)
+        t0 = time.perf_counter()
+        res = []
+        for cell in cells:  # each cell's runs together in the native batch
+            cell_specs = [s for s in specs if (s.meta["terrain"], s.meta["path"]) == cell]
+            done_before = bar.n
+            res += run_episodes(policy, cell_specs, threads=args.threads, progress=bar.update)
+            bar.update(done_before + sum(s.max_steps for s in cell_specs) - bar.n)
+        rows = [r.to_dict() for r in res]
+        result["episodes"][name] = rows
+        agg = {f"{t}/{p}": aggregate([r for r in rows if (r["terrain"], r["path"]) == (t, p)]) for t, p in cells}
+        agg["all"] = aggregate(rows)
+        result["aggregates"][name] = agg
+        obs0 = np.zeros(29, dtype=np.float32)
+        cost = offline_cost(name, args, rl_meta)
+        cost.update(online_ms=policy_latency_ms(policy, obs0, repeats=50 if args.smoke else 300),
+                    control_period_s=0.5, eval_wall_s=time.perf_counter() - t0)
+        result["cost"][name] = cost
+    bar.close()
+    result["wall_seconds"] = time.perf_counter() - t_start
+    return result
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--controllers", default=",".join(CONTROLLERS), help=f"subset of {','.join(CONTROLLERS)}")
+    ap.add_argument("--paths", default="1,2,3")
+    ap.add_argument("--terrains", default="flat,nonflat")
+    ap.add_argument("--runs", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int, default=0, help="Rust threads (0 = one per core)")
+    ap.add_argument("--pgm-model", default=None, help="PGM model JSON (default: the shipped model)")
+    ap.add_argument("--dataset", default=None, help="GA dataset JSON of the oracle and the GA cost")
+    ap.add_argument("--ppo-model", default="results/rl/ppo/model.zip")
+    ap.add_argument("--sac-model", default="results/rl/sac/model.zip")
+    ap.add_argument("--train", action="store_true", help="train PPO and SAC first (scripts/train_rl.py budget)")
+    ap.add_argument("--ppo-steps", type=int, default=None)
+    ap.add_argument("--sac-steps", type=int, default=None)
+    ap.add_argument("--rl-out", default="results/rl")
+    ap.add_argument("--rl-max-episode-steps", type=int, default=200)
+    ap.add_argument("--out", default="results/benchmark")
+    ap.add_argument("--smoke", action="store_true", help="tiny version: RL trained on 256 steps, path 1, 1 run")
+    ap.add_argument("--quiet", action="store_true")
+    args = ap.parse_args(argv)
+    import train_rl
+
+    args.controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    bad = [c for c in args.controllers if c not in CONTROLLERS]
+    if bad or not args.controllers:
+        ap.error(f"--controllers: unknown {bad}; allowed: {','.join(CONTROLLERS)}")
+    try:
+        args.paths = _int_list("--paths", args.paths, 1, 3)
+    except ValueError as e:
+        ap.error(str(e))
+    args.terrains = [t.strip() for t in args.terrains.split(",") if t.strip()]
+    if not args.terrains or any(t not in TERRAINS for t in args.terrains):
+        ap.error(f"--terrains: each must be one of {','.join(TERRAINS)}, got {args.terrains}")
+    if args.runs < 1 or args.runs > 1000:
+        ap.error(f"--runs must be in [1, 1000], got {args.runs}")
+    if args.smoke:
+        args.train = True
+        args.paths, args.runs = args.paths[:1], 1
+        args.ppo_steps = args.ppo_steps or 128
+        args.sac_steps = args.sac_steps or 128
+        args.rl_max_episode_steps = 16
+        if args.rl_out == "results/rl":
+            args.rl_out = str(Path(args.out) / "rl")
+    args.ppo_steps = args.ppo_steps or train_rl.DEFAULT_STEPS["ppo"]
+    args.sac_steps = args.sac_steps or train_rl.DEFAULT_STEPS["sac"]
+    if args.ppo_steps < 1 or args.sac_steps < 1:
+        ap.error("--ppo-steps and --sac-steps must be >= 1")
+    result = run(args)
+    result["command"] = " ".join(["scripts/benchmark.py"] + (argv if argv is not None else sys.argv[1:]))
+    text = print_tables(result)
+    result["tables"] = text
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "benchmark.json").write_text(json.dumps(result, indent=1) + "\n")
+    plot(result, out / "benchmark.png")
+    print(f"\nwall time {result['wall_seconds']:.1f} s; wrote {out / 'benchmark.json'} and {out / 'benchmark.png'}")
+
+
+if __name__ == "__main__":
+    main()
