@@ -5,8 +5,10 @@
 //! closed-loop controllers, the paper's evaluation.
 
 pub mod bench;
+pub mod cli_pgm;
 pub mod controller;
 pub mod dataset;
+pub mod defaults;
 pub mod evaluate;
 pub mod params_file;
 pub mod pgm;

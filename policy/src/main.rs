@@ -14,6 +14,7 @@ use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
 use hexcpg_policy::{bench, params_file};
 use serde_json::json;
+use hexcpg_policy::cli_pgm;
 
 #[derive(Parser)]
 #[command(
@@ -68,6 +69,11 @@ impl SimArgs {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Train the PGM on a GA dataset (one candle-nn network per factor) and write the model.
+    Train(cli_pgm::TrainArgs),
+    /// The paper's evaluation: paths x terrains x runs for the PGM and the baselines,
+    /// Tables I-III, results.json and plots with --out.
+    Evaluate(cli_pgm::EvaluateArgs),
     /// Run one episode with fixed CPG parameters.
     Rollout {
         /// Named gait when no --params file is given: tripod, ripple or wave.
@@ -114,6 +120,12 @@ enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Time the PGM instead: one beam search (K = 10) and the controller per control period.
+        #[arg(long)]
+        pgm: bool,
+        /// PGM model for --pgm (default: the embedded shipped model).
+        #[arg(long)]
+        model: Option<PathBuf>,
     },
 }
 
@@ -126,6 +138,8 @@ fn write_json_atomic(path: &PathBuf, value: &serde_json::Value) -> Result<(), St
 
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
+        Command::Train(a) => cli_pgm::run_train(&a),
+        Command::Evaluate(a) => cli_pgm::run_evaluate(&a),
         Command::Rollout {
             gait,
             params,
@@ -195,7 +209,12 @@ fn run(cli: Cli) -> Result<(), String> {
             joints,
             repeats,
             json,
+            pgm,
+            model,
         } => {
+            if pgm {
+                return cli_pgm::run_bench_pgm(&model, json);
+            }
             let mut cfg = EpisodeConfig::default();
             cfg.physics.joints = JointKind::parse(&joints).map_err(|e| e.to_string())?;
             let r = bench::run(&cfg, seconds, threads, envs.unwrap_or(threads), repeats)
