@@ -100,19 +100,36 @@ impl BatchEpisodes {
                 ));
             }
         }
+        // Episode `i` always runs on pool thread `i % threads` (rayon `broadcast`): with
+        // `par_iter_mut` an episode could hop between cores from one control period to the
+        // next, which cost 2-episode batches about 10 % (measured with
+        // `cargo run --release -p hexcpg-env --example batch_sync`).
+        let threads = self.pool.current_num_threads().max(1);
+        let mut buckets: Vec<Vec<(usize, &mut Episode, &CpgParams)>> =
+            (0..threads).map(|_| Vec::new()).collect();
         let mut slot: Vec<Option<&CpgParams>> = vec![None; self.episodes.len()];
         for (&i, p) in indices.iter().zip(params) {
             slot[i] = Some(p);
         }
-        let episodes = &mut self.episodes;
-        let mut out: Vec<(usize, StepResult)> = self.pool.install(|| {
-            episodes
-                .par_iter_mut()
-                .zip(slot.par_iter())
-                .enumerate()
-                .filter_map(|(i, (ep, p))| p.map(|p| ep.step(p).map(|r| (i, r))))
-                .collect::<Result<Vec<_>, ConfigError>>()
-        })?;
+        for (i, (ep, p)) in self.episodes.iter_mut().zip(slot).enumerate() {
+            if let Some(p) = p {
+                buckets[i % threads].push((i, ep, p));
+            }
+        }
+        let buckets: Vec<std::sync::Mutex<Vec<(usize, &mut Episode, &CpgParams)>>> =
+            buckets.into_iter().map(std::sync::Mutex::new).collect();
+        let per_thread: Vec<Result<Vec<(usize, StepResult)>, ConfigError>> =
+            self.pool.broadcast(|ctx| {
+                let mut bucket = buckets[ctx.index()].lock().expect("bucket lock");
+                bucket
+                    .iter_mut()
+                    .map(|(i, ep, p)| ep.step(p).map(|r| (*i, r)))
+                    .collect()
+            });
+        let mut out: Vec<(usize, StepResult)> = Vec::with_capacity(indices.len());
+        for r in per_thread {
+            out.extend(r?);
+        }
         // Return in the order of `indices`.
         let order: std::collections::HashMap<usize, usize> =
             indices.iter().enumerate().map(|(k, &i)| (i, k)).collect();

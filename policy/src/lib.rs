@@ -10,5 +10,8 @@ pub mod controller;
 pub mod dataset;
 pub mod defaults;
 pub mod evaluate;
+pub mod ga;
+pub mod ga_driver;
 pub mod params_file;
 pub mod pgm;
+pub mod sweep;

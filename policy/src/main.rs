@@ -12,7 +12,9 @@ use hexcpg_env::params::Gait;
 use hexcpg_env::robot::{JointKind, RobotModel};
 use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
-use hexcpg_policy::{bench, params_file};
+use hexcpg_policy::ga::GaConfig;
+use hexcpg_policy::sweep::SweepConfig;
+use hexcpg_policy::{bench, ga_driver, params_file};
 use serde_json::json;
 use hexcpg_policy::cli_pgm;
 
@@ -100,6 +102,63 @@ enum Command {
         #[arg(long)]
         trace: Option<PathBuf>,
     },
+    /// The GA sweep (DESIGN.md section 6): one genetic algorithm per (robot, obstacle height,
+    /// curvature), rollouts on a thread pool, a checkpoint after every generation, the dataset
+    /// written atomically at the end. Defaults are the paper's budget.
+    Ga {
+        /// Obstacle heights (m), comma-separated, each in [0, 0.15]; 0 = flat ground.
+        #[arg(long, default_value = "0,0.01,0.025,0.035,0.05,0.1", allow_hyphen_values = true)]
+        heights: String,
+        /// Commanded curvatures (1/m), comma-separated, each in [-2, 2].
+        #[arg(long, default_value = "0,0.2,0.286,0.4,1.0", allow_hyphen_values = true)]
+        curvatures: String,
+        /// Robot models, comma-separated: standard, weak-leg.
+        #[arg(long, default_value = "standard")]
+        robots: String,
+        /// Individuals per generation, at least 2.
+        #[arg(long, default_value_t = 100)]
+        population: usize,
+        /// Generations, at least 1.
+        #[arg(long, default_value_t = 200)]
+        generations: usize,
+        /// Obstacle fields per fitness evaluation, in [1, 1000].
+        #[arg(long, default_value_t = 10)]
+        fields: usize,
+        /// Simulated seconds per rollout, in [0.5, 600].
+        #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
+        seconds: f64,
+        /// Master seed (GA runs and obstacle fields).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Distinct individuals kept per run, in [1, population] (default: 9, or the population
+        /// when smaller).
+        #[arg(long)]
+        keep: Option<usize>,
+        /// Elite individuals copied unchanged, below the population.
+        #[arg(long, default_value_t = 2)]
+        elite: usize,
+        /// Obstacle density (obstacles per m^2), in [0, 20].
+        #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+        density: f64,
+        /// The dataset file to write (JSON).
+        #[arg(long)]
+        out: PathBuf,
+        /// Folder of the checkpoint file ga-checkpoint.json (default: the dataset's folder).
+        #[arg(long)]
+        checkpoint: Option<PathBuf>,
+        /// Continue from the checkpoint; it must come from the same flags.
+        #[arg(long)]
+        resume: bool,
+        /// Rollout threads (0 = one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Print one JSON object with the run's figures.
+        #[arg(long)]
+        json: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Physics throughput: one episode on one thread, then N episodes on N threads.
     Bench {
         /// Simulated seconds per episode.
@@ -134,6 +193,42 @@ fn write_json_atomic(path: &PathBuf, value: &serde_json::Value) -> Result<(), St
     let tmp = path.with_extension("json.tmp");
     std::fs::write(&tmp, text).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Parses a comma-separated list of numbers; an empty list or a non-number names the flag.
+fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, String> {
+    let items: Vec<&str> = text.split(',').map(str::trim).filter(|t| !t.is_empty()).collect();
+    if items.is_empty() {
+        return Err(format!("{flag}: the list is empty: give comma-separated numbers"));
+    }
+    items
+        .iter()
+        .map(|t| {
+            t.parse::<f64>()
+                .map_err(|_| format!("{flag}: {t:?} is not a number"))
+                .and_then(|v| {
+                    if v.is_finite() {
+                        Ok(v)
+                    } else {
+                        Err(format!("{flag}: {t:?} is not a finite number"))
+                    }
+                })
+        })
+        .collect()
+}
+
+/// Parses a comma-separated list of names; an empty list names the flag.
+fn parse_names(flag: &str, text: &str) -> Result<Vec<String>, String> {
+    let items: Vec<String> = text
+        .split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(String::from)
+        .collect();
+    if items.is_empty() {
+        return Err(format!("{flag}: the list is empty"));
+    }
+    Ok(items)
 }
 
 fn run(cli: Cli) -> Result<(), String> {
@@ -198,6 +293,61 @@ fn run(cli: Cli) -> Result<(), String> {
                      realized curvature {:.3} 1/m, fitness {:.3}, fell {}, {} physics steps in {:.2} s wall",
                     s.sim_seconds, sim.terrain, seed, s.distance_m, s.final_pose.x, s.final_pose.y, s.final_pose.yaw,
                     s.mean_speed_mps, s.realized_curvature, s.fitness, s.fell, s.physics_steps, wall
+                );
+            }
+            Ok(())
+        }
+        Command::Ga {
+            heights,
+            curvatures,
+            robots,
+            population,
+            generations,
+            fields,
+            seconds,
+            seed,
+            keep,
+            elite,
+            density,
+            out,
+            checkpoint,
+            resume,
+            threads,
+            json,
+            quiet,
+        } => {
+            let config = SweepConfig {
+                heights: parse_list("--heights", &heights)?,
+                curvatures: parse_list("--curvatures", &curvatures)?,
+                robots: parse_names("--robots", &robots)?,
+                ga: GaConfig {
+                    population,
+                    generations,
+                    elite,
+                    ..GaConfig::default()
+                },
+                fields,
+                seconds,
+                density,
+                seed,
+                keep: keep.unwrap_or(population.min(9)),
+            };
+            config.validate().map_err(|e| e.to_string())?;
+            let opts = ga_driver::DriverOptions {
+                out,
+                checkpoint_dir: checkpoint,
+                resume,
+                threads,
+                progress: !quiet,
+            };
+            let r = ga_driver::run(config, &opts)?;
+            if json {
+                println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
+            } else {
+                println!(
+                    "{} GA runs, {} records -> {}; {} rollouts ({:.1}/s, {:.0} physics steps/s) on {} threads in {:.1} s",
+                    r.runs, r.records, r.out, r.rollouts, r.rollouts_per_s, r.physics_steps_per_s,
+                    r.threads, r.wall_seconds
                 );
             }
             Ok(())

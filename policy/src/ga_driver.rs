@@ -1,0 +1,177 @@
+//! Runs a [`Sweep`] on a local rayon pool (`hexcpg ga`): a progress bar, an atomic checkpoint
+//! after every generation, `--resume`, and the dataset written atomically at the end.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::dataset::{probe_writable, write_atomic, Dataset};
+use crate::sweep::{run_job, Job, Outcome, Sweep, SweepConfig};
+
+/// File name of the checkpoint inside the checkpoint folder.
+pub const CHECKPOINT_FILE: &str = "ga-checkpoint.json";
+
+/// How a sweep is run.
+#[derive(Debug, Clone)]
+pub struct DriverOptions {
+    /// Where the dataset goes.
+    pub out: PathBuf,
+    /// Folder of the checkpoint file (default: the dataset's folder).
+    pub checkpoint_dir: Option<PathBuf>,
+    /// Continue from the checkpoint.
+    pub resume: bool,
+    /// Threads of the rollout pool (0 = one per core).
+    pub threads: usize,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+/// Figures of a finished run (`hexcpg ga --json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct DriverReport {
+    /// The dataset file.
+    pub out: String,
+    /// GA runs in the sweep.
+    pub runs: usize,
+    /// Records written.
+    pub records: usize,
+    /// Rollouts evaluated by this process (a resumed run counts only its own).
+    pub rollouts: u64,
+    /// Physics steps simulated by this process.
+    pub physics_steps: u64,
+    /// Wall seconds of this process's evaluation.
+    pub wall_seconds: f64,
+    /// `rollouts / wall_seconds`.
+    pub rollouts_per_s: f64,
+    /// `physics_steps / wall_seconds`.
+    pub physics_steps_per_s: f64,
+    /// Threads used.
+    pub threads: usize,
+    /// Generation the run resumed from (0 for a fresh run).
+    pub resumed_from_generation: usize,
+}
+
+/// The checkpoint path for these options.
+pub fn checkpoint_path(opts: &DriverOptions) -> PathBuf {
+    let dir = opts.checkpoint_dir.clone().unwrap_or_else(|| {
+        opts.out
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."))
+    });
+    dir.join(CHECKPOINT_FILE)
+}
+
+/// Evaluates jobs on a pool, in parallel; the outcomes come back in job order.
+pub fn evaluate_jobs(
+    pool: &rayon::ThreadPool,
+    jobs: &[Job],
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Vec<Outcome>, String> {
+    pool.install(|| {
+        jobs.par_iter()
+            .map(|j| {
+                let r = run_job(j).map_err(|e| e.to_string());
+                on_done();
+                r
+            })
+            .collect()
+    })
+}
+
+/// Runs (or resumes) the sweep and writes the dataset.
+pub fn run(config: SweepConfig, opts: &DriverOptions) -> Result<DriverReport, String> {
+    config.validate().map_err(|e| e.to_string())?;
+    probe_writable(&opts.out).map_err(|e| format!("--out: {e}"))?;
+    let cp = checkpoint_path(opts);
+    if let Some(dir) = cp.parent() {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("--checkpoint {}: {e}", dir.display()))?;
+    }
+    probe_writable(&cp).map_err(|e| format!("--checkpoint: {e}"))?;
+    let mut sweep = if opts.resume {
+        let text = std::fs::read_to_string(&cp).map_err(|e| {
+            format!("--resume: cannot read the checkpoint {}: {e}", cp.display())
+        })?;
+        Sweep::from_checkpoint(&text, &config).map_err(|e| format!("{}: {e}", cp.display()))?
+    } else {
+        if cp.exists() {
+            return Err(format!(
+                "a checkpoint already exists at {}: pass --resume to continue it, or delete it \
+                 to start again",
+                cp.display()
+            ));
+        }
+        Sweep::new(config.clone()).map_err(|e| e.to_string())?
+    };
+    let resumed_from = sweep.generation();
+    let pool = hexcpg_env::batch::thread_pool(opts.threads).map_err(|e| e.to_string())?;
+    let total_gens = config.ga.generations;
+    let remaining = (total_gens - sweep.generation()) * sweep.jobs_per_generation()
+        + if sweep.generation() == 0 {
+            sweep.runs.len() * config.fields
+        } else {
+            0
+        };
+    let pb = ProgressBar::with_draw_target(
+        Some(remaining as u64),
+        if opts.progress {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{bar:30}] {pos}/{len} rollouts {msg} | {elapsed_precise} elapsed, ETA {eta_precise}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.enable_steady_tick(Duration::from_millis(500));
+    let t0 = Instant::now();
+    let (r0, s0) = (sweep.rollouts, sweep.physics_steps);
+    while !sweep.is_done() {
+        let g = sweep.generation();
+        pb.set_prefix(format!(
+            "gen {}/{total_gens} ({} runs)",
+            g + 1,
+            sweep.runs.len()
+        ));
+        let jobs = sweep.ask();
+        let outcomes = evaluate_jobs(&pool, &jobs, &|| pb.inc(1))?;
+        sweep.tell(&jobs, &outcomes).map_err(|e| e.to_string())?;
+        write_atomic(&cp, &sweep.checkpoint_json())?;
+        let wall = t0.elapsed().as_secs_f64().max(1e-9);
+        if let Some((best, mean)) = sweep.last_stats() {
+            pb.set_message(format!(
+                "| best {best:.3} mean {mean:.3} (fitness, m, averaged over runs) | {:.1} rollouts/s",
+                (sweep.rollouts - r0) as f64 / wall
+            ));
+        }
+    }
+    pb.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64().max(1e-9);
+    let dataset: Dataset = sweep.dataset().map_err(|e| e.to_string())?;
+    write_atomic(&opts.out, &dataset.to_json())?;
+    // The dataset is safely written: the checkpoint has served its purpose.
+    let _ = std::fs::remove_file(&cp);
+    let rollouts = sweep.rollouts - r0;
+    let steps = sweep.physics_steps - s0;
+    Ok(DriverReport {
+        out: opts.out.display().to_string(),
+        runs: dataset.runs.len(),
+        records: dataset.records.len(),
+        rollouts,
+        physics_steps: steps,
+        wall_seconds: wall,
+        rollouts_per_s: rollouts as f64 / wall,
+        physics_steps_per_s: steps as f64 / wall,
+        threads: pool.current_num_threads(),
+        resumed_from_generation: resumed_from,
+    })
+}

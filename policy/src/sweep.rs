@@ -1,0 +1,647 @@
+//! The paper's GA sweep (DESIGN.md section 6): one [`Ga`] per (robot model, obstacle height,
+//! commanded curvature) triple, all advanced together, itself an ask/tell object over
+//! rollout [`Job`]s so that any evaluator (a rayon pool, Ray actors) can run the rollouts.
+//!
+//! - **Fitness** of an individual = mean over `fields` obstacle fields of the line integral of
+//!   the body's path through the commanded curvature's guiding field (DESIGN.md section 5),
+//!   each rollout `seconds` long (shorter if the robot falls: a fall ends the rollout, so it
+//!   scores only the distance walked before it).
+//! - **Fields**: field `f` has the seed [`field_seed`]`(seed, f)` in every run, so all runs and
+//!   the tripod baseline see the same terrains.
+//! - A rollout's result depends only on its [`Job`] (parameters, field seed, config), so the
+//!   dataset does not depend on how many threads or machines evaluate the jobs.
+//! - **Mirror symmetry**: for a robot that is left/right symmetric (no degraded leg) and
+//!   `c > 0`, every kept record also gets its mirror image for `-c` ([`PgmParams::mirror`]).
+//!   A robot that is not symmetric (`weak-leg`) runs the GA for `-c` as well instead.
+
+use hexcpg_env::params::{Gait, PgmParams};
+use hexcpg_env::robot::RobotModel;
+use hexcpg_env::terrain::TerrainConfig;
+use hexcpg_env::{ConfigError, Episode, EpisodeConfig, TaskConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::{
+    Dataset, Provenance, Record, RunSummary, DATASET_FORMAT, DATASET_VERSION,
+};
+use crate::ga::{genome_of, params_of, Ga, GaConfig, Genome};
+
+/// Value of [`Checkpoint::format`].
+pub const CHECKPOINT_FORMAT: &str = "hexcpg-ga-checkpoint";
+
+/// The sweep's settings. Defaults: the paper's budget.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SweepConfig {
+    /// Obstacle heights (m), each in `[0, 0.15]`; 0 = flat ground.
+    pub heights: Vec<f64>,
+    /// Commanded curvatures (1/m), each in `[-2, 2]`.
+    pub curvatures: Vec<f64>,
+    /// Robot model presets (`standard`, `weak-leg`).
+    pub robots: Vec<String>,
+    /// GA settings (population, generations, operators).
+    pub ga: GaConfig,
+    /// Obstacle fields per fitness evaluation, in `1..=1000`.
+    pub fields: usize,
+    /// Simulated seconds per rollout, in `[0.5, 600]`.
+    pub seconds: f64,
+    /// Obstacle density (obstacles per m^2), in `[0, 20]`.
+    pub density: f64,
+    /// Master seed: run seeds and field seeds derive from it.
+    pub seed: u64,
+    /// Distinct individuals kept per run, in `1..=population`.
+    pub keep: usize,
+}
+
+impl Default for SweepConfig {
+    fn default() -> Self {
+        SweepConfig {
+            heights: hexcpg_env::terrain::PAPER_HEIGHTS.to_vec(),
+            curvatures: vec![0.0, 0.2, 0.286, 0.4, 1.0],
+            robots: vec!["standard".into()],
+            ga: GaConfig::default(),
+            fields: 10,
+            seconds: 10.0,
+            density: 2.0,
+            seed: 0,
+            keep: 9,
+        }
+    }
+}
+
+impl SweepConfig {
+    /// Checks every field; the error names the first bad one and its allowed range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.heights.is_empty() {
+            return Err(ConfigError::invalid("heights", "the list is empty: give at least one height"));
+        }
+        for h in &self.heights {
+            ConfigError::check_range("heights", *h, 0.0, 0.15)?;
+        }
+        if self.curvatures.is_empty() {
+            return Err(ConfigError::invalid(
+                "curvatures",
+                "the list is empty: give at least one curvature",
+            ));
+        }
+        for c in &self.curvatures {
+            ConfigError::check_range("curvatures", *c, -2.0, 2.0)?;
+        }
+        if self.robots.is_empty() {
+            return Err(ConfigError::invalid("robots", "the list is empty: give at least one robot model"));
+        }
+        for r in &self.robots {
+            RobotModel::preset(r).map_err(|e| ConfigError::invalid("robots", e.to_string()))?;
+        }
+        self.ga.validate()?;
+        if self.fields < 1 || self.fields > 1000 {
+            return Err(ConfigError::OutOfRange {
+                field: "fields".into(),
+                value: self.fields as f64,
+                allowed: "[1, 1000]".into(),
+            });
+        }
+        ConfigError::check_range("seconds", self.seconds, 0.5, 600.0)?;
+        ConfigError::check_range("density", self.density, 0.0, 20.0)?;
+        if self.keep < 1 || self.keep > self.ga.population {
+            return Err(ConfigError::OutOfRange {
+                field: "keep".into(),
+                value: self.keep as f64,
+                allowed: format!("[1, {}] (the population)", self.ga.population),
+            });
+        }
+        Ok(())
+    }
+
+    /// The runs of this sweep, in order: robots, then heights, then curvatures (with `-c`
+    /// after each `c > 0` for a robot that is not symmetric).
+    pub fn runs(&self) -> Vec<RunSpec> {
+        let mut out = Vec::new();
+        for robot in &self.robots {
+            let symmetric = RobotModel::preset(robot)
+                .map(|m| m.degraded_leg.is_none())
+                .unwrap_or(true);
+            for &h in &self.heights {
+                for &c in &self.curvatures {
+                    let mut cs = vec![c];
+                    if !symmetric && c > 0.0 {
+                        cs.push(-c);
+                    }
+                    for c in cs {
+                        let index = out.len();
+                        out.push(RunSpec {
+                            index,
+                            obstacle_height: h,
+                            curvature: c,
+                            robot: robot.clone(),
+                            seed: mix(self.seed, 0x9a5e_0000 + index as u64),
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// One GA run of the sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// Index in [`SweepConfig::runs`].
+    pub index: usize,
+    /// Obstacle height (m).
+    pub obstacle_height: f64,
+    /// Commanded curvature (1/m).
+    pub curvature: f64,
+    /// Robot model preset.
+    pub robot: String,
+    /// Seed of this run's GA.
+    pub seed: u64,
+}
+
+/// SplitMix64 of `(a, b)`: a well-spread seed from two integers.
+fn mix(a: u64, b: u64) -> u64 {
+    let mut z = a
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(b)
+        .wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Seed of obstacle field `f` of a sweep with master seed `seed` (the same in every run).
+pub fn field_seed(seed: u64, f: usize) -> u64 {
+    mix(seed, 0xf1e1_d000 + f as u64)
+}
+
+/// Everything one rollout needs: a pure description, so it can be sent to another process.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Job {
+    /// Run index.
+    pub run: usize,
+    /// Individual index in the run's population, or `None` for the tripod baseline.
+    pub individual: Option<usize>,
+    /// Field index.
+    pub field: usize,
+    /// The 9 PGM parameters (genome order).
+    pub genome: Genome,
+    /// Obstacle height (m).
+    pub obstacle_height: f64,
+    /// Obstacle density (1/m^2).
+    pub density: f64,
+    /// Commanded curvature (1/m).
+    pub curvature: f64,
+    /// Robot model preset.
+    pub robot: String,
+    /// Terrain seed.
+    pub field_seed: u64,
+    /// Simulated seconds.
+    pub seconds: f64,
+}
+
+/// What one rollout measured.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// Line integral through the curvature's guiding field (m).
+    pub fitness: f64,
+    /// Yaw change over arc length (1/m).
+    pub realized_curvature: f64,
+    /// Mean roughness estimate `E` over the control periods.
+    pub roughness: f64,
+    /// Whether the robot fell.
+    pub fell: bool,
+    /// Physics steps simulated.
+    pub physics_steps: u64,
+}
+
+/// The episode configuration of a job.
+pub fn job_config(job: &Job) -> Result<EpisodeConfig, ConfigError> {
+    let mut cfg = EpisodeConfig::default();
+    cfg.terrain = if job.obstacle_height > 0.0 {
+        TerrainConfig::obstacles(job.obstacle_height, job.density)
+    } else {
+        TerrainConfig::flat()
+    };
+    cfg.robot = RobotModel::preset(&job.robot)?;
+    cfg.task = TaskConfig::Curvature { c: job.curvature };
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// Runs one job: a rollout of the job's parameters on its field for its seconds.
+pub fn run_job(job: &Job) -> Result<Outcome, ConfigError> {
+    let cfg = job_config(job)?;
+    let params = params_of(&job.genome);
+    params.validate()?;
+    let cpg = params.expand();
+    let (mut ep, _) = Episode::reset(job.field_seed, &cfg)?;
+    let periods = ((job.seconds / cfg.control_period).round() as usize).max(1);
+    let mut e_sum = 0.0;
+    let mut n = 0usize;
+    for _ in 0..periods {
+        let r = ep.step(&cpg)?;
+        e_sum += r.observation.roughness;
+        n += 1;
+        if r.terminated {
+            break;
+        }
+    }
+    let s = ep.summary();
+    Ok(Outcome {
+        fitness: s.fitness,
+        realized_curvature: s.realized_curvature,
+        roughness: e_sum / n.max(1) as f64,
+        fell: s.fell,
+        physics_steps: s.physics_steps,
+    })
+}
+
+/// Per-individual means over the fields.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Scored {
+    /// Mean fitness.
+    pub fitness: f64,
+    /// Mean realized curvature.
+    pub realized_curvature: f64,
+    /// Mean roughness `E`.
+    pub roughness: f64,
+    /// Fraction of fields with a fall.
+    pub fell_fraction: f64,
+}
+
+fn average(outcomes: &[Outcome]) -> Scored {
+    let n = outcomes.len().max(1) as f64;
+    Scored {
+        fitness: outcomes.iter().map(|o| o.fitness).sum::<f64>() / n,
+        realized_curvature: outcomes.iter().map(|o| o.realized_curvature).sum::<f64>() / n,
+        roughness: outcomes.iter().map(|o| o.roughness).sum::<f64>() / n,
+        fell_fraction: outcomes.iter().filter(|o| o.fell).count() as f64 / n,
+    }
+}
+
+/// One run's state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunState {
+    /// What the run is.
+    pub spec: RunSpec,
+    /// Its GA.
+    pub ga: Ga,
+    /// Per-individual means of the last evaluated generation.
+    pub last: Vec<Scored>,
+    /// The tripod baseline on the same fields (after the first generation).
+    pub tripod: Option<Scored>,
+    /// Rollouts spent.
+    pub rollouts: u64,
+}
+
+/// The whole sweep: settings, every run's state and counters. Serialises to the checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    /// Settings.
+    pub config: SweepConfig,
+    /// Every run.
+    pub runs: Vec<RunState>,
+    /// Rollouts evaluated so far.
+    pub rollouts: u64,
+    /// Physics steps simulated so far.
+    pub physics_steps: u64,
+}
+
+/// The checkpoint file's content.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checkpoint {
+    /// Always [`CHECKPOINT_FORMAT`].
+    pub format: String,
+    /// The sweep.
+    pub sweep: Sweep,
+}
+
+impl Sweep {
+    /// A new sweep: validates the settings and starts one GA per run.
+    pub fn new(config: SweepConfig) -> Result<Sweep, ConfigError> {
+        config.validate()?;
+        let runs = config
+            .runs()
+            .into_iter()
+            .map(|spec| {
+                Ok(RunState {
+                    ga: Ga::new(config.ga.clone(), spec.seed)?,
+                    spec,
+                    last: Vec::new(),
+                    tripod: None,
+                    rollouts: 0,
+                })
+            })
+            .collect::<Result<Vec<_>, ConfigError>>()?;
+        Ok(Sweep {
+            config,
+            runs,
+            rollouts: 0,
+            physics_steps: 0,
+        })
+    }
+
+    /// Generations told so far (all runs advance together).
+    pub fn generation(&self) -> usize {
+        self.runs.first().map(|r| r.ga.generation).unwrap_or(0)
+    }
+
+    /// True when every generation has been told.
+    pub fn is_done(&self) -> bool {
+        self.runs.iter().all(|r| r.ga.is_done())
+    }
+
+    /// Rollouts of one full generation (tripod jobs of the first generation not counted).
+    pub fn jobs_per_generation(&self) -> usize {
+        self.runs.len() * self.config.ga.population * self.config.fields
+    }
+
+    /// The rollouts of the next generation of every run, in a fixed order (run, individual,
+    /// field; the first generation also holds each run's tripod baseline).
+    pub fn ask(&self) -> Vec<Job> {
+        let c = &self.config;
+        let mut jobs = Vec::new();
+        if self.is_done() {
+            return jobs;
+        }
+        let tripod = genome_of(&Gait::Tripod.default_params());
+        for run in &self.runs {
+            let mut push = |individual: Option<usize>, genome: Genome| {
+                for f in 0..c.fields {
+                    jobs.push(Job {
+                        run: run.spec.index,
+                        individual,
+                        field: f,
+                        genome,
+                        obstacle_height: run.spec.obstacle_height,
+                        density: c.density,
+                        curvature: run.spec.curvature,
+                        robot: run.spec.robot.clone(),
+                        field_seed: field_seed(c.seed, f),
+                        seconds: c.seconds,
+                    });
+                }
+            };
+            if run.tripod.is_none() {
+                push(None, tripod);
+            }
+            for (i, g) in run.ga.ask().iter().enumerate() {
+                push(Some(i), *g);
+            }
+        }
+        jobs
+    }
+
+    /// Takes the outcomes of [`Sweep::ask`]'s jobs (same order) and advances every GA.
+    pub fn tell(&mut self, jobs: &[Job], outcomes: &[Outcome]) -> Result<(), ConfigError> {
+        let expected = self.ask();
+        if jobs != expected.as_slice() {
+            return Err(ConfigError::invalid(
+                "jobs",
+                "the jobs told are not the ones this sweep asked for (wrong generation or order)",
+            ));
+        }
+        if outcomes.len() != jobs.len() {
+            return Err(ConfigError::invalid(
+                "outcomes",
+                format!("expected {} outcomes, got {}", jobs.len(), outcomes.len()),
+            ));
+        }
+        let fields = self.config.fields;
+        let mut k = 0;
+        for run in &mut self.runs {
+            if run.tripod.is_none() {
+                run.tripod = Some(average(&outcomes[k..k + fields]));
+                run.rollouts += fields as u64;
+                k += fields;
+            }
+            let n = run.ga.ask().len();
+            let mut scored = Vec::with_capacity(n);
+            for _ in 0..n {
+                scored.push(average(&outcomes[k..k + fields]));
+                k += fields;
+            }
+            run.rollouts += (n * fields) as u64;
+            let fit: Vec<f64> = scored.iter().map(|s| s.fitness).collect();
+            run.ga.tell(&fit)?;
+            run.last = scored;
+        }
+        self.rollouts += outcomes.len() as u64;
+        self.physics_steps += outcomes.iter().map(|o| o.physics_steps).sum::<u64>();
+        Ok(())
+    }
+
+    /// The best fitness of the last generation, averaged over runs, and the mean fitness.
+    pub fn last_stats(&self) -> Option<(f64, f64)> {
+        let n = self.runs.len() as f64;
+        let mut best = 0.0;
+        let mut mean = 0.0;
+        for r in &self.runs {
+            let s = r.ga.history.last()?;
+            best += s.best;
+            mean += s.mean;
+        }
+        Some((best / n, mean / n))
+    }
+
+    /// The dataset of a finished sweep: each run's best `keep` distinct individuals, plus the
+    /// mirror images for symmetric robots and `c > 0`.
+    pub fn dataset(&self) -> Result<Dataset, ConfigError> {
+        if !self.is_done() {
+            return Err(ConfigError::invalid("sweep", "the sweep has not finished"));
+        }
+        let mut records = Vec::new();
+        let mut runs = Vec::new();
+        for run in &self.runs {
+            let model = RobotModel::preset(&run.spec.robot)?;
+            let symmetric = model.degraded_leg.is_none();
+            let mut kept: Vec<Genome> = Vec::new();
+            let ranking = run.ga.ranking();
+            for (rank, &i) in ranking.iter().enumerate() {
+                if kept.len() >= self.config.keep {
+                    break;
+                }
+                let g = run.ga.evaluated[i];
+                if kept.contains(&g) {
+                    continue;
+                }
+                kept.push(g);
+                let s = run.last[i];
+                let pgm = params_of(&g);
+                let rec = Record {
+                    obstacle_height: run.spec.obstacle_height,
+                    roughness: s.roughness,
+                    curvature: run.spec.curvature,
+                    realized_curvature: s.realized_curvature,
+                    robot: run.spec.robot.clone(),
+                    model: model.features(),
+                    pgm,
+                    cpg: pgm.expand().to_vec(),
+                    fitness: s.fitness,
+                    fell_fraction: s.fell_fraction,
+                    mirrored: false,
+                    provenance: Provenance {
+                        run: run.spec.index,
+                        seed: run.spec.seed,
+                        generation: run.ga.generation - 1,
+                        rank,
+                    },
+                };
+                if symmetric && run.spec.curvature > 0.0 {
+                    let m: PgmParams = pgm.mirror();
+                    let mut twin = rec.clone();
+                    twin.curvature = -rec.curvature;
+                    twin.realized_curvature = -rec.realized_curvature;
+                    twin.pgm = m;
+                    twin.cpg = m.expand().to_vec();
+                    twin.mirrored = true;
+                    records.push(rec);
+                    records.push(twin);
+                } else {
+                    records.push(rec);
+                }
+            }
+            let best = ranking[0];
+            runs.push(RunSummary {
+                obstacle_height: run.spec.obstacle_height,
+                curvature: run.spec.curvature,
+                robot: run.spec.robot.clone(),
+                seed: run.spec.seed,
+                best_fitness: run.ga.history.iter().map(|h| h.best).collect(),
+                mean_fitness: run.ga.history.iter().map(|h| h.mean).collect(),
+                tripod_fitness: run.tripod.map(|t| t.fitness).unwrap_or(f64::NAN),
+                best_realized_curvature: run.last[best].realized_curvature,
+                best_fell_fraction: run.last[best].fell_fraction,
+                rollouts: run.rollouts,
+            });
+        }
+        Ok(Dataset {
+            format: DATASET_FORMAT.into(),
+            version: DATASET_VERSION,
+            config: serde_json::to_value(&self.config).expect("config serialises"),
+            runs,
+            records,
+        })
+    }
+
+    /// The checkpoint JSON of this state.
+    pub fn checkpoint_json(&self) -> String {
+        serde_json::to_string(&Checkpoint {
+            format: CHECKPOINT_FORMAT.into(),
+            sweep: self.clone(),
+        })
+        .expect("a sweep always serialises")
+    }
+
+    /// Restores a sweep from checkpoint JSON, refusing a corrupt file or one made by a
+    /// different sweep (the message says which setting differs).
+    pub fn from_checkpoint(text: &str, expected: &SweepConfig) -> Result<Sweep, String> {
+        let cp: Checkpoint = serde_json::from_str(text)
+            .map_err(|e| format!("corrupt checkpoint file: {e}"))?;
+        if cp.format != CHECKPOINT_FORMAT {
+            return Err(format!(
+                "corrupt checkpoint file: format {:?}, expected {CHECKPOINT_FORMAT:?}",
+                cp.format
+            ));
+        }
+        let got = serde_json::to_value(&cp.sweep.config).map_err(|e| e.to_string())?;
+        let want = serde_json::to_value(expected).map_err(|e| e.to_string())?;
+        if got != want {
+            let mut differ = Vec::new();
+            if let (Some(g), Some(w)) = (got.as_object(), want.as_object()) {
+                for (k, v) in w {
+                    if g.get(k) != Some(v) {
+                        differ.push(k.clone());
+                    }
+                }
+            }
+            return Err(format!(
+                "the checkpoint was made by a different sweep ({} differs); use the same flags, \
+                 or delete the checkpoint to start again",
+                differ.join(", ")
+            ));
+        }
+        if cp.sweep.runs.len() != expected.runs().len() {
+            return Err("corrupt checkpoint file: wrong number of runs".into());
+        }
+        Ok(cp.sweep)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> SweepConfig {
+        SweepConfig {
+            heights: vec![0.0],
+            curvatures: vec![0.4],
+            ga: GaConfig {
+                population: 4,
+                generations: 2,
+                ..GaConfig::default()
+            },
+            fields: 1,
+            seconds: 1.0,
+            keep: 3,
+            ..SweepConfig::default()
+        }
+    }
+
+    #[test]
+    fn a_sweep_runs_to_a_dataset_with_mirrored_records() {
+        let mut s = Sweep::new(tiny()).unwrap();
+        while !s.is_done() {
+            let jobs = s.ask();
+            let out: Vec<Outcome> = jobs.iter().map(|j| run_job(j).unwrap()).collect();
+            s.tell(&jobs, &out).unwrap();
+        }
+        let d = s.dataset().unwrap();
+        assert_eq!(d.runs.len(), 1);
+        assert_eq!(d.runs[0].best_fitness.len(), 2);
+        assert_eq!(d.records.len(), 6, "3 kept + 3 mirrored");
+        assert!(d.records.iter().any(|r| r.mirrored && r.curvature == -0.4));
+        assert!(d.runs[0].tripod_fitness.is_finite());
+        let text = d.to_json();
+        assert_eq!(Dataset::from_json(&text).unwrap(), d);
+    }
+
+    #[test]
+    fn an_asymmetric_robot_runs_negative_curvatures() {
+        let cfg = SweepConfig {
+            robots: vec!["weak-leg".into()],
+            curvatures: vec![0.0, 0.4],
+            ..tiny()
+        };
+        let cs: Vec<f64> = cfg.runs().iter().map(|r| r.curvature).collect();
+        assert_eq!(cs, vec![0.0, 0.4, -0.4]);
+    }
+
+    #[test]
+    fn checkpoints_refuse_corrupt_and_mismatched_files() {
+        let s = Sweep::new(tiny()).unwrap();
+        let text = s.checkpoint_json();
+        assert_eq!(Sweep::from_checkpoint(&text, &tiny()).unwrap(), s);
+        let e = Sweep::from_checkpoint(&text[..text.len() / 2], &tiny()).unwrap_err();
+        assert!(e.contains("corrupt checkpoint"), "{e}");
+        let other = SweepConfig { seed: 5, ..tiny() };
+        let e = Sweep::from_checkpoint(&text, &other).unwrap_err();
+        assert!(e.contains("different sweep") && e.contains("seed"), "{e}");
+    }
+
+    #[test]
+    fn bad_settings_name_the_field() {
+        for (cfg, field) in [
+            (SweepConfig { heights: vec![], ..tiny() }, "heights"),
+            (SweepConfig { curvatures: vec![], ..tiny() }, "curvatures"),
+            (SweepConfig { heights: vec![0.5], ..tiny() }, "heights"),
+            (SweepConfig { fields: 0, ..tiny() }, "fields"),
+            (SweepConfig { keep: 9, ..tiny() }, "keep"),
+            (SweepConfig { robots: vec!["x".into()], ..tiny() }, "robots"),
+        ] {
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
+    }
+}
