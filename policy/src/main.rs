@@ -332,13 +332,19 @@ fn run(cli: Cli) -> Result<(), String> {
                 seed,
                 keep: keep.unwrap_or(population.min(9)),
             };
-            config.validate().map_err(|e| e.to_string())?;
+            // Name the flag: `heights = 0.5 ...` becomes `--heights = 0.5 ...`.
+            config
+                .validate()
+                .map_err(|e| format!("--{}", e.to_string().replacen('_', "-", 1)))?;
+            if threads > 256 {
+                return Err(format!("--threads = {threads} is out of range: allowed [0, 256]"));
+            }
             let opts = ga_driver::DriverOptions {
                 out,
                 checkpoint_dir: checkpoint,
                 resume,
                 threads,
-                progress: !quiet,
+                progress: !quiet && !json,
             };
             let r = ga_driver::run(config, &opts)?;
             if json {
