@@ -12,12 +12,20 @@ non-flat course of rising obstacles, x 10 runs, the same episode seeds and step 
 - ``tripod``  the fixed tripod gait steered by Pure Pursuit;
 - ``oracle``  the GA-lookup controller: the dataset's parameters nearest to (E, B).
 
-Every controller runs through the same Rust episodes (the native batch, all runs of a cell
-together) and the same metrics (``hexcpg.benchmarking``): mean absolute cross-track error
-sampled at 1 Hz, successes (reached the path's end), time to goal (successful runs), falls.
-The cost table gives the offline compute (GA rollouts or RL env steps, in simulated seconds,
-and CPU seconds where recorded) and the online compute per control step (median ``predict``
-latency on one observation, and its share of the 0.5 s control period).
+``pgm``, ``tripod`` and ``oracle`` are the Rust controllers of ``hexcpg evaluate``: the
+script runs ``hexcpg evaluate --controllers ... --out DIR`` and takes its per-episode report
+(``DIR/results.json``), so those rows are exactly what ``hexcpg evaluate`` measures. ``ppo``
+and ``sac`` run in Python on the same episodes (``_core.evaluation_episodes``: the seeds,
+configurations and step limits of ``hexcpg evaluate``; checked episode by episode), all runs
+of a (terrain, path) together in the native batch, with the same measures
+(``hexcpg.benchmarking``, mirroring ``policy/src/evaluate.rs``): mean cross-track error
+(distance to the nearest point of the path at 1 Hz), successes (reached the path's end),
+time to goal (successful runs), falls. The cost table gives the offline compute (GA rollouts
+or RL env steps, both also in simulated seconds, and CPU seconds where recorded) and the
+online compute per control step: ``hexcpg bench --pgm --json``'s ``controller_ms_per_period``
+for the PGM, the median ``predict`` latency on one observation for the others (the tripod and
+oracle through their Python twins in ``hexcpg.benchmarking``), and its share of the 0.5 s
+control period.
 
 Outputs under ``--out`` (default ``results/benchmark``): ``benchmark.json`` (everything the
 tables print, plus per-episode rows) and ``benchmark.png`` (bar charts). ``--smoke`` runs a tiny
@@ -59,24 +67,80 @@ def _int_list(name, text, lo, hi):
     return vals
 
 
-def protocol_episodes(seed: int, paths: list[int], terrains: list[str], runs: int):
+RUST_CONTROLLERS = ("pgm", "tripod", "oracle")
+HEXCPG = ROOT / "target" / "release" / "hexcpg"
+DEFAULT_DATASET = ROOT / "policy" / "data" / "ga_dataset.json"
+
+
+def protocol_episodes(seed: int, paths: list[int], terrains: list[str], runs: int, robot: str = "standard"):
     """The episodes of ``hexcpg evaluate`` as ``EpisodeSpec``s (meta: terrain, path, run)."""
     from hexcpg import _core
     from hexcpg.benchmarking import EpisodeSpec
 
     if not hasattr(_core, "evaluation_episodes"):
-        raise SystemExit("error: this build of hexcpg has no _core.evaluation_episodes (the PGM evaluation); "
-                         "rebuild with `pip install -e .` after the evaluation code landed")
-    rows = _core.evaluation_episodes(seed, paths, terrains, runs)
+        raise SystemExit("error: this build of hexcpg has no _core.evaluation_episodes; reinstall the package "
+                         "(.venv/bin/python -m pip install --no-build-isolation -e .)")
+    rows = _core.evaluation_episodes(seed, paths, terrains, runs, robot=robot)
     return [EpisodeSpec(int(r["episode_seed"]), r["config_json"], int(r["max_steps"]),
-                        {"terrain": r["terrain"], "path": int(r["path"]), "run": int(r["run"])}) for r in rows]
+                        {"terrain": r["terrain"], "path": int(r["path"]), "run": int(r["run"]),
+                         "episode_seed": int(r["episode_seed"])}) for r in rows]
+
+
+def hexcpg(*args: str, capture=True) -> subprocess.CompletedProcess:
+    if not HEXCPG.is_file():
+        raise SystemExit(f"error: {HEXCPG} not found; build it with `cargo build --release`")
+    r = subprocess.run([str(HEXCPG), *args], capture_output=capture, text=True)
+    if r.returncode != 0:
+        raise SystemExit(f"error: hexcpg {' '.join(args)} failed ({r.returncode}): {(r.stderr or '').strip()[-2000:]}")
+    return r
+
+
+def run_rust_controllers(names: list[str], args, specs, out: Path) -> tuple[dict[str, list[dict]], dict]:
+    """``hexcpg evaluate`` for the Rust controllers; its per-episode rows, checked against ``specs``."""
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = ["evaluate", "--controllers", ",".join(names), "--paths", ",".join(map(str, args.paths)),
+           "--terrains", ",".join(args.terrains), "--runs", str(args.runs), "--seed", str(args.seed),
+           "--robot", args.robot, "--threads", str(args.threads), "--json", "--out", str(out)]
+    if args.pgm_model and "pgm" in names:
+        cmd += ["--model", args.pgm_model]
+    if args.dataset and "oracle" in names:
+        cmd += ["--dataset", args.dataset]
+    t0, c0 = time.perf_counter(), _children_cpu()
+    hexcpg(*cmd)
+    wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
+    report = json.loads((out / "results.json").read_text())
+    want = {(s.meta["terrain"], s.meta["path"], s.meta["run"]): s.episode_seed for s in specs}
+    rows: dict[str, list[dict]] = {n: [] for n in names}
+    for e in report["episodes"]:
+        key = (e["terrain"], int(e["path"]), int(e["run"]))
+        if want.get(key) != int(e["episode_seed"]):
+            raise SystemExit(f"error: hexcpg evaluate's episode {key} has seed {e['episode_seed']}, "
+                             f"_core.evaluation_episodes says {want.get(key)}")
+        rows[e["controller"]].append({
+            "terrain": e["terrain"], "path": int(e["path"]), "run": int(e["run"]),
+            "episode_seed": int(e["episode_seed"]), "success": bool(e["success"]), "fell": bool(e["fell"]),
+            "sim_time": float(e["time_s"]), "time_to_goal": float(e["time_s"]) if e["success"] else None,
+            "mean_cross_track": float(e["mean_cross_track_m"]), "progress": float(e["progress"]),
+        })
+    for n in names:
+        rows[n].sort(key=lambda r: (args.terrains.index(r["terrain"]), args.paths.index(r["path"]), r["run"]))
+        if len(rows[n]) != len(specs):
+            raise SystemExit(f"error: hexcpg evaluate returned {len(rows[n])} episodes for {n}, expected {len(specs)}")
+    return rows, {"wall_s": wall, "cpu_s": cpu, "command": "hexcpg " + " ".join(cmd)}
+
+
+def _children_cpu() -> float:
+    import resource
+
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def make_policy(name: str, args):
+    """A Python policy for ``ppo``/``sac`` (the models) and the Python twins of the Rust
+    controllers (used for their online latency)."""
     from hexcpg.benchmarking import load_policy
 
-    if name == "pgm":
-        return load_policy("pgm:" + args.pgm_model if args.pgm_model else "pgm")
     if name in ("ppo", "sac"):
         path = getattr(args, f"{name}_model")
         if not os.path.isfile(path):
@@ -85,8 +149,9 @@ def make_policy(name: str, args):
     if name == "tripod":
         return load_policy("tripod")
     if name == "oracle":
-        return load_policy("oracle" + (":" + args.dataset if args.dataset else ""))
-    raise ValueError(name)
+        path = args.dataset or (str(DEFAULT_DATASET) if DEFAULT_DATASET.is_file() else None)
+        return load_policy("oracle:" + path) if path else None
+    return None
 
 
 def aggregate(rows: list[dict]) -> dict:
@@ -182,20 +247,22 @@ def offline_cost(name: str, args, rl_meta: dict) -> dict:
     if name in ("ppo", "sac"):
         m = rl_meta.get(name) or {}
         steps = m.get("env_steps")
-        return {"offline_work": f"{steps} RL env steps" if steps else "RL training (unrecorded)",
+        return {"offline_work": f"{steps} RL env steps ({m.get('wall_seconds', 0):.0f} s wall)" if steps
+                else "RL training (unrecorded)",
                 "offline_sim_s": steps * 0.5 if steps else None, "offline_cpu_s": m.get("cpu_seconds")}
     if name == "tripod":
         return {"offline_work": "none (hand-set gait)", "offline_sim_s": 0.0, "offline_cpu_s": 0.0}
     ga = ga_cost(args)
-    work = f"{ga['rollouts']} GA rollouts" if ga.get("rollouts") is not None else "GA dataset (unrecorded)"
+    work = f"{ga['rollouts']} GA rollouts" if ga.get("rollouts") is not None else "GA dataset (size unrecorded)"
     if name == "pgm":
         work += " + PGM training"
     return {"offline_work": work, "offline_sim_s": ga.get("sim_s"), "offline_cpu_s": ga.get("cpu_s")}
 
 
 def ga_cost(args) -> dict:
-    """GA rollouts (and simulated seconds) of the dataset behind the PGM and the oracle."""
-    path = args.dataset
+    """GA rollouts (and simulated seconds) of the dataset behind the PGM and the oracle: the
+    dataset file's run summaries (``rollouts``) and its GA config (``seconds`` per rollout)."""
+    path = args.dataset or (str(DEFAULT_DATASET) if DEFAULT_DATASET.is_file() else None)
     if not path:
         return {}
     try:
@@ -203,9 +270,27 @@ def ga_cost(args) -> dict:
     except (OSError, ValueError):
         return {}
     rollouts = sum(int(r.get("rollouts", 0)) for r in d.get("runs", []))
-    secs = (d.get("config") or {}).get("seconds") or ((d.get("config") or {}).get("ga") or {}).get("seconds")
+    cfg = d.get("config") or {}
+
+    def find(obj, key):
+        if isinstance(obj, dict):
+            if key in obj and isinstance(obj[key], (int, float)):
+                return obj[key]
+            for v in obj.values():
+                got = find(v, key)
+                if got is not None:
+                    return got
+        return None
+
+    secs = find(cfg, "seconds")
     return {"rollouts": rollouts, "sim_s": rollouts * float(secs) if secs else None,
-            "cpu_s": (d.get("config") or {}).get("cpu_seconds")}
+            "cpu_s": find(cfg, "cpu_seconds")}
+
+
+def pgm_online_ms(args) -> tuple[float, str]:
+    cmd = ["bench", "--pgm", "--json"] + (["--model", args.pgm_model] if args.pgm_model else [])
+    b = json.loads(hexcpg(*cmd).stdout)
+    return float(b["controller_ms_per_period"]), "hexcpg bench --pgm: controller_ms_per_period (Rust)"
 
 
 def run(args) -> dict:
@@ -214,6 +299,7 @@ def run(args) -> dict:
     from hexcpg.benchmarking import policy_latency_ms, run_episodes
 
     t_start = time.perf_counter()
+    out = Path(args.out)
     rl_meta = {}
     if args.train:
         import train_rl
@@ -227,37 +313,63 @@ def run(args) -> dict:
                 setattr(args, f"{algo}_model", meta["model"])
     for algo in ("ppo", "sac"):
         meta_path = Path(getattr(args, f"{algo}_model")).with_suffix(".json")
-        if meta_path.is_file():
+        if algo in args.controllers and meta_path.is_file():
             rl_meta[algo] = json.loads(meta_path.read_text())
 
-    specs = protocol_episodes(args.seed, args.paths, args.terrains, args.runs)
+    specs = protocol_episodes(args.seed, args.paths, args.terrains, args.runs, args.robot)
     cells = cells_of(specs)
     result = {"protocol": {"seed": args.seed, "paths": args.paths, "terrains": args.terrains, "runs": args.runs,
-                           "episodes": len(specs), "source": "hexcpg._core.evaluation_episodes"},
+                           "robot": args.robot, "episodes": len(specs),
+                           "source": "hexcpg._core.evaluation_episodes = hexcpg evaluate's episodes"},
               "controllers": list(args.controllers), "cells": [list(c) for c in cells],
               "aggregates": {}, "cost": {}, "episodes": {}, "rl_training": rl_meta}
-    total = len(args.controllers) * sum(s.max_steps for s in specs)
-    bar = tqdm(total=total, desc="benchmark", unit="step", disable=args.quiet, file=sys.stderr)
-    for name in args.controllers:
-        policy = make_policy(name, args)
+    rows_of: dict[str, list[dict]] = {}
+    rust = [c for c in args.controllers if c in RUST_CONTROLLERS]
+    if rust:
+        got, info = run_rust_controllers(rust, args, specs, out / "evaluate")
+        rows_of.update(got)
+        result["hexcpg_evaluate"] = info
+    py = [c for c in args.controllers if c not in RUST_CONTROLLERS]
+    bar = tqdm(total=len(py) * sum(s.max_steps for s in specs), desc="benchmark (RL)", unit="step",
+               disable=args.quiet or not py, file=sys.stderr)
+    policies = {}
+    for name in py:
+        policy = policies[name] = make_policy(name, args)
         t0 = time.perf_counter()
         res = []
         for cell in cells:  # each cell's runs together in the native batch
             cell_specs = [s for s in specs if (s.meta["terrain"], s.meta["path"]) == cell]
-            done_before = bar.n
+            start = bar.n
             res += run_episodes(policy, cell_specs, threads=args.threads, progress=bar.update)
-            bar.update(done_before + sum(s.max_steps for s in cell_specs) - bar.n)
-        rows = [r.to_dict() for r in res]
+            bar.update(start + sum(s.max_steps for s in cell_specs) - bar.n)
+        rows = []
+        for r in res:
+            d = r.to_dict()
+            rows.append({k: d[k] for k in ("terrain", "path", "run", "episode_seed", "success", "fell", "sim_time",
+                                           "time_to_goal", "mean_cross_track", "steps", "return")})
+        rows_of[name] = rows
+        result.setdefault("python_eval_wall_s", {})[name] = time.perf_counter() - t0
+    bar.close()
+    obs0 = np.zeros(29, dtype=np.float32)
+    obs0[2], obs0[4] = 1.0, 1.0  # the standard robot's M: leg scale 1, no degraded leg, strength 1
+    for name in args.controllers:
+        rows = rows_of[name]
         result["episodes"][name] = rows
         agg = {f"{t}/{p}": aggregate([r for r in rows if (r["terrain"], r["path"]) == (t, p)]) for t, p in cells}
         agg["all"] = aggregate(rows)
         result["aggregates"][name] = agg
-        obs0 = np.zeros(29, dtype=np.float32)
         cost = offline_cost(name, args, rl_meta)
-        cost.update(online_ms=policy_latency_ms(policy, obs0, repeats=50 if args.smoke else 300),
-                    control_period_s=0.5, eval_wall_s=time.perf_counter() - t0)
+        if name == "pgm":
+            ms, src = pgm_online_ms(args)
+        else:
+            pol = policies.get(name) or make_policy(name, args)
+            if pol is None:
+                ms, src = float("nan"), "n/a (no dataset file for the Python twin)"
+            else:
+                ms = policy_latency_ms(pol, obs0, repeats=50 if args.smoke else 300)
+                src = "predict on one observation (Python)" + (" twin of the Rust controller" if name in rust else "")
+        cost.update(online_ms=ms, online_source=src, control_period_s=0.5)
         result["cost"][name] = cost
-    bar.close()
     result["wall_seconds"] = time.perf_counter() - t_start
     return result
 
@@ -270,8 +382,10 @@ def main(argv=None):
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=0, help="Rust threads (0 = one per core)")
+    ap.add_argument("--robot", default="standard", help="robot model of every episode: standard or weak-leg")
     ap.add_argument("--pgm-model", default=None, help="PGM model JSON (default: the shipped model)")
-    ap.add_argument("--dataset", default=None, help="GA dataset JSON of the oracle and the GA cost")
+    ap.add_argument("--dataset", default=None, help="GA dataset JSON of the oracle and the GA cost "
+                    "(default: the shipped dataset)")
     ap.add_argument("--ppo-model", default="results/rl/ppo/model.zip")
     ap.add_argument("--sac-model", default="results/rl/sac/model.zip")
     ap.add_argument("--train", action="store_true", help="train PPO and SAC first (scripts/train_rl.py budget)")
@@ -296,6 +410,8 @@ def main(argv=None):
     args.terrains = [t.strip() for t in args.terrains.split(",") if t.strip()]
     if not args.terrains or any(t not in TERRAINS for t in args.terrains):
         ap.error(f"--terrains: each must be one of {','.join(TERRAINS)}, got {args.terrains}")
+    if args.robot not in ("standard", "weak-leg"):
+        ap.error(f"--robot must be standard or weak-leg, got {args.robot!r}")
     if args.runs < 1 or args.runs > 1000:
         ap.error(f"--runs must be in [1, 1000], got {args.runs}")
     if args.smoke:

@@ -1,8 +1,8 @@
 """Running policies over fixed sets of episodes in the native batch, for the benchmark scripts.
 
 - ``load_policy(spec)``: ``"pgm"`` (the shipped PGM, ``hexcpg.PGMPolicy.default()``),
-  ``"pgm:MODEL.json"``, ``"tripod"`` (the fixed tripod steered by Pure Pursuit) and
-  ``"sb3:MODEL.zip"`` (any stable-baselines3 model; the algorithm is read from the file). Every
+  ``"pgm:MODEL.json"``, ``"tripod"`` (the fixed tripod steered by Pure Pursuit),
+  ``"oracle:DATASET.json"`` (the GA-dataset lookup) and ``"sb3:MODEL.zip"`` (any stable-baselines3 model; the algorithm is read from the file). Every
   policy has stable-baselines3's ``predict(obs, state=None, episode_start=None,
   deterministic=True) -> (actions, state)`` over a batch of observations.
 - ``EpisodeSpec``: one episode (seed, full JSON config, step limit): what ``HexCPGEnv`` builds
@@ -31,7 +31,7 @@ import numpy as np
 
 from . import _core
 
-POLICY_KINDS = ("pgm", "pgm:MODEL.json", "tripod", "sb3:MODEL.zip")
+POLICY_KINDS = ("pgm", "pgm:MODEL.json", "tripod", "oracle:DATASET.json", "sb3:MODEL.zip")
 
 
 class Policy(Protocol):
@@ -126,6 +126,49 @@ class SB3Policy:
                                   deterministic=deterministic)
 
 
+class OracleLookup:
+    """Python twin of the Rust ``OracleController`` (``policy/src/controller.rs``): the GA
+    dataset's record nearest to ``(E, B)`` (each axis divided by the dataset's standard
+    deviation) among the records whose model features equal the observation's ``M`` (all
+    records when none match); then the fittest record of that record's GA run (same obstacle
+    height, curvature, robot and mirror flag). Its 18 CPG parameters are the action."""
+
+    def __init__(self, dataset_path: str):
+        try:
+            d = json.loads(open(dataset_path).read())
+            recs = d["records"]
+            self.e = np.array([r["roughness"] for r in recs], dtype=np.float64)
+            self.c = np.array([r["curvature"] for r in recs], dtype=np.float64)
+            self.m = np.array([r["model"] for r in recs], dtype=np.float64)
+            self.cpg = np.array([r["cpg"] for r in recs], dtype=np.float64)
+            self.fit = np.array([r["fitness"] for r in recs], dtype=np.float64)
+            self.run_key = [(r["obstacle_height"], r["curvature"], r["robot"], r["mirrored"]) for r in recs]
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise ValueError(f"oracle:{dataset_path}: not a readable GA dataset ({e})") from None
+        if len(self.e) == 0:
+            raise ValueError(f"oracle:{dataset_path}: the dataset has no records")
+        sd = lambda x: float(np.std(x)) if np.var(x) > 1e-18 else 1.0  # noqa: E731
+        self.scale = (sd(self.e), sd(self.c))
+        self.actions = np.stack([_core.params_to_action(p) for p in self.cpg]).astype(np.float32)
+
+    def lookup(self, e: float, c: float, m) -> int:
+        match = np.all(self.m == np.asarray(m, dtype=np.float64), axis=1)
+        usable = match if match.any() else np.ones(len(self.e), dtype=bool)
+        dist = ((self.e - e) / self.scale[0]) ** 2 + ((self.c - c) / self.scale[1]) ** 2
+        dist = np.where(usable, dist, np.inf)
+        nearest = int(np.argmin(dist))
+        key = self.run_key[nearest]
+        same = np.array([k == key for k in self.run_key]) & usable
+        return int(np.argmax(np.where(same, self.fit, -np.inf)))
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        obs = obs.reshape(-1, obs.shape[-1])
+        acts = self.actions[[self.lookup(o[1], o[0], o[2:6]) for o in obs]]
+        return (acts[0] if single else acts), state
+
+
 def load_policy(spec: str) -> Policy:
     """A policy from a spec string (see the module doc); ``ValueError`` names a bad spec."""
     if not isinstance(spec, str) or not spec:
@@ -144,6 +187,8 @@ def load_policy(spec: str) -> Policy:
             if hasattr(PGMPolicy, name):
                 return getattr(PGMPolicy, name)(arg)
         return PGMPolicy(arg)
+    if kind == "oracle" and arg:
+        return OracleLookup(arg)
     if kind == "sb3" and arg:
         import os
 
