@@ -70,6 +70,24 @@ def _int_list(name, text, lo, hi):
 RUST_CONTROLLERS = ("pgm", "tripod", "oracle")
 HEXCPG = ROOT / "target" / "release" / "hexcpg"
 DEFAULT_DATASET = ROOT / "policy" / "data" / "ga_dataset.json"
+DEFAULT_MODEL = ROOT / "policy" / "data" / "pgm_model.json"
+
+
+def smoke_data(args, out: Path):
+    """For ``--smoke`` without a shipped dataset or model: a tiny GA dataset (``hexcpg ga``, 2
+    runs of 4 individuals x 1 generation) and a PGM trained on it for a few epochs."""
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.dataset and not DEFAULT_DATASET.is_file():
+        ds = out / "ga_dataset.json"
+        hexcpg("ga", "--heights", "0", "--curvatures", "0,0.4", "--population", "4", "--generations", "1",
+               "--fields", "1", "--seconds", "3", "--keep", "4", "--elite", "1", "--seed", str(args.seed),
+               "--out", str(ds), "--json", "--quiet")
+        args.dataset = str(ds)
+    if not args.pgm_model and not DEFAULT_MODEL.is_file():
+        model = out / "pgm_model.json"
+        hexcpg("train", "--dataset", args.dataset or str(DEFAULT_DATASET), "--out", str(model), "--epochs", "20",
+               "--seed", str(args.seed), "--json")
+        args.pgm_model = str(model)
 
 
 def protocol_episodes(seed: int, paths: list[int], terrains: list[str], runs: int, robot: str = "standard"):
@@ -301,15 +319,19 @@ def run(args) -> dict:
     t_start = time.perf_counter()
     out = Path(args.out)
     rl_meta = {}
+    if args.smoke:
+        smoke_data(args, out / "smoke-data")
     if args.train:
         import train_rl
 
         for algo in ("ppo", "sac"):
             if algo in args.controllers:
                 steps = args.ppo_steps if algo == "ppo" else args.sac_steps
+                tiny = {"ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 2},
+                        "sac": {"learning_starts": 64, "batch_size": 64}}[algo] if args.smoke else None
                 meta = train_rl.train(algo, steps, seed=args.seed, out=args.rl_out, progress=not args.quiet,
                                       checkpoint_every=0 if args.smoke else 10_000,
-                                      max_episode_steps=args.rl_max_episode_steps)
+                                      max_episode_steps=args.rl_max_episode_steps, hyper=tiny)
                 setattr(args, f"{algo}_model", meta["model"])
     for algo in ("ppo", "sac"):
         meta_path = Path(getattr(args, f"{algo}_model")).with_suffix(".json")
@@ -394,7 +416,7 @@ def main(argv=None):
     ap.add_argument("--rl-out", default="results/rl")
     ap.add_argument("--rl-max-episode-steps", type=int, default=200)
     ap.add_argument("--out", default="results/benchmark")
-    ap.add_argument("--smoke", action="store_true", help="tiny version: RL trained on 256 steps, path 1, 1 run")
+    ap.add_argument("--smoke", action="store_true", help="tiny version: PPO and SAC trained on 128 env steps, path 1, 1 run per terrain")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     import train_rl

@@ -17,7 +17,7 @@ def _missing():
     import hexcpg
 
     need = {"hexcpg._core.evaluation_episodes": hasattr(hexcpg._core, "evaluation_episodes"),
-            "hexcpg.PGMPolicy": hasattr(hexcpg, "PGMPolicy")}
+            "target/release/hexcpg": (ROOT / "target" / "release" / "hexcpg").is_file()}
     return [k for k, ok in need.items() if not ok]
 
 
