@@ -6,6 +6,10 @@
 
 use std::sync::Mutex;
 
+mod ga;
+
+mod pgm;
+
 use hexcpg_env::batch::BatchEpisodes;
 use hexcpg_env::params::{
     action_to_cpg, cpg_bounds, cpg_to_action, CpgParams, Gait, CPG_PARAM_NAMES,
@@ -400,6 +404,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_random_path, m)?)?;
     m.add_function(wrap_pyfunction!(default_config_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
+    pgm::register(m)?;
+    m.add_class::<ga::GeneticAlgorithm>()?;
+    m.add_class::<ga::GaSweep>()?;
+    m.add_function(wrap_pyfunction!(ga::score_genomes, m)?)?;
+    m.add_function(wrap_pyfunction!(ga::evaluate_jobs, m)?)?;
+    m.add_function(wrap_pyfunction!(ga::sweep_config, m)?)?;
     m.add("OBS_DIM", OBS_DIM)?;
     m.add("NUM_EVALUATION_PATHS", NUM_EVALUATION_PATHS)?;
     Ok(())

@@ -11,9 +11,27 @@ import gymnasium
 
 from . import _core
 from .env import HexCPGEnv
+from .pgm import PGMPolicy
 from .vector import HexCPGVectorEnv
 
-__all__ = ["HexCPGEnv", "HexCPGVectorEnv", "_core"]
+# The genetic algorithm (Rust): ask/tell, the batch evaluator, the sweep of ``hexcpg ga``.
+GeneticAlgorithm = _core.GeneticAlgorithm
+GASweep = _core.GASweep
+score_genomes = _core.score_genomes
+evaluate_jobs = _core.evaluate_jobs
+sweep_config = _core.sweep_config
+
+__all__ = [
+    "HexCPGEnv",
+    "HexCPGVectorEnv",
+    "PGMPolicy",
+    "GeneticAlgorithm",
+    "GASweep",
+    "score_genomes",
+    "evaluate_jobs",
+    "sweep_config",
+    "_core",
+]
 
 #: Default time limit of ``HexCPG-v0``: 200 control periods (100 s of simulated time).
 MAX_EPISODE_STEPS = 200
