@@ -5,11 +5,13 @@ Grid: every combination of ``--policies`` x ``--heights`` x ``--densities`` x ``
 ``--robots`` is one cell; a cell's ``--seeds`` run together in the native batch (Rust threads,
 one ``HexCPGEnv`` episode per seed: ``HexCPGEnv(task="path", path=P, terrain=T,
 obstacle_height=H, density=D, robot=R).reset(seed=s)``, so the same seed gives every policy the
-same terrain). Height 0 means flat ground; otherwise Poisson boxes of that height and density.
+same terrain), with the evaluation's dynamics (``hexcpg evaluate``: parameters blend in over
+``--param-ramp`` seconds, 0.25 by default, and the CPG starts at a seeded random phase). Height 0
+means flat ground; otherwise Poisson boxes of that height and density.
 With ``--address`` the cells run as Ray tasks on that cluster (``ray`` imported only then).
 
 Policies: ``pgm`` (the shipped PGM), ``pgm:MODEL.json``, ``tripod`` (the fixed tripod steered by
-Pure Pursuit) and ``sb3:MODEL.zip`` (any stable-baselines3 model, e.g. from
+Pure Pursuit), ``oracle:DATASET.json`` (the GA-dataset lookup) and ``sb3:MODEL.zip`` (any stable-baselines3 model, e.g. from
 ``scripts/train_rl.py``). Metrics per episode: success (reached the path's end), fell, mean
 absolute cross-track error at 1 Hz, time to goal, return, steps (no timings: the rows are
 deterministic).
@@ -98,6 +100,8 @@ def parse_grid(args) -> dict:
         raise ValueError(f"--robots: each must be one of {', '.join(ROBOTS)}, got {args.robots!r}")
     if args.max_steps < 1 or args.max_steps > 10_000:
         raise ValueError(f"--max-steps must be in [1, 10000], got {args.max_steps}")
+    if not (np.isfinite(args.param_ramp) and 0.0 <= args.param_ramp <= 10.0):
+        raise ValueError(f"--param-ramp must be in [0, 10] s, got {args.param_ramp}")
     return {
         "policies": policies,
         "heights": _floats("--heights", args.heights, 0.0, 0.15),
@@ -106,6 +110,7 @@ def parse_grid(args) -> dict:
         "robots": robots,
         "seeds": _seeds(args.seeds),
         "max_steps": int(args.max_steps),
+        "param_ramp": float(args.param_ramp),
     }
 
 
@@ -120,14 +125,16 @@ def cells(grid: dict) -> list[dict]:
     return out
 
 
-def run_cell(cell: dict, seeds: list[int], max_steps: int, threads: int = 0, policy=None) -> list[dict]:
+def run_cell(cell: dict, seeds: list[int], max_steps: int, threads: int = 0, policy=None,
+             param_ramp: float = 0.25) -> list[dict]:
     """One cell: its seeds together in the native batch; one row per seed."""
     from hexcpg.benchmarking import env_episode_specs, load_policy, run_episodes
 
     pol = policy if policy is not None else load_policy(cell["policy"])
     h = cell["obstacle_height"]
     kw = dict(task="path", path=cell["path"], terrain="flat" if h == 0 else "obstacles",
-              obstacle_height=h, density=cell["density"], robot=cell["robot"])
+              obstacle_height=h, density=cell["density"], robot=cell["robot"],
+              config={"param_ramp_seconds": float(param_ramp), "random_start_phase": True})
     specs = env_episode_specs(kw, seeds, max_steps, meta=dict(cell))
     rows = []
     for r in run_episodes(pol, specs, threads=threads):
@@ -151,13 +158,13 @@ def evaluate(grid: dict, address: str | None = None, threads: int = 0, progress:
 
         ray.init(address=address, ignore_reinit_error=True)
         remote = ray.remote(run_cell)
-        futures = [remote.remote(c, grid["seeds"], grid["max_steps"], threads) for c in todo]
+        futures = [remote.remote(c, grid["seeds"], grid["max_steps"], threads, None, grid["param_ramp"]) for c in todo]
         for f in futures:  # in grid order, so the rows do not depend on the finishing order
             rows += ray.get(f)
             bar.update(1)
     else:
         for c in todo:
-            rows += run_cell(c, grid["seeds"], grid["max_steps"], threads, policies[c["policy"]])
+            rows += run_cell(c, grid["seeds"], grid["max_steps"], threads, policies[c["policy"]], grid["param_ramp"])
             bar.update(1)
     bar.close()
     return rows
@@ -216,7 +223,8 @@ def plot(rows: list[dict], grid: dict, out: Path) -> list[str]:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--policies", default="tripod", help="comma-separated: pgm, pgm:MODEL.json, tripod, sb3:MODEL.zip")
+    ap.add_argument("--policies", default="tripod",
+                    help="comma-separated: pgm, pgm:MODEL.json, tripod, oracle:DATASET.json, sb3:MODEL.zip")
     ap.add_argument("--heights", default="0,0.025,0.05,0.1", help="obstacle heights (m), each in [0, 0.15]")
     ap.add_argument("--densities", default="2", help="obstacles per m^2, each in [0, 20]")
     ap.add_argument("--paths", default="1,2,3", help="1, 2, 3 and/or random")
@@ -224,6 +232,7 @@ def main(argv=None):
     ap.add_argument("--seeds", default="0-4", help="seeds: integers and ranges (0-9), each >= 0")
     ap.add_argument("--max-steps", type=int, default=200, help="control periods per episode at most")
     ap.add_argument("--threads", type=int, default=0, help="Rust threads per cell (0 = one per core)")
+    ap.add_argument("--param-ramp", type=float, default=0.25, help="seconds over which parameters blend in, [0, 10]")
     ap.add_argument("--address", default=None, help="Ray cluster address: run the cells as Ray tasks")
     ap.add_argument("--out", default="results/batch_eval")
     ap.add_argument("--quiet", action="store_true")

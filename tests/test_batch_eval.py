@@ -48,6 +48,7 @@ def test_tiny_grid_rows_plots_and_same_seeds_same_rows(tmp_path):
     (["--paths", "7"], "--paths"),
     (["--robots", "spider"], "--robots"),
     (["--seeds", "x"], "--seeds"),
+    (["--param-ramp", "-1"], "--param-ramp"),
     (["--policies", "dqn"], "unknown policy"),
     (["--policies", "sb3:no/such/model.zip"], "no such model file"),
 ])

@@ -181,12 +181,7 @@ def load_policy(spec: str) -> Policy:
             from . import PGMPolicy  # type: ignore[attr-defined]
         except ImportError:
             raise ValueError("policy 'pgm': hexcpg.PGMPolicy is not available in this build") from None
-        if not arg:
-            return PGMPolicy.default()
-        for name in ("load", "from_file", "from_json_file"):
-            if hasattr(PGMPolicy, name):
-                return getattr(PGMPolicy, name)(arg)
-        return PGMPolicy(arg)
+        return PGMPolicy.default() if not arg else PGMPolicy(arg)
     if kind == "oracle" and arg:
         return OracleLookup(arg)
     if kind == "sb3" and arg:
