@@ -141,6 +141,8 @@ def main(argv: list[str] | None = None) -> int:
             return core.evaluate_jobs(jobs_json, threads=1)
 
     workers = [RolloutWorker.remote() for _ in range(args.workers)]
+    # Start every actor (process start-up and import) before the clock starts.
+    ray.get([w.run.remote("[]") for w in workers])
     r0, s0 = sweep.rollouts, sweep.physics_steps
     t0 = time.perf_counter()
     gens = args.generations
