@@ -24,7 +24,7 @@ ROBOTS = {
 }
 #: Observation bound: finite (Gymnasium warns on infinite boxes), far above any reachable value.
 OBS_BOUND = 1000.0
-RESET_OPTIONS = ("curvature", "path", "terrain", "obstacle_height", "density", "robot")
+RESET_OPTIONS = ("curvature", "path", "terrain", "obstacle_height", "density", "robot", "episode_seed", "config_json")
 
 
 def _deep_merge(base: dict, over: dict, where: str = "config") -> dict:
@@ -37,6 +37,15 @@ def _deep_merge(base: dict, over: dict, where: str = "config") -> dict:
         else:
             out[k] = v
     return out
+
+
+def _episode_seed(v: Any) -> int:
+    """Checks a reset option ``episode_seed``: an integer in [0, 2**64 - 1]."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise TypeError(f"episode_seed must be an int, got {type(v).__name__}")
+    if not 0 <= int(v) <= 2**64 - 1:
+        raise ValueError(f"episode_seed = {v} is out of range [0, 2**64 - 1]")
+    return int(v)
 
 
 def check_action(action: Any, n: int | None = None) -> np.ndarray:
@@ -119,7 +128,15 @@ class HexCPGEnv(gym.Env):
     | ``render_mode`` | ``None`` | ``"rgb_array"``: a top-down picture of terrain, path, robot and trail |
 
     ``reset(seed=..., options=...)`` accepts the options ``curvature``, ``path``, ``terrain``,
-    ``obstacle_height``, ``density`` and ``robot`` for that episode only.
+    ``obstacle_height``, ``density`` and ``robot`` for that episode only, and two that replay an
+    exact episode (e.g. one of ``hexcpg._core.evaluation_episodes(...)``, the episodes of
+    ``hexcpg evaluate``): ``episode_seed`` (the Rust episode's seed, instead of one drawn from
+    ``np_random``) and ``config_json`` (the complete ``EpisodeConfig`` as JSON text or a dict,
+    used verbatim instead of the constructor's and the other options' settings)::
+
+        ep = hexcpg._core.evaluation_episodes(0, [2], ["nonflat"], 10)[3]
+        obs, info = env.reset(options={"episode_seed": ep["episode_seed"], "config_json": ep["config_json"]})
+        # ... then step at most ep["max_steps"] times
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
@@ -162,6 +179,8 @@ class HexCPGEnv(gym.Env):
     def _episode_spec(self, opts: dict, rng: np.random.Generator) -> tuple[int, str]:
         """Draws the episode seed and builds the episode's JSON config from the options."""
         seed = int(rng.integers(0, 2**63 - 1))
+        if opts.get("episode_seed") is not None:
+            seed = _episode_seed(opts["episode_seed"])
         cfg = copy.deepcopy(self._base)
         terrain = opts["terrain"]
         height = opts["obstacle_height"]
@@ -219,7 +238,20 @@ class HexCPGEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         opts = self._options(options)
         super().reset(seed=seed)
-        ep_seed, cfg = self._episode_spec(opts, self.np_random)
+        exact = opts.pop("config_json", None)
+        if exact is not None:
+            # An exact episode: the given configuration, verbatim.
+            if isinstance(exact, dict):
+                exact = json.dumps(exact)
+            if not isinstance(exact, str):
+                raise TypeError(f"config_json must be JSON text or a dict, got {type(exact).__name__}")
+            _core.validate_config(exact)
+            ep_seed = int(self.np_random.integers(0, 2**63 - 1))
+            if opts.get("episode_seed") is not None:
+                ep_seed = _episode_seed(opts["episode_seed"])
+            cfg = exact
+        else:
+            ep_seed, cfg = self._episode_spec(opts, self.np_random)
         self._ep = _core.EpisodeHandle(ep_seed, cfg)
         self._last_params = None
         obs = self._ep.observe()
