@@ -6,8 +6,6 @@
 
 use std::sync::Mutex;
 
-mod pgm;
-
 mod ga;
 
 mod pgm;
@@ -412,7 +410,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ga::score_genomes, m)?)?;
     m.add_function(wrap_pyfunction!(ga::evaluate_jobs, m)?)?;
     m.add_function(wrap_pyfunction!(ga::sweep_config, m)?)?;
-    pgm::register(m)?;
     m.add("OBS_DIM", OBS_DIM)?;
     m.add("NUM_EVALUATION_PATHS", NUM_EVALUATION_PATHS)?;
     Ok(())
