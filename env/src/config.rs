@@ -92,6 +92,8 @@ pub struct EpisodeConfig {
     /// Seconds (in `[0, 10]`) over which a step blends from the previous period's parameters
     /// to the new ones (linearly; the phase offsets `k` along the shorter arc). Default 0: the
     /// new parameters act at once (the GA's setting). The closed-loop controllers use 0.25.
+    /// With a ramp the first step also blends, from the settled tripod, instead of re-placing
+    /// the feet on the first parameters' cycles.
     pub param_ramp_seconds: f64,
     /// Start the CPG at a phase drawn from the seed instead of phase 0, so that repeated runs
     /// on the same (e.g. flat) terrain differ. Default false.

@@ -432,13 +432,17 @@ impl Episode {
                 "the episode has terminated; reset it first",
             ));
         }
-        if self.periods == 0 {
-            // Start the oscillators phase-locked on the first parameters' cycles.
+        let ramp = self.config.param_ramp_seconds > 0.0;
+        if self.periods == 0 && !ramp {
+            // Start the oscillators phase-locked on the first parameters' cycles (the feet jump
+            // to them). With a ramp the network instead continues from the settled tripod and
+            // the ramp blends from the tripod's parameters into the first ones.
             self.cpg = Cpg::new_locked(self.config.cpg, params, self.start_phase);
         }
-        // The parameter ramp blends from the parameters in force (none before the first step).
+        // The parameter ramp blends from the parameters in force (the settled tripod's before
+        // the first step).
         let from = self.params;
-        let ramp_steps = if self.periods > 0 && self.config.param_ramp_seconds > 0.0 {
+        let ramp_steps = if ramp {
             ((self.config.param_ramp_seconds / self.dt).round() as usize).max(1)
         } else {
             0

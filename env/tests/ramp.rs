@@ -64,10 +64,16 @@ fn the_ramp_changes_only_later_periods_and_the_start_phase_changes_runs() {
     };
     let (p1, p2, pp) = run(&plain, 0);
     let (q1, q2, qp) = run(&ramped, 0);
-    assert_eq!(p1, q1, "no ramp in the first period");
+    assert_eq!(p1, q1, "the first period ramps from the settled tripod: tripod -> tripod is no change");
     assert_ne!(p2, q2, "the ramp changes the second period");
     assert_eq!(pp, turn);
     assert_eq!(qp, turn, "a ramp shorter than the period ends on the new parameters");
+    // A non-tripod first step: without a ramp the feet jump onto its cycles, with one they blend.
+    let first = |cfg: &EpisodeConfig| {
+        let (mut ep, _) = Episode::reset(0, cfg).unwrap();
+        ep.step(&turn).unwrap().info.pose
+    };
+    assert_ne!(first(&plain), first(&ramped));
     // Same seed, same run; the random start phase makes flat runs differ by seed.
     let rnd = EpisodeConfig {
         random_start_phase: true,
