@@ -36,6 +36,9 @@ pub struct TrainArgs {
     /// Seed of the split and the initial weights.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Which curvature labels a record's behaviour B: commanded (the GA's) or realized.
+    #[arg(long, default_value = "commanded")]
+    pub behaviour: String,
     /// Print the training report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -111,6 +114,7 @@ pub fn run_train(a: &TrainArgs) -> Result<(), String> {
         epochs: a.epochs,
         holdout: a.holdout,
         seed: a.seed,
+        behaviour: crate::pgm::Behaviour::parse(&a.behaviour).map_err(|e| format!("--behaviour: {e}"))?,
         ..Default::default()
     };
     cfg.validate().map_err(|e| format!("--{}", e.replacen('_', "-", 1)))?;

@@ -331,6 +331,30 @@ pub struct TrainConfig {
     pub weight_decay: f64,
     /// Held-out loss evaluated every this many epochs (early stopping). Default 10.
     pub eval_every: usize,
+    /// Which curvature of a record is its behaviour `B`. Default [`Behaviour::Commanded`].
+    pub behaviour: Behaviour,
+}
+
+/// The curvature that labels a record's behaviour `B` in training.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Behaviour {
+    /// The curvature the GA commanded (the paper's label).
+    Commanded,
+    /// The curvature the parameters realized (mean over the GA's fields): hindsight labels,
+    /// so the PGM learns which parameters produce a curvature rather than which were asked for.
+    Realized,
+}
+
+impl Behaviour {
+    /// Parses `commanded` or `realized`.
+    pub fn parse(s: &str) -> Result<Behaviour, String> {
+        match s {
+            "commanded" => Ok(Behaviour::Commanded),
+            "realized" => Ok(Behaviour::Realized),
+            other => Err(format!("unknown behaviour {other:?}; allowed: commanded, realized")),
+        }
+    }
 }
 
 impl Default for TrainConfig {
@@ -342,6 +366,7 @@ impl Default for TrainConfig {
             learning_rate: 0.003,
             weight_decay: 1e-4,
             eval_every: 10,
+            behaviour: Behaviour::Commanded,
         }
     }
 }
@@ -666,11 +691,14 @@ impl PgmModel {
     }
 }
 
-/// The context of a dataset record.
-pub fn record_context(r: &Record) -> Context {
+/// The context of a dataset record (`B` per `behaviour`).
+pub fn record_context(r: &Record, behaviour: Behaviour) -> Context {
     Context {
         roughness: r.roughness,
-        curvature: r.curvature,
+        curvature: match behaviour {
+            Behaviour::Commanded => r.curvature,
+            Behaviour::Realized => r.realized_curvature,
+        },
         model: r.model,
     }
 }
@@ -828,12 +856,12 @@ pub fn train(
     let binnings = default_binnings();
     let (train_idx, held_idx) = split(records.len(), config.holdout, config.seed);
     let raw: Vec<[f64; CONTEXT_DIM]> =
-        records.iter().map(|r| record_context(r).to_array()).collect();
+        records.iter().map(|r| record_context(r, config.behaviour).to_array()).collect();
     let train_rows: Vec<[f64; CONTEXT_DIM]> = train_idx.iter().map(|&i| raw[i]).collect();
     let normalisation = Normalisation::fit(&train_rows);
     let ctxs: Vec<[f32; CONTEXT_DIM]> = records
         .iter()
-        .map(|r| normalisation.apply(&record_context(r)))
+        .map(|r| normalisation.apply(&record_context(r, config.behaviour)))
         .collect();
     let bins: Vec<[usize; NUM_PGM_PARAMS]> = records
         .iter()
