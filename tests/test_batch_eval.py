@@ -57,3 +57,14 @@ def test_bad_grid_is_a_clear_error(tmp_path, bad, match):
     assert r.returncode == 2
     assert match in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "x" / "results.csv").exists()
+
+
+def test_ray_tasks_give_the_same_rows_as_the_local_run(tmp_path):
+    pytest.importorskip("ray")
+    grid = ["--policies", "tripod", "--heights", "0,0.05", "--paths", "1", "--robots", "standard",
+            "--seeds", "0-1", "--max-steps", "3", "--quiet"]
+    local = run(grid, tmp_path / "local")
+    remote = run(grid + ["--address", "local"], tmp_path / "ray")
+    assert local.returncode == 0 and remote.returncode == 0, remote.stderr[-2000:]
+    a = (tmp_path / "local" / "results.csv").read_text()
+    assert a == (tmp_path / "ray" / "results.csv").read_text() and len(a.splitlines()) == 5
