@@ -224,13 +224,15 @@ def render_tables(result: dict) -> str:
                     vals.append(fmt.format(v))
             lines.append(f"| {name} | " + " | ".join(vals) + " |")
     lines.append("\ncost (offline: compute to build the controller; online: per 0.5 s control step):\n")
-    lines.append("| controller | offline work | offline simulated s | offline CPU s | online ms / step | % of period |")
-    lines.append("|---|---|---|---|---|---|")
+    lines.append("| controller | offline work | offline simulated s | offline wall s | offline CPU s "
+                 "| online ms / step | % of period |")
+    lines.append("|---|---|---|---|---|---|---|")
     for name in names:
         c = result["cost"][name]
-        cpu = "n/a" if c.get("offline_cpu_s") is None else f"{c['offline_cpu_s']:.0f}"
-        sim = "n/a" if c.get("offline_sim_s") is None else f"{c['offline_sim_s']:.0f}"
-        lines.append(f"| {name} | {c['offline_work']} | {sim} | {cpu} | {c['online_ms']:.3f} | "
+        fmt = lambda k: "n/a" if c.get(k) is None else f"{c[k]:.0f}"  # noqa: E731
+        cpu = fmt("offline_cpu_s") + (" (wall x threads)" if c.get("offline_cpu_note") else "")
+        lines.append(f"| {name} | {c['offline_work']} | {fmt('offline_sim_s')} | {fmt('offline_wall_s')} | {cpu} "
+                     f"| {c['online_ms']:.3f} | "
                      f"{100 * c['online_ms'] / 1000 / c['control_period_s']:.3f} |")
     return "\n".join(lines)
 
@@ -261,20 +263,43 @@ def plot(result: dict, path: Path):
     plt.close(fig)
 
 
+def _json_file(path):
+    if not path:
+        return {}
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise SystemExit(f"error: cannot read {path}: {e}") from None
+
+
 def offline_cost(name: str, args, rl_meta: dict) -> dict:
+    """Offline compute: RL env steps with wall and CPU seconds (``model.json``), or the GA's
+    rollouts (dataset) with the wall seconds x threads of ``hexcpg ga --json`` (``--ga-report``)
+    and, for the PGM, the wall seconds of ``hexcpg train --json`` (``--pgm-train-report``)."""
     if name in ("ppo", "sac"):
         m = rl_meta.get(name) or {}
         steps = m.get("env_steps")
-        return {"offline_work": f"{steps} RL env steps ({m.get('wall_seconds', 0):.0f} s wall)" if steps
-                else "RL training (unrecorded)",
-                "offline_sim_s": steps * 0.5 if steps else None, "offline_cpu_s": m.get("cpu_seconds")}
+        return {"offline_work": f"{steps} RL env steps" if steps else "RL training (unrecorded)",
+                "offline_sim_s": steps * 0.5 if steps else None, "offline_wall_s": m.get("wall_seconds"),
+                "offline_cpu_s": m.get("cpu_seconds")}
     if name == "tripod":
-        return {"offline_work": "none (hand-set gait)", "offline_sim_s": 0.0, "offline_cpu_s": 0.0}
+        return {"offline_work": "none (hand-set gait)", "offline_sim_s": 0.0, "offline_wall_s": 0.0,
+                "offline_cpu_s": 0.0}
     ga = ga_cost(args)
+    rep = _json_file(args.ga_report)
     work = f"{ga['rollouts']} GA rollouts" if ga.get("rollouts") is not None else "GA dataset (size unrecorded)"
+    wall = rep.get("wall_seconds")
+    thread_s = wall * rep.get("threads", 1) if wall is not None else None
     if name == "pgm":
+        tr = _json_file(args.pgm_train_report)
         work += " + PGM training"
-    return {"offline_work": work, "offline_sim_s": ga.get("sim_s"), "offline_cpu_s": ga.get("cpu_s")}
+        if wall is not None and tr.get("wall_seconds") is not None:
+            wall += tr["wall_seconds"]
+            thread_s += tr["wall_seconds"]
+        elif tr.get("wall_seconds") is None:
+            wall = thread_s = None
+    return {"offline_work": work, "offline_sim_s": ga.get("sim_s"), "offline_wall_s": wall,
+            "offline_cpu_s": thread_s, "offline_cpu_note": "wall x threads (upper bound)" if thread_s else None}
 
 
 def ga_cost(args) -> dict:
@@ -408,6 +433,9 @@ def main(argv=None):
     ap.add_argument("--pgm-model", default=None, help="PGM model JSON (default: the shipped model)")
     ap.add_argument("--dataset", default=None, help="GA dataset JSON of the oracle and the GA cost "
                     "(default: the shipped dataset)")
+    ap.add_argument("--ga-report", default=None, help="`hexcpg ga --json` output of the dataset (its wall "
+                    "seconds and threads, for the cost table)")
+    ap.add_argument("--pgm-train-report", default=None, help="`hexcpg train --json` output of the model (cost table)")
     ap.add_argument("--ppo-model", default="results/rl/ppo/model.zip")
     ap.add_argument("--sac-model", default="results/rl/sac/model.zip")
     ap.add_argument("--train", action="store_true", help="train PPO and SAC first (scripts/train_rl.py budget)")
