@@ -119,10 +119,14 @@ def run_rust_controllers(names: list[str], args, specs, out: Path) -> tuple[dict
     cmd = ["evaluate", "--controllers", ",".join(names), "--paths", ",".join(map(str, args.paths)),
            "--terrains", ",".join(args.terrains), "--runs", str(args.runs), "--seed", str(args.seed),
            "--robot", args.robot, "--threads", str(args.threads), "--json", "--out", str(out)]
-    if args.pgm_model and "pgm" in names:
-        cmd += ["--model", args.pgm_model]
-    if args.dataset and "oracle" in names:
-        cmd += ["--dataset", args.dataset]
+    # The files themselves (not the build's embedded copies), so that Rust and the Python side
+    # (oracle twin, cost table) read the same ones.
+    model = args.pgm_model or (str(DEFAULT_MODEL) if DEFAULT_MODEL.is_file() else None)
+    dataset = args.dataset or (str(DEFAULT_DATASET) if DEFAULT_DATASET.is_file() else None)
+    if model and "pgm" in names:
+        cmd += ["--model", model]
+    if dataset and "oracle" in names:
+        cmd += ["--dataset", dataset]
     t0, c0 = time.perf_counter(), _children_cpu()
     hexcpg(*cmd)
     wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
@@ -331,7 +335,8 @@ def ga_cost(args) -> dict:
 
 
 def pgm_online_ms(args) -> tuple[float, str]:
-    cmd = ["bench", "--pgm", "--json"] + (["--model", args.pgm_model] if args.pgm_model else [])
+    model = args.pgm_model or (str(DEFAULT_MODEL) if DEFAULT_MODEL.is_file() else None)
+    cmd = ["bench", "--pgm", "--json"] + (["--model", model] if model else [])
     b = json.loads(hexcpg(*cmd).stdout)
     return float(b["controller_ms_per_period"]), "hexcpg bench --pgm: controller_ms_per_period (Rust)"
 
