@@ -74,8 +74,14 @@ def main():
     r["rust_env_steps_per_s"] = best(lambda: rust_rate(args.steps), args.repeats)
     r["gym_env_steps_per_s"] = best(lambda: gym_rate(args.steps), args.repeats)
     r["gym_over_rust"] = r["gym_env_steps_per_s"] / r["rust_env_steps_per_s"]
-    r["vector_1_env_steps_per_s"] = best(lambda: vec_rate(1, args.steps), args.repeats)
-    r["vector_2_env_steps_per_s"] = best(lambda: vec_rate(2, args.steps), args.repeats)
+    # Interleaved (1 env, 2 envs, 1 env, ...) so that a slow spell of the machine hits both.
+    v1, v2 = [], []
+    for _ in range(args.repeats):
+        v1.append(vec_rate(1, args.steps))
+        v2.append(vec_rate(2, args.steps))
+    r["vector_1_env_steps_per_s"] = max(v1)
+    r["vector_2_env_steps_per_s"] = max(v2)
+    r["vector_2_over_1_per_repeat"] = [b / a for a, b in zip(v1, v2)]
     r["vector_2_over_1"] = r["vector_2_env_steps_per_s"] / r["vector_1_env_steps_per_s"]
     ant, ant_dt = max((ant_rate(20 * args.steps) for _ in range(args.repeats)), key=lambda x: x[0])
     r["ant_v5_env_steps_per_s"] = ant
