@@ -11,7 +11,8 @@ means flat ground; otherwise Poisson boxes of that height and density.
 With ``--address`` the cells run as Ray tasks on that cluster (``ray`` imported only then).
 
 Policies: ``pgm`` (the shipped PGM), ``pgm:MODEL.json``, ``tripod`` (the fixed tripod steered by
-Pure Pursuit), ``oracle:DATASET.json`` (the GA-dataset lookup) and ``sb3:MODEL.zip`` (any stable-baselines3 model, e.g. from
+Pure Pursuit), ``oracle:DATASET.json`` (the GA-dataset lookup), ``sb3:MODEL.zip`` and
+``mblind:SPEC`` (SPEC shown the standard robot's model features: "ignores M") (any stable-baselines3 model, e.g. from
 ``scripts/train_rl.py``). Metrics per episode: success (reached the path's end), fell, mean
 absolute cross-track error at 1 Hz, time to goal, return, steps (no timings: the rows are
 deterministic).
@@ -224,7 +225,8 @@ def plot(rows: list[dict], grid: dict, out: Path) -> list[str]:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policies", default="tripod",
-                    help="comma-separated: pgm, pgm:MODEL.json, tripod, oracle:DATASET.json, sb3:MODEL.zip")
+                    help="comma-separated: pgm, pgm:MODEL.json, tripod, oracle:DATASET.json, sb3:MODEL.zip, "
+                    "mblind:SPEC")
     ap.add_argument("--heights", default="0,0.025,0.05,0.1", help="obstacle heights (m), each in [0, 0.15]")
     ap.add_argument("--densities", default="2", help="obstacles per m^2, each in [0, 20]")
     ap.add_argument("--paths", default="1,2,3", help="1, 2, 3 and/or random")

@@ -2,7 +2,8 @@
 
 - ``load_policy(spec)``: ``"pgm"`` (the shipped PGM, ``hexcpg.PGMPolicy.default()``),
   ``"pgm:MODEL.json"``, ``"tripod"`` (the fixed tripod steered by Pure Pursuit),
-  ``"oracle:DATASET.json"`` (the GA-dataset lookup) and ``"sb3:MODEL.zip"`` (any stable-baselines3 model; the algorithm is read from the file). Every
+  ``"oracle:DATASET.json"`` (the GA-dataset lookup), ``"sb3:MODEL.zip"`` and ``"mblind:SPEC"``
+  (policy SPEC shown the standard robot's model features ``M``: the "ignores M" ablation) (any stable-baselines3 model; the algorithm is read from the file). Every
   policy has stable-baselines3's ``predict(obs, state=None, episode_start=None,
   deterministic=True) -> (actions, state)`` over a batch of observations.
 - ``EpisodeSpec``: one episode (seed, full JSON config, step limit): what ``HexCPGEnv`` builds
@@ -169,10 +170,28 @@ class OracleLookup:
         return (acts[0] if single else acts), state
 
 
+class StandardModelView:
+    """Wraps a policy so that it sees the standard robot's model features ``M`` (observation
+    entries 2-5 set to ``(1, 0, 1, 0)``) whatever the robot: the ablation "the policy ignores
+    ``M``" for the robot-model axis (spec prefix ``mblind:``)."""
+
+    STANDARD_M = np.array([1.0, 0.0, 1.0, 0.0], dtype=np.float32)
+
+    def __init__(self, inner: Policy):
+        self.inner = inner
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.array(observation, dtype=np.float32, copy=True)
+        obs[..., 2:6] = self.STANDARD_M
+        return self.inner.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
 def load_policy(spec: str) -> Policy:
     """A policy from a spec string (see the module doc); ``ValueError`` names a bad spec."""
     if not isinstance(spec, str) or not spec:
         raise TypeError(f"policy spec must be a non-empty string, one of {POLICY_KINDS}; got {spec!r}")
+    if spec.startswith("mblind:"):
+        return StandardModelView(load_policy(spec[len("mblind:"):]))
     kind, _, arg = spec.partition(":")
     if kind == "tripod" and not arg:
         return TripodPurePursuit()
