@@ -39,6 +39,9 @@ pub struct TrainArgs {
     /// Which curvature labels a record's behaviour B: commanded (the GA's) or realized.
     #[arg(long, default_value = "commanded")]
     pub behaviour: String,
+    /// Leave out records that fell on more than this fraction of their GA fields, in [0, 1].
+    #[arg(long, default_value_t = TrainConfig::default().max_fell_fraction, allow_hyphen_values = true)]
+    pub max_fell_fraction: f64,
     /// Print the training report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -115,6 +118,7 @@ pub fn run_train(a: &TrainArgs) -> Result<(), String> {
         holdout: a.holdout,
         seed: a.seed,
         behaviour: crate::pgm::Behaviour::parse(&a.behaviour).map_err(|e| format!("--behaviour: {e}"))?,
+        max_fell_fraction: a.max_fell_fraction,
         ..Default::default()
     };
     cfg.validate().map_err(|e| format!("--{}", e.replacen('_', "-", 1)))?;

@@ -302,7 +302,7 @@ pub struct FactorReport {
 pub struct TrainingReport {
     /// Training settings.
     pub config: TrainConfig,
-    /// Records in the dataset.
+    /// Records used (the dataset's, less those over `max_fell_fraction`).
     pub records: usize,
     /// Records in the training split.
     pub train_records: usize,
@@ -333,6 +333,9 @@ pub struct TrainConfig {
     pub eval_every: usize,
     /// Which curvature of a record is its behaviour `B`. Default [`Behaviour::Commanded`].
     pub behaviour: Behaviour,
+    /// Records whose fraction of fields with a fall exceeds this are left out, in `[0, 1]`
+    /// (1 = keep every record). Default 1.
+    pub max_fell_fraction: f64,
 }
 
 /// The curvature that labels a record's behaviour `B` in training.
@@ -367,6 +370,7 @@ impl Default for TrainConfig {
             weight_decay: 1e-4,
             eval_every: 10,
             behaviour: Behaviour::Commanded,
+            max_fell_fraction: 1.0,
         }
     }
 }
@@ -385,7 +389,8 @@ impl TrainConfig {
         chk("holdout", self.holdout, 0.0, 0.9)?;
         chk("learning_rate", self.learning_rate, 1e-6, 1.0)?;
         chk("weight_decay", self.weight_decay, 0.0, 1.0)?;
-        chk("eval_every", self.eval_every as f64, 1.0, 1e6)
+        chk("eval_every", self.eval_every as f64, 1.0, 1e6)?;
+        chk("max_fell_fraction", self.max_fell_fraction, 0.0, 1.0)
     }
 }
 
@@ -846,11 +851,18 @@ pub fn train(
     mut progress: impl FnMut(usize),
 ) -> Result<PgmModel, String> {
     config.validate()?;
-    let records = &dataset.records;
+    let records: Vec<Record> = dataset
+        .records
+        .iter()
+        .filter(|r| r.fell_fraction <= config.max_fell_fraction)
+        .cloned()
+        .collect();
+    let records = &records;
     if records.len() < 2 {
         return Err(format!(
-            "the dataset has {} records; training needs at least 2",
-            records.len()
+            "the dataset has {} records (with fell_fraction <= {}); training needs at least 2",
+            records.len(),
+            config.max_fell_fraction
         ));
     }
     let binnings = default_binnings();
