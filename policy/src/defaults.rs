@@ -2,11 +2,11 @@
 //! `hexcpg train`, `hexcpg evaluate`, the oracle and `hexcpg.PGMPolicy.default()`.
 
 /// The shipped GA dataset (`policy/data/ga_dataset.json`), when the build has one.
-pub const DATASET_JSON: Option<&str> = None;
+pub const DATASET_JSON: Option<&str> = Some(include_str!("../data/ga_dataset.json"));
 
 /// The shipped PGM model (`policy/data/pgm_model.json`, trained from [`DATASET_JSON`] with
 /// `hexcpg train`'s defaults), when the build has one.
-pub const MODEL_JSON: Option<&str> = None;
+pub const MODEL_JSON: Option<&str> = Some(include_str!("../data/pgm_model.json"));
 
 /// The embedded dataset, parsed.
 pub fn dataset() -> Result<crate::dataset::Dataset, String> {
