@@ -278,8 +278,9 @@ def _json_file(path):
 
 def offline_cost(name: str, args, rl_meta: dict) -> dict:
     """Offline compute: RL env steps with wall and CPU seconds (``model.json``), or the GA's
-    rollouts (dataset) with the wall seconds x threads of ``hexcpg ga --json`` (``--ga-report``)
-    and, for the PGM, the wall seconds of ``hexcpg train --json`` (``--pgm-train-report``)."""
+    rollouts (dataset) with the wall seconds of ``hexcpg ga --json`` (``--ga-report``; CPU seconds
+    from its ``cpu_seconds`` when present, else wall x threads) and, for the PGM, those of
+    ``hexcpg train --json`` (``--pgm-train-report``)."""
     if name in ("ppo", "sac"):
         m = rl_meta.get(name) or {}
         steps = m.get("env_steps")
@@ -293,17 +294,19 @@ def offline_cost(name: str, args, rl_meta: dict) -> dict:
     rep = _json_file(args.ga_report)
     work = f"{ga['rollouts']} GA rollouts" if ga.get("rollouts") is not None else "GA dataset (size unrecorded)"
     wall = rep.get("wall_seconds")
-    thread_s = wall * rep.get("threads", 1) if wall is not None else None
+    # CPU seconds when the report has them (added from `time`), else wall x threads (an upper bound).
+    cpu = rep.get("cpu_seconds", wall * rep.get("threads", 1) if wall is not None else None)
+    note = None if "cpu_seconds" in rep or cpu is None else "wall x threads (upper bound)"
     if name == "pgm":
         tr = _json_file(args.pgm_train_report)
         work += " + PGM training"
         if wall is not None and tr.get("wall_seconds") is not None:
             wall += tr["wall_seconds"]
-            thread_s += tr["wall_seconds"]
-        elif tr.get("wall_seconds") is None:
-            wall = thread_s = None
+            cpu += tr.get("cpu_seconds", tr["wall_seconds"])
+        else:
+            wall = cpu = None
     return {"offline_work": work, "offline_sim_s": ga.get("sim_s"), "offline_wall_s": wall,
-            "offline_cpu_s": thread_s, "offline_cpu_note": "wall x threads (upper bound)" if thread_s else None}
+            "offline_cpu_s": cpu, "offline_cpu_note": note}
 
 
 def ga_cost(args) -> dict:
