@@ -655,7 +655,7 @@ impl EvalReport {
             let _ = writeln!(out, "\n{title}");
             let _ = write!(out, "{:<10}{:<9}", "terrain", "ctrl");
             for (_, n) in &paths {
-                let _ = write!(out, "{:>20}", format!("path {n}"));
+                let _ = write!(out, "{:>24}", format!("path {n}"));
             }
             let _ = writeln!(out);
         };
@@ -701,7 +701,7 @@ impl EvalReport {
                                 format!("{own}{paper}")
                             }
                         };
-                        let _ = write!(out, "{cell:>20}");
+                        let _ = write!(out, "{cell:>24}");
                     }
                     let _ = writeln!(out);
                 }
