@@ -312,6 +312,8 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
             .arg(&file)
             .arg("--out")
             .arg(out)
+            // The script's messages go to stderr, so `--json` stays one object on stdout.
+            .stdout(std::process::Stdio::from(std::io::stderr()))
             .status();
         match status {
             Ok(s) if s.success() => {
