@@ -315,9 +315,10 @@ pub struct TrainingReport {
     pub heldout_joint_nll: f64,
 }
 
-/// Training settings (`hexcpg train` flags).
+/// Training settings (`hexcpg train` flags). A missing field reads as its default, so model
+/// files written before a setting existed still load.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
     /// Full-batch AdamW steps per factor. Default 3000.
     pub epochs: usize,
