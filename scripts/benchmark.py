@@ -23,7 +23,7 @@ of a (terrain, path) together in the native batch, with the same measures
 time to goal (successful runs), falls. The cost table gives the offline compute (GA rollouts
 or RL env steps, both also in simulated seconds, and CPU seconds where recorded) and the
 online compute per control step: ``hexcpg bench --pgm --json``'s ``controller_ms_per_period``
-for the PGM, the median ``predict`` latency on one observation for the others (the tripod and
+for the PGM, the median ``predict`` latency on one observation (fastest of 3 chunks) for the others (the tripod and
 oracle through their Python twins in ``hexcpg.benchmarking``), and its share of the 0.5 s
 control period.
 
@@ -260,9 +260,11 @@ def plot(result: dict, path: Path):
         ax.set_xticks(x, [f"{t}\npath {p}" for t, p in cells])
         ax.set_title(title, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-    axes[0].legend(fontsize=8)
-    fig.suptitle(f"HexCPG benchmark ({result['protocol']['runs']} runs per cell, seed {result['protocol']['seed']})")
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=len(names), fontsize=9)
+    fig.suptitle(f"HexCPG benchmark ({result['protocol']['runs']} runs per cell, seed {result['protocol']['seed']}, "
+                 f"robot {result['protocol'].get('robot', 'standard')})")
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path, dpi=80)
     plt.close(fig)
 

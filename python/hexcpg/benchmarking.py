@@ -308,13 +308,18 @@ def run_episodes(policy: Policy, specs: list[EpisodeSpec], threads: int = 0, pro
     return out
 
 
-def policy_latency_ms(policy: Policy, obs: np.ndarray, repeats: int = 200) -> float:
-    """Median wall milliseconds of one ``predict`` on one observation (online cost per step)."""
+def policy_latency_ms(policy: Policy, obs: np.ndarray, repeats: int = 200, chunks: int = 3) -> float:
+    """Wall milliseconds of one ``predict`` on one observation (online cost per step): the
+    median of each of ``chunks`` runs of ``repeats // chunks`` calls, the fastest chunk (the
+    machine is shared; a chunk that another process slowed down says nothing of the policy)."""
     o = np.asarray(obs, dtype=np.float32).reshape(1, -1)
     policy.predict(o, deterministic=True)
-    ts = []
-    for _ in range(int(repeats)):
-        t0 = time.perf_counter()
-        policy.predict(o, deterministic=True)
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts) * 1e3)
+    meds = []
+    for _ in range(max(1, int(chunks))):
+        ts = []
+        for _ in range(max(1, int(repeats) // max(1, int(chunks)))):
+            t0 = time.perf_counter()
+            policy.predict(o, deterministic=True)
+            ts.append(time.perf_counter() - t0)
+        meds.append(float(np.median(ts)))
+    return min(meds) * 1e3
