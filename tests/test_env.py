@@ -1,7 +1,6 @@
 """HexCPG-v0: Gymnasium/SB3 conformance, determinism, errors, GIL release, vector env, PPO."""
 
 import threading
-import time
 import warnings
 
 import gymnasium
@@ -141,34 +140,41 @@ def test_bad_input_is_a_clear_error_and_the_env_stays_usable():
 
 
 def test_step_releases_the_gil_two_threads_run_in_parallel():
-    envs = [gymnasium.make("HexCPG-v0") for _ in range(2)]
-    for e in envs:
-        e.reset(seed=0)
+    # No timing ratio (the machine is shared): thread B steps its own env in a loop and counts
+    # the steps it completes; the main thread meanwhile makes one long step (a 10 s control
+    # period, tens of ms of Rust). If `step` held the GIL, B could not finish a single step
+    # of its own during that call (at most one, in a 5 ms GIL switch interval before A enters
+    # Rust); with the GIL released, B keeps stepping in parallel on the other core.
+    long_env = gymnasium.make("HexCPG-v0", control_period=10.0)
+    long_env.reset(seed=0)
+    short_env = gymnasium.make("HexCPG-v0", max_episode_steps=10**6)
+    short_env.reset(seed=1)
     a = np.zeros(18)
-    n = 30
+    done = []
+    stop = threading.Event()
+    started = threading.Event()
 
-    def work(e):
-        for _ in range(n):
-            e.step(a)
+    def stepper():
+        started.set()
+        while not stop.is_set():
+            short_env.step(a)
+            done.append(1)
 
-    ratios = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        work(envs[0])
-        work(envs[1])
-        serial = time.perf_counter() - t0
-        threads = [threading.Thread(target=work, args=(e,)) for e in envs]
-        t0 = time.perf_counter()
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-        parallel = time.perf_counter() - t0
-        ratios.append(parallel / serial)
-        if ratios[-1] < 0.8:
-            break
-    # With the GIL held the threads would take as long as the serial run (ratio ~1).
-    assert min(ratios) < 0.8, ratios
+    t = threading.Thread(target=stepper)
+    t.start()
+    started.wait()
+    during = []
+    try:
+        for _ in range(3):
+            before = len(done)
+            long_env.step(a)
+            during.append(len(done) - before)
+            if during[-1] >= 3:
+                break
+    finally:
+        stop.set()
+        t.join()
+    assert max(during) >= 3, f"steps of the other thread completed during one long step: {during}"
 
 
 def test_render_rgb_array_and_record_video(tmp_path):
