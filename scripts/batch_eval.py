@@ -192,11 +192,15 @@ def plot(rows: list[dict], grid: dict, out: Path) -> list[str]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    import os
+
     files = []
     hs = grid["heights"]
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    short = lambda spec: ":".join(os.path.basename(x) if "/" in x else x for x in spec.split(":"))  # noqa: E731
     for metric, label in PLOTS.items():
-        fig, ax = plt.subplots(figsize=(6, 4))
-        for pol in grid["policies"]:
+        fig, ax = plt.subplots(figsize=(9, 4.5))
+        for k, pol in enumerate(grid["policies"]):
             for robot in grid["robots"]:
                 ys = []
                 for h in hs:
@@ -208,11 +212,12 @@ def plot(rows: list[dict], grid: dict, out: Path) -> list[str]:
                     else:
                         vs = [r[metric] for r in rs if r[metric] is not None]
                         ys.append(np.mean(vs) if vs else np.nan)
-                ax.plot(hs, ys, "o-" if robot == "standard" else "s--", label=f"{pol} ({robot})")
+                ax.plot(hs, ys, "o-" if robot == "standard" else "s--", color=colors[k % len(colors)],
+                        label=f"{short(pol)} ({robot})")
         ax.set_xlabel("obstacle height (m)")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.set_title(f"{label} vs obstacle height", fontsize=10)
         fig.tight_layout()
         name = f"{metric}_vs_height.png"
