@@ -101,7 +101,13 @@ class SB3Policy:
 
     def __init__(self, path: str):
         import stable_baselines3 as sb3
+        import torch
         from stable_baselines3.common.save_util import load_from_zip_file
+
+        # One torch thread, as in training: a small MLP is fastest on one, and intra-op threads
+        # competing with the simulator's (or other jobs') threads made SAC's 256x256 network
+        # 10-40x slower per call on this 2-core machine.
+        torch.set_num_threads(1)
 
         data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
         if data is None or "policy_class" not in data:
