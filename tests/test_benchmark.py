@@ -68,3 +68,6 @@ def test_shipped_results_match_their_printed_tables():
         assert benchmark.aggregate(rows) == res["aggregates"][name]["all"]
         assert len(rows) == res["protocol"]["episodes"] == 60
     assert SHIPPED.stat().st_size < 200_000
+    printed = SHIPPED.with_name("benchmark.txt")
+    if printed.exists():  # the command's output, as shipped beside the JSON
+        assert res["tables"] in printed.read_text()
