@@ -9,7 +9,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "scripts" / "benchmark.py"
-SHIPPED = ROOT / "docs" / "benchmark.json"
 sys.path.insert(0, str(ROOT / "scripts"))
 
 
@@ -55,11 +54,14 @@ def test_bad_arguments_are_clear_errors(tmp_path):
         assert r.returncode == 2 and match in r.stderr and "Traceback" not in r.stderr, (bad, r.stderr)
 
 
-@pytest.mark.skipif(not SHIPPED.exists(), reason="no shipped benchmark results yet")
-def test_shipped_results_match_their_printed_tables():
+@pytest.mark.parametrize("name", ["benchmark.json", "benchmark_weakleg.json"])
+def test_shipped_results_match_their_printed_tables(name):
     import benchmark
 
-    res = json.loads(SHIPPED.read_text())
+    shipped = ROOT / "docs" / name
+    if not shipped.exists():
+        pytest.skip(f"no shipped {name}")
+    res = json.loads(shipped.read_text())
     # The tables are a pure function of the stored aggregates and costs...
     assert benchmark.render_tables(res) == res["tables"]
     # ... and the aggregates of the stored per-episode rows.
@@ -67,7 +69,7 @@ def test_shipped_results_match_their_printed_tables():
         rows = res["episodes"][name]
         assert benchmark.aggregate(rows) == res["aggregates"][name]["all"]
         assert len(rows) == res["protocol"]["episodes"] == 60
-    assert SHIPPED.stat().st_size < 200_000
-    printed = SHIPPED.with_name("benchmark.txt")
+    assert shipped.stat().st_size < 200_000
+    printed = shipped.with_suffix(".txt")
     if printed.exists():  # the command's output, as shipped beside the JSON
         assert res["tables"] in printed.read_text()
