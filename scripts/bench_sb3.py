@@ -5,13 +5,16 @@
 Both step ``--steps`` vector steps of random actions (task ``path``, random paths, obstacles,
 200-step limit, autoresets included) after one warm-up step; the two are interleaved
 ``--repeats`` times (the machine is shared and noisy) and the fastest repeat of each is reported
-with their ratio. ``--json`` prints one object.
+with their ratio, and the CPU seconds per wall second each used (how many cores it got: on a
+busy machine the adapter's threads get no more CPU than one thread). ``--json`` prints one
+object.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import gymnasium
@@ -30,19 +33,21 @@ def make(kind: str, n: int):
     return HexCPGSB3VecEnv(n, max_episode_steps=hexcpg.MAX_EPISODE_STEPS, **KW)
 
 
-def time_one(kind: str, n: int, steps: int, seed: int) -> float:
+def time_one(kind: str, n: int, steps: int, seed: int) -> tuple[float, float]:
+    """(env steps/s, CPU seconds per wall second of the process) of one repeat."""
     venv = make(kind, n)
     venv.seed(seed)
     venv.reset()
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1, 1, (steps + 1, n, 18)).astype(np.float32)
     venv.step(actions[0])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for a in actions[1:]:
         venv.step(a)
     dt = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     venv.close()
-    return steps * n / dt
+    return steps * n / dt, cpu / dt
 
 
 def main(argv=None):
@@ -58,10 +63,13 @@ def main(argv=None):
             ap.error(f"--{name} must be >= 1, got {getattr(args, name)}")
     best = {"dummy": 0.0, "adapter": 0.0}
     runs = {"dummy": [], "adapter": []}
+    cores = {"dummy": [], "adapter": []}
+    load = os.getloadavg()[0]
     for _ in range(args.repeats):
         for kind in ("dummy", "adapter"):
-            r = time_one(kind, args.envs, args.steps, args.seed)
+            r, c = time_one(kind, args.envs, args.steps, args.seed)
             runs[kind].append(r)
+            cores[kind].append(c)
             best[kind] = max(best[kind], r)
     out = {
         "envs": args.envs,
@@ -71,6 +79,8 @@ def main(argv=None):
         "adapter_steps_per_s": best["adapter"],
         "ratio": best["adapter"] / best["dummy"],
         "all_runs": runs,
+        "cpu_per_wall": cores,
+        "loadavg_1min_at_start": load,
     }
     if args.json:
         print(json.dumps(out))
@@ -78,6 +88,9 @@ def main(argv=None):
         print(f"{args.envs} envs, {args.steps} vector steps x {args.repeats} interleaved repeats (best):")
         print(f"  DummyVecEnv(gymnasium.make)  {best['dummy']:8.1f} env steps/s")
         print(f"  HexCPGSB3VecEnv              {best['adapter']:8.1f} env steps/s  ({out['ratio']:.2f}x)")
+        print(f"  cores used (CPU s per wall s): DummyVecEnv {max(cores['dummy']):.2f}, adapter "
+              f"{max(cores['adapter']):.2f}; load average at start {load:.2f} (other jobs take cores: "
+              f"the adapter's speed-up needs {args.envs} free ones)")
 
 
 if __name__ == "__main__":
