@@ -99,6 +99,23 @@ def test_options_attrs_methods_and_wrappers():
     np.testing.assert_array_equal(obs[0], ref)
 
 
+def test_set_options_replays_an_evaluation_episode_exactly():
+    from hexcpg import _core
+
+    eps = _core.evaluation_episodes(0, [2], ["nonflat"], 2)
+    venv = HexCPGSB3VecEnv(2, max_episode_steps=3, task="path")
+    venv.set_options([{"episode_seed": e["episode_seed"], "config_json": e["config_json"]} for e in eps])
+    obs = venv.reset()
+    assert [r["episode_seed"] for r in venv.reset_infos] == [e["episode_seed"] for e in eps]
+    for i, e in enumerate(eps):
+        ref, _ = HexCPGEnv(task="path").reset(options={"episode_seed": e["episode_seed"],
+                                                       "config_json": e["config_json"]})
+        np.testing.assert_array_equal(obs[i], ref)
+    with pytest.raises(TypeError, match="config_json"):
+        venv.set_options({"config_json": 5})
+        venv.reset()
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

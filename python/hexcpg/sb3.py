@@ -9,7 +9,8 @@ rayon pool, the GIL released), instead of ``N`` Python environments one after an
   episode's first observation, ``infos[i]["terminal_observation"]`` the last one of the old
   episode, and ``infos[i]["TimeLimit.truncated"]`` tells a time limit from a termination;
 - ``seed(s)`` makes the next ``reset()`` start sub-environment ``i`` with ``seed s + i``;
-  ``set_options`` passes reset options (``HexCPGEnv``'s) to the next ``reset()`` only;
+  ``set_options`` passes reset options (``HexCPGEnv``'s, ``episode_seed`` + ``config_json``
+  included, to replay e.g. ``hexcpg._core.evaluation_episodes``) to the next ``reset()`` only;
   ``reset_infos[i]`` holds ``{"episode_seed": ...}``;
 - ``get_attr`` / ``set_attr`` / ``env_method`` act on one ``HexCPGEnv`` per sub-environment
   that holds its configuration and random generator (not its running episode, which lives in
@@ -24,6 +25,7 @@ truncation flags, terminal observations and step infos (``tests/test_sb3.py``).
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from typing import Any
 
@@ -33,7 +35,7 @@ from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from . import _core
-from .env import HexCPGEnv, check_action
+from .env import HexCPGEnv, _episode_seed, check_action
 
 
 class HexCPGSB3VecEnv(VecEnv):
@@ -67,10 +69,25 @@ class HexCPGSB3VecEnv(VecEnv):
 
     # -- episode specs ------------------------------------------------------------------
     def _specs(self, indices: Sequence[int], options: Sequence[dict] | None) -> tuple[list[int], list[str]]:
+        """Each sub-env's next (episode seed, config JSON), drawn as ``HexCPGEnv.reset`` draws
+        them, reset options included (``config_json`` + ``episode_seed`` replay an exact episode)."""
         seeds, cfgs = [], []
         for j, i in enumerate(indices):
             e = self.envs[i]
-            s, c = e._episode_spec(e._options(options[j] if options else None), e.np_random)
+            opts = e._options(options[j] if options else None)
+            exact = opts.pop("config_json", None)
+            if exact is not None:  # as HexCPGEnv.reset: the configuration verbatim
+                if isinstance(exact, dict):
+                    exact = json.dumps(exact)
+                if not isinstance(exact, str):
+                    raise TypeError(f"config_json must be JSON text or a dict, got {type(exact).__name__}")
+                _core.validate_config(exact)
+                s = int(e.np_random.integers(0, 2**63 - 1))
+                if opts.get("episode_seed") is not None:
+                    s = _episode_seed(opts["episode_seed"])
+                c = exact
+            else:
+                s, c = e._episode_spec(opts, e.np_random)
             seeds.append(s)
             cfgs.append(c)
         return seeds, cfgs
