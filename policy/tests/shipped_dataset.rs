@@ -1,6 +1,7 @@
 //! Checks the shipped GA dataset (`policy/data/ga_dataset.json`) against issue 4's claims:
 //! in every run the best individual beats the fixed tripod on the same fields and curvature,
-//! and every record is complete, with one mirror image per `c > 0` record.
+//! on flat ground the best individual's realized curvature is within 25 % of the commanded
+//! 0.2, 0.4 and 1.0, and every record is complete, with one mirror image per `c > 0` record.
 
 use hexcpg_policy::dataset::Dataset;
 
@@ -21,6 +22,25 @@ fn the_best_individual_beats_the_tripod_in_every_run() {
             r.obstacle_height,
             r.curvature,
             r.tripod_fitness
+        );
+    }
+}
+
+#[test]
+fn flat_ground_realizes_the_commanded_curvature_within_25_percent() {
+    let d = shipped();
+    for c in [0.2, 0.4, 1.0] {
+        let r = d
+            .runs
+            .iter()
+            .find(|r| r.obstacle_height == 0.0 && r.curvature == c && r.robot == "standard")
+            .unwrap_or_else(|| panic!("no flat run for c = {c}"));
+        let err = (r.best_realized_curvature - c) / c;
+        assert!(
+            err.abs() <= 0.25,
+            "c = {c}: realized {} ({:+.0} %)",
+            r.best_realized_curvature,
+            100.0 * err
         );
     }
 }
