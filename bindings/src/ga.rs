@@ -85,7 +85,12 @@ impl GeneticAlgorithm {
 
     /// `(best, mean)` fitness of every told generation, shape `(generations, 2)`.
     fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let rows: Vec<Vec<f64>> = self.ga.history.iter().map(|h| vec![h.best, h.mean]).collect();
+        let rows: Vec<Vec<f64>> = self
+            .ga
+            .history
+            .iter()
+            .map(|h| vec![h.best, h.mean])
+            .collect();
         if rows.is_empty() {
             return Ok(PyArray2::zeros(py, [0, 2], false));
         }
@@ -114,8 +119,8 @@ impl GeneticAlgorithm {
     /// Restores a GA from [`GeneticAlgorithm::to_json`] text.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        let ga: Ga = serde_json::from_str(text)
-            .map_err(|e| verr(format!("corrupt GA state: {e}")))?;
+        let ga: Ga =
+            serde_json::from_str(text).map_err(|e| verr(format!("corrupt GA state: {e}")))?;
         ga.config.validate().map_err(verr)?;
         Ok(GeneticAlgorithm { ga })
     }
@@ -195,8 +200,7 @@ fn run_jobs(jobs: &[Job], threads: usize) -> PyResult<Vec<Outcome>> {
 #[pyfunction]
 #[pyo3(signature = (jobs_json, threads=0))]
 pub fn evaluate_jobs(py: Python<'_>, jobs_json: &str, threads: usize) -> PyResult<String> {
-    let jobs: Vec<Job> =
-        serde_json::from_str(jobs_json).map_err(|e| verr(format!("jobs: {e}")))?;
+    let jobs: Vec<Job> = serde_json::from_str(jobs_json).map_err(|e| verr(format!("jobs: {e}")))?;
     let out = py.detach(|| run_jobs(&jobs, threads))?;
     Ok(serde_json::to_string(&out).expect("outcomes serialise"))
 }

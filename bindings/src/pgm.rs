@@ -61,7 +61,9 @@ impl PgmCore {
     )> {
         let (n, d) = (obs.shape()[0], obs.shape()[1]);
         if d != OBS_DIM {
-            return Err(verr(format!("observation must have {OBS_DIM} columns, got {d}")));
+            return Err(verr(format!(
+                "observation must have {OBS_DIM} columns, got {d}"
+            )));
         }
         if state.shape() != [n, NUM_PGM_PARAMS] {
             return Err(verr(format!(
@@ -70,10 +72,14 @@ impl PgmCore {
             )));
         }
         if !(1..=1000).contains(&beam_width) {
-            return Err(verr(format!("beam_width = {beam_width} is out of range [1, 1000]")));
+            return Err(verr(format!(
+                "beam_width = {beam_width} is out of range [1, 1000]"
+            )));
         }
         if !(switch_margin.is_finite() && switch_margin >= 0.0) {
-            return Err(verr(format!("switch_margin = {switch_margin} must be finite and >= 0")));
+            return Err(verr(format!(
+                "switch_margin = {switch_margin} must be finite and >= 0"
+            )));
         }
         let o = obs.as_array();
         let s = state.as_array();
@@ -116,7 +122,11 @@ impl PgmCore {
                 PyArray2::from_vec2(py, v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
             }
         };
-        Ok((mk(&p18, 18)?, mk(&p9, NUM_PGM_PARAMS)?, PyArray1::from_vec(py, sw)))
+        Ok((
+            mk(&p18, 18)?,
+            mk(&p9, NUM_PGM_PARAMS)?,
+            PyArray1::from_vec(py, sw),
+        ))
     }
 
     /// The beam search's top-`k` parameter sets for one context `(E, B, M)`:
@@ -131,7 +141,8 @@ impl PgmCore {
         if !(1..=1000).contains(&k) {
             return Err(verr(format!("k = {k} is out of range [1, 1000]")));
         }
-        if !(roughness.is_finite() && curvature.is_finite() && model.iter().all(|v| v.is_finite())) {
+        if !(roughness.is_finite() && curvature.is_finite() && model.iter().all(|v| v.is_finite()))
+        {
             return Err(verr("roughness, curvature and model must be finite"));
         }
         let ctx = Context {
@@ -176,8 +187,8 @@ pub fn evaluation_episodes<'py>(
         .map(|t| EvalTerrain::parse(t).map_err(verr))
         .collect::<PyResult<_>>()?;
     let robot = RobotModel::preset(robot).map_err(verr)?;
-    let specs = evaluate::evaluation_episodes(seed, &ps, &ts, runs, &robot, param_ramp)
-        .map_err(verr)?;
+    let specs =
+        evaluate::evaluation_episodes(seed, &ps, &ts, runs, &robot, param_ramp).map_err(verr)?;
     specs
         .iter()
         .map(|s| {
@@ -188,7 +199,8 @@ pub fn evaluation_episodes<'py>(
             d.set_item("episode_seed", s.episode_seed)?;
             d.set_item(
                 "config_json",
-                serde_json::to_string(&s.config).map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
+                serde_json::to_string(&s.config)
+                    .map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
             )?;
             d.set_item("max_steps", s.max_steps)?;
             Ok(d)

@@ -43,9 +43,11 @@ fn main() {
         let mut eps = fresh(&cfg);
         let t = Instant::now();
         for _ in 0..PERIODS {
-            pool.install(|| eps.par_iter_mut().for_each(|e| {
-                e.step(&p).unwrap();
-            }));
+            pool.install(|| {
+                eps.par_iter_mut().for_each(|e| {
+                    e.step(&p).unwrap();
+                })
+            });
         }
         best[1] = best[1].min(t.elapsed().as_secs_f64());
 

@@ -16,7 +16,11 @@ fn both_options_are_off_by_default() {
     assert_eq!(old, c);
     let mut bad = c.clone();
     bad.param_ramp_seconds = -1.0;
-    assert!(bad.validate().unwrap_err().to_string().contains("param_ramp_seconds"));
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("param_ramp_seconds"));
 }
 
 #[test]
@@ -31,8 +35,16 @@ fn blend_goes_along_the_shorter_arc() {
     let half = blend_params(&from, &to, 0.5);
     assert!((half.a[0] - 0.10).abs() < 1e-12);
     // pi -> 0.1 and pi -> 6.2: the shorter arcs pass through pi/2-ish and 3pi/2-ish.
-    assert!((half.k[0] - (PI + 0.1) / 2.0).abs() < 1e-12, "{}", half.k[0]);
-    assert!((half.k[4] - (PI + 6.2) / 2.0).abs() < 1e-12, "{}", half.k[4]);
+    assert!(
+        (half.k[0] - (PI + 0.1) / 2.0).abs() < 1e-12,
+        "{}",
+        half.k[0]
+    );
+    assert!(
+        (half.k[4] - (PI + 6.2) / 2.0).abs() < 1e-12,
+        "{}",
+        half.k[4]
+    );
     half.validate().unwrap();
     // Across the 0 / 2 pi seam.
     let mut a = Gait::Tripod.default_params();
@@ -64,10 +76,16 @@ fn the_ramp_changes_only_later_periods_and_the_start_phase_changes_runs() {
     };
     let (p1, p2, pp) = run(&plain, 0);
     let (q1, q2, qp) = run(&ramped, 0);
-    assert_eq!(p1, q1, "the first period ramps from the settled tripod: tripod -> tripod is no change");
+    assert_eq!(
+        p1, q1,
+        "the first period ramps from the settled tripod: tripod -> tripod is no change"
+    );
     assert_ne!(p2, q2, "the ramp changes the second period");
     assert_eq!(pp, turn);
-    assert_eq!(qp, turn, "a ramp shorter than the period ends on the new parameters");
+    assert_eq!(
+        qp, turn,
+        "a ramp shorter than the period ends on the new parameters"
+    );
     // A non-tripod first step: without a ramp the feet jump onto its cycles, with one they blend.
     let first = |cfg: &EpisodeConfig| {
         let (mut ep, _) = Episode::reset(0, cfg).unwrap();
@@ -81,7 +99,11 @@ fn the_ramp_changes_only_later_periods_and_the_start_phase_changes_runs() {
     };
     assert_eq!(run(&rnd, 3).1, run(&rnd, 3).1);
     assert_ne!(run(&rnd, 3).1, run(&rnd, 4).1);
-    assert_eq!(run(&plain, 3).1, run(&plain, 4).1, "flat ground without it: seeds agree");
+    assert_eq!(
+        run(&plain, 3).1,
+        run(&plain, 4).1,
+        "flat ground without it: seeds agree"
+    );
     let s = start_phase_for_seed(7);
     assert!((0.0..2.0 * PI).contains(&s));
     assert_eq!(s, start_phase_for_seed(7));

@@ -9,14 +9,16 @@ use hexcpg_env::{Episode, EpisodeConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::controller::{observation_context, Controller, PgmController, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
+use crate::controller::{
+    observation_context, Controller, PgmController, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN,
+};
 use crate::dataset::{probe_writable, write_atomic, Dataset};
+use crate::defaults;
 use crate::evaluate::{
     evaluate, evaluation_config, evaluation_episodes, ControllerKind, EvalSettings, EvalTerrain,
     PathSpec, DEFAULT_PARAM_RAMP,
 };
 use crate::pgm::{train, Context, PgmModel, TrainConfig};
-use crate::defaults;
 
 /// `hexcpg train` flags.
 #[derive(clap::Args, Debug, Clone)]
@@ -117,11 +119,13 @@ pub fn run_train(a: &TrainArgs) -> Result<(), String> {
         epochs: a.epochs,
         holdout: a.holdout,
         seed: a.seed,
-        behaviour: crate::pgm::Behaviour::parse(&a.behaviour).map_err(|e| format!("--behaviour: {e}"))?,
+        behaviour: crate::pgm::Behaviour::parse(&a.behaviour)
+            .map_err(|e| format!("--behaviour: {e}"))?,
         max_fell_fraction: a.max_fell_fraction,
         ..Default::default()
     };
-    cfg.validate().map_err(|e| format!("--{}", e.replacen('_', "-", 1)))?;
+    cfg.validate()
+        .map_err(|e| format!("--{}", e.replacen('_', "-", 1)))?;
     let ds = load_dataset(&a.dataset)?;
     probe_writable(&a.out)?;
     let pb = ProgressBar::new(9);
@@ -143,7 +147,12 @@ pub fn run_train(a: &TrainArgs) -> Result<(), String> {
     } else {
         println!(
             "trained on {} records ({} train, {} held out), {} epochs, seed {}, {:.1} s -> {}",
-            r.records, r.train_records, r.heldout_records, cfg.epochs, cfg.seed, wall,
+            r.records,
+            r.train_records,
+            r.heldout_records,
+            cfg.epochs,
+            cfg.seed,
+            wall,
             a.out.display()
         );
         println!(
@@ -171,12 +180,23 @@ pub fn run_train(a: &TrainArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn parse_list<T>(flag: &str, text: &str, f: impl Fn(&str) -> Result<T, String>) -> Result<Vec<T>, String> {
-    let items: Vec<&str> = text.split(',').map(str::trim).filter(|s| !s.is_empty()).collect();
+fn parse_list<T>(
+    flag: &str,
+    text: &str,
+    f: impl Fn(&str) -> Result<T, String>,
+) -> Result<Vec<T>, String> {
+    let items: Vec<&str> = text
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .collect();
     if items.is_empty() {
         return Err(format!("{flag}: the list is empty"));
     }
-    items.into_iter().map(|s| f(s).map_err(|e| format!("{flag}: {e}"))).collect()
+    items
+        .into_iter()
+        .map(|s| f(s).map_err(|e| format!("{flag}: {e}")))
+        .collect()
 }
 
 /// Finds the Python that runs the plot script: `$HEXCPG_PYTHON`, else `.venv/bin/python`
@@ -185,7 +205,10 @@ fn python() -> PathBuf {
     if let Ok(p) = std::env::var("HEXCPG_PYTHON") {
         return PathBuf::from(p);
     }
-    for base in [PathBuf::from("."), PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))] {
+    for base in [
+        PathBuf::from("."),
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/..")),
+    ] {
         let p = base.join(".venv/bin/python");
         if p.exists() {
             return p;
@@ -199,7 +222,10 @@ fn plot_script() -> PathBuf {
     if local.exists() {
         local.to_path_buf()
     } else {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../scripts/plot_eval.py"))
+        PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scripts/plot_eval.py"
+        ))
     }
 }
 
@@ -214,7 +240,9 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
     let paths: Vec<PathSpec> = match &a.path {
         Some(p) => vec![PathSpec::load(p)?],
         None => parse_list("--paths", &a.paths, |s| {
-            let n: usize = s.parse().map_err(|_| format!("{s:?} is not a path number (1..=3)"))?;
+            let n: usize = s
+                .parse()
+                .map_err(|_| format!("{s:?} is not a path number (1..=3)"))?;
             PathSpec::evaluation(n).map_err(|e| e.to_string())
         })?,
     };
@@ -256,7 +284,14 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
         param_ramp: a.param_ramp,
         robot: a.robot.clone(),
     };
-    let report = evaluate(&specs, &settings, model.as_ref(), dataset.as_ref(), a.threads, true)?;
+    let report = evaluate(
+        &specs,
+        &settings,
+        model.as_ref(),
+        dataset.as_ref(),
+        a.threads,
+        true,
+    )?;
     if a.json {
         println!(
             "{}",
@@ -286,7 +321,16 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
                 .terrain()
                 .obstacles
                 .iter()
-                .map(|o| [r3(o.center[0]), r3(o.center[1]), r3(o.half[0]), r3(o.half[1]), r3(o.yaw), r3(o.height)])
+                .map(|o| {
+                    [
+                        r3(o.center[0]),
+                        r3(o.center[1]),
+                        r3(o.half[0]),
+                        r3(o.half[1]),
+                        r3(o.yaw),
+                        r3(o.height),
+                    ]
+                })
                 .collect();
             let wps = match &s.config.task {
                 hexcpg_env::TaskConfig::Path { waypoints } => waypoints
@@ -305,7 +349,10 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
         let mut v = serde_json::to_value(&report).map_err(|e| e.to_string())?;
         v["scenes"] = serde_json::json!(scenes);
         let file = out.join("results.json");
-        write_atomic(&file, &serde_json::to_string(&v).map_err(|e| e.to_string())?)?;
+        write_atomic(
+            &file,
+            &serde_json::to_string(&v).map_err(|e| e.to_string())?,
+        )?;
         let py = python();
         let status = std::process::Command::new(&py)
             .arg(plot_script())
@@ -317,9 +364,16 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
             .status();
         match status {
             Ok(s) if s.success() => {
-                eprintln!("wrote {} and the plots in {}", file.display(), out.display())
+                eprintln!(
+                    "wrote {} and the plots in {}",
+                    file.display(),
+                    out.display()
+                )
             }
-            Ok(s) => eprintln!("warning: the plot script exited with {s}; {} is written", file.display()),
+            Ok(s) => eprintln!(
+                "warning: the plot script exited with {s}; {} is written",
+                file.display()
+            ),
             Err(e) => eprintln!(
                 "warning: cannot run {} for the plots ({e}); {} is written",
                 py.display(),
@@ -382,8 +436,13 @@ pub fn run_bench_pgm(model_path: &Option<PathBuf>, json: bool) -> Result<(), Str
         best = best.min(t0.elapsed().as_secs_f64() * 1e3 / ctxs.len() as f64);
     }
     let path = PathSpec::evaluation(3).map_err(|e| e.to_string())?;
-    let cfg: EpisodeConfig = evaluation_config(EvalTerrain::Nonflat, &path.waypoints, &RobotModel::standard(), DEFAULT_PARAM_RAMP)
-        .map_err(|e| e.to_string())?;
+    let cfg: EpisodeConfig = evaluation_config(
+        EvalTerrain::Nonflat,
+        &path.waypoints,
+        &RobotModel::standard(),
+        DEFAULT_PARAM_RAMP,
+    )
+    .map_err(|e| e.to_string())?;
     let (mut ep, mut obs) = Episode::reset(1, &cfg).map_err(|e| e.to_string())?;
     let mut c = PgmController::new(&model, k, DEFAULT_SWITCH_MARGIN);
     let (mut t_ctrl, mut t_obs, mut n) = (0.0, 0.0, 0usize);
@@ -415,7 +474,10 @@ pub fn run_bench_pgm(model_path: &Option<PathBuf>, json: bool) -> Result<(), Str
         beam_width: k,
     };
     if json {
-        println!("{}", serde_json::to_string(&out).map_err(|e| e.to_string())?);
+        println!(
+            "{}",
+            serde_json::to_string(&out).map_err(|e| e.to_string())?
+        );
     } else {
         println!(
             "beam search (K = {k}): {:.3} ms; PGM controller: {:.3} ms per {:.1} s period ({:.3} % of it); sensing (height map, E, Pure Pursuit): {:.3} ms per period",

@@ -170,8 +170,8 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
         .ok_or_else(|| format!("{}: not a file path", path.display()))?
         .to_string_lossy();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let mut f = std::fs::File::create(&tmp)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    let mut f =
+        std::fs::File::create(&tmp).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     f.write_all(text.as_bytes())
         .and_then(|_| f.sync_all())
         .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
@@ -193,8 +193,7 @@ pub fn probe_writable(path: &Path) -> Result<(), String> {
         return Err(format!("{} is a folder, not a file path", path.display()));
     }
     let probe = dir.join(format!(".hexcpg-probe{}", std::process::id()));
-    std::fs::write(&probe, b"")
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    std::fs::write(&probe, b"").map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
 }

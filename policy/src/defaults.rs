@@ -10,8 +10,7 @@ pub const MODEL_JSON: Option<&str> = Some(include_str!("../data/pgm_model.json")
 
 /// The embedded dataset, parsed.
 pub fn dataset() -> Result<crate::dataset::Dataset, String> {
-    let text = DATASET_JSON
-        .ok_or("this build embeds no GA dataset: give --dataset FILE.json")?;
+    let text = DATASET_JSON.ok_or("this build embeds no GA dataset: give --dataset FILE.json")?;
     crate::dataset::Dataset::from_json(text).map_err(|e| format!("embedded dataset: {e}"))
 }
 

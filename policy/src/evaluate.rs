@@ -120,9 +120,10 @@ impl PathSpec {
             .ok_or("not a valid path file: expected {\"waypoints\": [[x, y], ...]}")?;
         let mut wps = Vec::with_capacity(arr.len());
         for (i, p) in arr.iter().enumerate() {
-            let xy = p.as_array().filter(|a| a.len() == 2).ok_or_else(|| {
-                format!("waypoints[{i}] must be a pair [x, y]")
-            })?;
+            let xy = p
+                .as_array()
+                .filter(|a| a.len() == 2)
+                .ok_or_else(|| format!("waypoints[{i}] must be a pair [x, y]"))?;
             let mut q = [0.0; 2];
             for (j, c) in xy.iter().enumerate() {
                 q[j] = c
@@ -196,7 +197,9 @@ fn splitmix64(mut z: u64) -> u64 {
 /// `terrain_index` 0 flat / 1 non-flat, `path_id` 1..=3 (0 for a user path), run 0-based, and
 /// `splitmix64` the standard SplitMix64 finaliser (Steele et al.).
 pub fn episode_seed(seed: u64, terrain: EvalTerrain, path_id: usize, run: usize) -> u64 {
-    let key = ((terrain.index() as u64) << 40) | ((path_id as u64 & 0xF_FFFF) << 20) | (run as u64 & 0xF_FFFF);
+    let key = ((terrain.index() as u64) << 40)
+        | ((path_id as u64 & 0xF_FFFF) << 20)
+        | (run as u64 & 0xF_FFFF);
     splitmix64(seed ^ splitmix64(key))
 }
 
@@ -350,7 +353,11 @@ pub fn run_episode(
         time_s: s.sim_seconds,
         mean_cross_track_m: samples.iter().sum::<f64>() / samples.len() as f64,
         max_cross_track_m: samples.iter().cloned().fold(0.0, f64::max),
-        progress: if s.reached_goal { 1.0 } else { progress.min(1.0) },
+        progress: if s.reached_goal {
+            1.0
+        } else {
+            progress.min(1.0)
+        },
         phase_switches: switches,
         mean_roughness: e_sum / steps.max(1) as f64,
         trajectory,
@@ -531,8 +538,12 @@ pub fn evaluate(
     };
     for c in &settings.controllers {
         match c {
-            ControllerKind::Pgm if model.is_none() => return Err("the pgm controller needs a model (--model)".into()),
-            ControllerKind::Oracle if oracle.is_none() => return Err("the oracle controller needs a GA dataset (--dataset)".into()),
+            ControllerKind::Pgm if model.is_none() => {
+                return Err("the pgm controller needs a model (--model)".into())
+            }
+            ControllerKind::Oracle if oracle.is_none() => {
+                return Err("the oracle controller needs a GA dataset (--dataset)".into())
+            }
             _ => {}
         }
     }
@@ -659,7 +670,13 @@ impl EvalReport {
             }
             let _ = writeln!(out);
         };
-        let tname = |t: EvalTerrain| if t == EvalTerrain::Flat { "flat" } else { "non-flat" };
+        let tname = |t: EvalTerrain| {
+            if t == EvalTerrain::Flat {
+                "flat"
+            } else {
+                "non-flat"
+            }
+        };
         for (ti, title) in [
             "Table I: average cross-track error (m), all runs [paper]",
             "Table II: average cross-track error (m), worst run removed [paper]",
@@ -755,7 +772,10 @@ impl EvalReport {
                 }
             }
         }
-        if ctrls.contains(&"pgm") && ctrls.contains(&"tripod") && terrains.contains(&EvalTerrain::Nonflat) {
+        if ctrls.contains(&"pgm")
+            && ctrls.contains(&"tripod")
+            && terrains.contains(&EvalTerrain::Nonflat)
+        {
             let _ = writeln!(out, "\nPGM vs tripod on the non-flat course:");
             let (mut sp, mut st, mut ep, mut et, mut n) = (0, 0, 0.0, 0.0, 0);
             for (p, name) in &paths {
@@ -846,7 +866,11 @@ mod tests {
 
     #[test]
     fn the_report_does_not_depend_on_the_thread_count() {
-        let paths = vec![PathSpec::from_json(r#"{"waypoints": [[0,0],[1.5,0],[2.5,0.5]]}"#, "short").unwrap()];
+        let paths =
+            vec![
+                PathSpec::from_json(r#"{"waypoints": [[0,0],[1.5,0],[2.5,0.5]]}"#, "short")
+                    .unwrap(),
+            ];
         let specs = evaluation_episodes(
             3,
             &paths,
@@ -873,9 +897,24 @@ mod tests {
         );
         assert_eq!(a.results.len(), 2);
         // Random start phases: the two flat runs differ.
-        let flat: Vec<_> = a.episodes.iter().filter(|e| e.terrain == EvalTerrain::Flat).collect();
+        let flat: Vec<_> = a
+            .episodes
+            .iter()
+            .filter(|e| e.terrain == EvalTerrain::Flat)
+            .collect();
         assert_ne!(flat[0].trajectory, flat[1].trajectory);
         assert!(a.tables().contains("Table III"));
-        assert!(evaluate(&specs, &EvalSettings { controllers: vec![ControllerKind::Pgm], ..settings }, None, None, 1, false).is_err());
+        assert!(evaluate(
+            &specs,
+            &EvalSettings {
+                controllers: vec![ControllerKind::Pgm],
+                ..settings
+            },
+            None,
+            None,
+            1,
+            false
+        )
+        .is_err());
     }
 }

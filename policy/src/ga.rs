@@ -215,7 +215,10 @@ impl Ga {
         if self.is_done() {
             return Err(ConfigError::invalid(
                 "tell",
-                format!("the GA has finished its {} generations", self.config.generations),
+                format!(
+                    "the GA has finished its {} generations",
+                    self.config.generations
+                ),
             ));
         }
         if fitness.len() != self.population.len() {
@@ -269,7 +272,9 @@ impl Ga {
         let mut best = rng.random_range(0..n);
         for _ in 1..self.config.tournament {
             let j = rng.random_range(0..n);
-            if self.scores[j] > self.scores[best] || (self.scores[j] == self.scores[best] && j < best) {
+            if self.scores[j] > self.scores[best]
+                || (self.scores[j] == self.scores[best] && j < best)
+            {
                 best = j;
             }
         }
@@ -429,7 +434,11 @@ mod tests {
             0,
         )
         .unwrap();
-        assert!(ga.tell(&[1.0, 2.0]).unwrap_err().to_string().contains("fitness"));
+        assert!(ga
+            .tell(&[1.0, 2.0])
+            .unwrap_err()
+            .to_string()
+            .contains("fitness"));
         assert!(ga.tell(&[1.0, f64::NAN, 0.0, 0.0]).is_err());
         ga.tell(&[1.0, 2.0, 3.0, 4.0]).unwrap();
         assert!(ga.tell(&[1.0, 2.0, 3.0, 4.0]).is_err());

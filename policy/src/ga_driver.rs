@@ -89,14 +89,12 @@ pub fn run(config: SweepConfig, opts: &DriverOptions) -> Result<DriverReport, St
     probe_writable(&opts.out).map_err(|e| format!("--out: {e}"))?;
     let cp = checkpoint_path(opts);
     if let Some(dir) = cp.parent() {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("--checkpoint {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|e| format!("--checkpoint {}: {e}", dir.display()))?;
     }
     probe_writable(&cp).map_err(|e| format!("--checkpoint: {e}"))?;
     let mut sweep = if opts.resume {
-        let text = std::fs::read_to_string(&cp).map_err(|e| {
-            format!("--resume: cannot read the checkpoint {}: {e}", cp.display())
-        })?;
+        let text = std::fs::read_to_string(&cp)
+            .map_err(|e| format!("--resume: cannot read the checkpoint {}: {e}", cp.display()))?;
         Sweep::from_checkpoint(&text, &config).map_err(|e| format!("{}: {e}", cp.display()))?
     } else {
         if cp.exists() {

@@ -12,11 +12,11 @@ use hexcpg_env::params::Gait;
 use hexcpg_env::robot::{JointKind, RobotModel};
 use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
+use hexcpg_policy::cli_pgm;
 use hexcpg_policy::ga::GaConfig;
 use hexcpg_policy::sweep::SweepConfig;
 use hexcpg_policy::{bench, ga_driver, params_file};
 use serde_json::json;
-use hexcpg_policy::cli_pgm;
 
 #[derive(Parser)]
 #[command(
@@ -107,10 +107,18 @@ enum Command {
     /// written atomically at the end. Defaults are the paper's budget.
     Ga {
         /// Obstacle heights (m), comma-separated, each in [0, 0.15]; 0 = flat ground.
-        #[arg(long, default_value = "0,0.01,0.025,0.035,0.05,0.1", allow_hyphen_values = true)]
+        #[arg(
+            long,
+            default_value = "0,0.01,0.025,0.035,0.05,0.1",
+            allow_hyphen_values = true
+        )]
         heights: String,
         /// Commanded curvatures (1/m), comma-separated, each in [-2, 2].
-        #[arg(long, default_value = "0,0.2,0.286,0.4,1.0", allow_hyphen_values = true)]
+        #[arg(
+            long,
+            default_value = "0,0.2,0.286,0.4,1.0",
+            allow_hyphen_values = true
+        )]
         curvatures: String,
         /// Robot models, comma-separated: standard, weak-leg.
         #[arg(long, default_value = "standard")]
@@ -197,9 +205,15 @@ fn write_json_atomic(path: &PathBuf, value: &serde_json::Value) -> Result<(), St
 
 /// Parses a comma-separated list of numbers; an empty list or a non-number names the flag.
 fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, String> {
-    let items: Vec<&str> = text.split(',').map(str::trim).filter(|t| !t.is_empty()).collect();
+    let items: Vec<&str> = text
+        .split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .collect();
     if items.is_empty() {
-        return Err(format!("{flag}: the list is empty: give comma-separated numbers"));
+        return Err(format!(
+            "{flag}: the list is empty: give comma-separated numbers"
+        ));
     }
     items
         .iter()
@@ -337,7 +351,9 @@ fn run(cli: Cli) -> Result<(), String> {
                 .validate()
                 .map_err(|e| format!("--{}", e.to_string().replacen('_', "-", 1)))?;
             if threads > 256 {
-                return Err(format!("--threads = {threads} is out of range: allowed [0, 256]"));
+                return Err(format!(
+                    "--threads = {threads} is out of range: allowed [0, 256]"
+                ));
             }
             let opts = ga_driver::DriverOptions {
                 out,

@@ -356,7 +356,9 @@ impl Behaviour {
         match s {
             "commanded" => Ok(Behaviour::Commanded),
             "realized" => Ok(Behaviour::Realized),
-            other => Err(format!("unknown behaviour {other:?}; allowed: commanded, realized")),
+            other => Err(format!(
+                "unknown behaviour {other:?}; allowed: commanded, realized"
+            )),
         }
     }
 }
@@ -461,8 +463,14 @@ fn forward(layers: &[Dense], x: &[f32]) -> Vec<f32> {
 }
 
 fn log_softmax(logits: &[f32]) -> Vec<f64> {
-    let m = logits.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v as f64));
-    let lse = m + logits.iter().map(|&v| (v as f64 - m).exp()).sum::<f64>().ln();
+    let m = logits
+        .iter()
+        .fold(f64::NEG_INFINITY, |m, &v| m.max(v as f64));
+    let lse = m + logits
+        .iter()
+        .map(|&v| (v as f64 - m).exp())
+        .sum::<f64>()
+        .ln();
     logits.iter().map(|&v| v as f64 - lse).collect()
 }
 
@@ -514,9 +522,10 @@ pub const BEAM_STAGES: [&[usize]; 7] = [
 impl PgmModel {
     /// Parses a model from JSON; any problem is "not a valid PGM model file: ...".
     pub fn from_json(text: &str) -> Result<PgmModel, String> {
-        let m: PgmModel = serde_json::from_str(text)
+        let m: PgmModel =
+            serde_json::from_str(text).map_err(|e| format!("not a valid PGM model file: {e}"))?;
+        m.check()
             .map_err(|e| format!("not a valid PGM model file: {e}"))?;
-        m.check().map_err(|e| format!("not a valid PGM model file: {e}"))?;
         Ok(m)
     }
 
@@ -534,13 +543,22 @@ impl PgmModel {
 
     fn check(&self) -> Result<(), String> {
         if self.format != MODEL_FORMAT {
-            return Err(format!("format is {:?}, expected {MODEL_FORMAT:?}", self.format));
+            return Err(format!(
+                "format is {:?}, expected {MODEL_FORMAT:?}",
+                self.format
+            ));
         }
         if self.version != MODEL_VERSION {
-            return Err(format!("version {} (expected {MODEL_VERSION})", self.version));
+            return Err(format!(
+                "version {} (expected {MODEL_VERSION})",
+                self.version
+            ));
         }
         if self.factors.len() != NUM_PGM_PARAMS {
-            return Err(format!("{} factors, expected {NUM_PGM_PARAMS}", self.factors.len()));
+            return Err(format!(
+                "{} factors, expected {NUM_PGM_PARAMS}",
+                self.factors.len()
+            ));
         }
         for (i, b) in self.binnings.iter().enumerate() {
             if b.bins < 2 || b.bins > 1000 || !(b.hi > b.lo) {
@@ -570,7 +588,10 @@ impl PgmModel {
                 width = d.outputs;
             }
             if width != self.binnings[i].bins {
-                return Err(format!("factors[{i}] outputs {width} bins, expected {}", self.binnings[i].bins));
+                return Err(format!(
+                    "factors[{i}] outputs {width} bins, expected {}",
+                    self.binnings[i].bins
+                ));
             }
         }
         for v in self.normalisation.std {
@@ -740,7 +761,10 @@ fn candle_layers(layers: &[Dense], dev: &Device) -> Result<(Vec<Linear>, Vec<Var
     for d in layers {
         let w = Var::from_vec(d.weight.clone(), (d.outputs, d.inputs), dev).map_err(candle_err)?;
         let b = Var::from_vec(d.bias.clone(), d.outputs, dev).map_err(candle_err)?;
-        lin.push(Linear::new(w.as_tensor().clone(), Some(b.as_tensor().clone())));
+        lin.push(Linear::new(
+            w.as_tensor().clone(),
+            Some(b.as_tensor().clone()),
+        ));
         vars.push(w);
         vars.push(b);
     }
@@ -762,7 +786,11 @@ pub fn candle_forward(layers: &[Linear], x: &Tensor) -> candle_core::Result<Tens
 
 /// Candle log-softmax of a network's output for a batch of inputs (row-major `(n, width)`):
 /// the reference for the plain forward pass.
-pub fn candle_log_probs(layers: &[Dense], x: &[f32], width: usize) -> Result<Vec<Vec<f32>>, String> {
+pub fn candle_log_probs(
+    layers: &[Dense],
+    x: &[f32],
+    width: usize,
+) -> Result<Vec<Vec<f32>>, String> {
     let dev = Device::Cpu;
     let (lin, _) = candle_layers(layers, &dev)?;
     let xt = Tensor::from_vec(x.to_vec(), (x.len() / width, width), &dev).map_err(candle_err)?;
@@ -800,7 +828,10 @@ fn evaluate_split(lin: &[Linear], x: &Tensor, y: &Tensor, n: usize) -> Result<(f
     let loss = candle_nn::loss::cross_entropy(&logits, y)
         .and_then(|l| l.to_scalar::<f32>())
         .map_err(candle_err)? as f64;
-    let pred: Vec<u32> = logits.argmax(D::Minus1).and_then(|t| t.to_vec1()).map_err(candle_err)?;
+    let pred: Vec<u32> = logits
+        .argmax(D::Minus1)
+        .and_then(|t| t.to_vec1())
+        .map_err(candle_err)?;
     let truth: Vec<u32> = y.to_vec1().map_err(candle_err)?;
     let hits = pred.iter().zip(&truth).filter(|(a, b)| a == b).count();
     Ok((loss, hits as f64 / n as f64))
@@ -818,7 +849,9 @@ fn init_layers(dims: &[usize], rng: &mut ChaCha8Rng) -> Vec<Dense> {
                 weight: (0..i * o)
                     .map(|_| rng.random_range(-bound..bound) as f32)
                     .collect(),
-                bias: (0..o).map(|_| rng.random_range(-bound..bound) as f32).collect(),
+                bias: (0..o)
+                    .map(|_| rng.random_range(-bound..bound) as f32)
+                    .collect(),
             }
         })
         .collect()
@@ -833,7 +866,11 @@ pub fn split(n: usize, holdout: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
         idx.swap(i, j);
     }
     let n_hold = ((n as f64) * holdout).round() as usize;
-    let n_hold = if n_hold >= n { n.saturating_sub(1) } else { n_hold };
+    let n_hold = if n_hold >= n {
+        n.saturating_sub(1)
+    } else {
+        n_hold
+    };
     let held = idx[..n_hold].to_vec();
     let mut train = idx[n_hold..].to_vec();
     train.sort_unstable();
@@ -868,8 +905,10 @@ pub fn train(
     }
     let binnings = default_binnings();
     let (train_idx, held_idx) = split(records.len(), config.holdout, config.seed);
-    let raw: Vec<[f64; CONTEXT_DIM]> =
-        records.iter().map(|r| record_context(r, config.behaviour).to_array()).collect();
+    let raw: Vec<[f64; CONTEXT_DIM]> = records
+        .iter()
+        .map(|r| record_context(r, config.behaviour).to_array())
+        .collect();
     let train_rows: Vec<[f64; CONTEXT_DIM]> = train_idx.iter().map(|&i| raw[i]).collect();
     let normalisation = Normalisation::fit(&train_rows);
     let ctxs: Vec<[f32; CONTEXT_DIM]> = records
@@ -995,7 +1034,11 @@ pub mod synthetic {
             let noise = |rng: &mut ChaCha8Rng, s: f64| rng.random_range(-s..s);
             let a0 = 0.08 + noise(&mut rng, 0.01);
             let d = 0.5 * c.clamp(-0.8, 0.8) * a0 + noise(&mut rng, 0.004);
-            let gait = if e > 0.005 { Gait::Ripple } else { Gait::Tripod };
+            let gait = if e > 0.005 {
+                Gait::Ripple
+            } else {
+                Gait::Tripod
+            };
             let pgm = PgmParams {
                 a1: (a0 + d).clamp(A_RANGE.0, A_RANGE.1),
                 a2: (a0 - d).clamp(A_RANGE.0, A_RANGE.1),
@@ -1056,7 +1099,11 @@ mod tests {
     #[test]
     fn phase_bins_hold_every_gait_phase_as_a_centre() {
         let b = Binning::circular(12);
-        for g in [hexcpg_env::Gait::Tripod, hexcpg_env::Gait::Ripple, hexcpg_env::Gait::Wave] {
+        for g in [
+            hexcpg_env::Gait::Tripod,
+            hexcpg_env::Gait::Ripple,
+            hexcpg_env::Gait::Wave,
+        ] {
             for k in g.k() {
                 let j = b.index(k);
                 assert!((b.centre(j) - k).abs() < 1e-12, "{k} -> {}", b.centre(j));
@@ -1107,7 +1154,10 @@ mod tests {
             5,
         )[0]
         .params;
-        assert!((smooth.k[2] - PI).abs() < 1e-9 && (smooth.k[0] - PI).abs() < 1e-9, "{smooth:?}");
+        assert!(
+            (smooth.k[2] - PI).abs() < 1e-9 && (smooth.k[0] - PI).abs() < 1e-9,
+            "{smooth:?}"
+        );
         assert!((rough.k[0] - 2.0 * PI / 3.0).abs() < 1e-9, "{rough:?}");
     }
 

@@ -20,9 +20,7 @@ use hexcpg_env::terrain::TerrainConfig;
 use hexcpg_env::{ConfigError, Episode, EpisodeConfig, TaskConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::{
-    Dataset, Provenance, Record, RunSummary, DATASET_FORMAT, DATASET_VERSION,
-};
+use crate::dataset::{Dataset, Provenance, Record, RunSummary, DATASET_FORMAT, DATASET_VERSION};
 use crate::ga::{genome_of, params_of, Ga, GaConfig, Genome};
 
 /// Value of [`Checkpoint::format`].
@@ -72,7 +70,10 @@ impl SweepConfig {
     /// Checks every field; the error names the first bad one and its allowed range.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.heights.is_empty() {
-            return Err(ConfigError::invalid("heights", "the list is empty: give at least one height"));
+            return Err(ConfigError::invalid(
+                "heights",
+                "the list is empty: give at least one height",
+            ));
         }
         for h in &self.heights {
             ConfigError::check_range("heights", *h, 0.0, 0.15)?;
@@ -87,7 +88,10 @@ impl SweepConfig {
             ConfigError::check_range("curvatures", *c, -2.0, 2.0)?;
         }
         if self.robots.is_empty() {
-            return Err(ConfigError::invalid("robots", "the list is empty: give at least one robot model"));
+            return Err(ConfigError::invalid(
+                "robots",
+                "the list is empty: give at least one robot model",
+            ));
         }
         for r in &self.robots {
             RobotModel::preset(r).map_err(|e| ConfigError::invalid("robots", e.to_string()))?;
@@ -537,8 +541,8 @@ impl Sweep {
     /// Restores a sweep from checkpoint JSON, refusing a corrupt file or one made by a
     /// different sweep (the message says which setting differs).
     pub fn from_checkpoint(text: &str, expected: &SweepConfig) -> Result<Sweep, String> {
-        let cp: Checkpoint = serde_json::from_str(text)
-            .map_err(|e| format!("corrupt checkpoint file: {e}"))?;
+        let cp: Checkpoint =
+            serde_json::from_str(text).map_err(|e| format!("corrupt checkpoint file: {e}"))?;
         if cp.format != CHECKPOINT_FORMAT {
             return Err(format!(
                 "corrupt checkpoint file: format {:?}, expected {CHECKPOINT_FORMAT:?}",
@@ -633,12 +637,42 @@ mod tests {
     #[test]
     fn bad_settings_name_the_field() {
         for (cfg, field) in [
-            (SweepConfig { heights: vec![], ..tiny() }, "heights"),
-            (SweepConfig { curvatures: vec![], ..tiny() }, "curvatures"),
-            (SweepConfig { heights: vec![0.5], ..tiny() }, "heights"),
-            (SweepConfig { fields: 0, ..tiny() }, "fields"),
+            (
+                SweepConfig {
+                    heights: vec![],
+                    ..tiny()
+                },
+                "heights",
+            ),
+            (
+                SweepConfig {
+                    curvatures: vec![],
+                    ..tiny()
+                },
+                "curvatures",
+            ),
+            (
+                SweepConfig {
+                    heights: vec![0.5],
+                    ..tiny()
+                },
+                "heights",
+            ),
+            (
+                SweepConfig {
+                    fields: 0,
+                    ..tiny()
+                },
+                "fields",
+            ),
             (SweepConfig { keep: 9, ..tiny() }, "keep"),
-            (SweepConfig { robots: vec!["x".into()], ..tiny() }, "robots"),
+            (
+                SweepConfig {
+                    robots: vec!["x".into()],
+                    ..tiny()
+                },
+                "robots",
+            ),
         ] {
             let e = cfg.validate().unwrap_err().to_string();
             assert!(e.contains(field), "{e}");

@@ -74,15 +74,35 @@ fn checkpoint_generation(p: &Path) -> Option<u64> {
 fn killed_and_resumed_run_gives_the_uninterrupted_dataset() {
     let d = tmpdir("resume");
     let budget: Vec<&str> = vec![
-        "--heights", "0,0.05", "--curvatures", "0,0.4", "--population", "6", "--generations",
-        "6", "--fields", "1", "--seconds", "2", "--seed", "5", "--quiet",
+        "--heights",
+        "0,0.05",
+        "--curvatures",
+        "0,0.4",
+        "--population",
+        "6",
+        "--generations",
+        "6",
+        "--fields",
+        "1",
+        "--seconds",
+        "2",
+        "--seed",
+        "5",
+        "--quiet",
     ];
     // The reference: one uninterrupted run on one thread.
     let full = d.join("full.json");
     let ck_full = d.join("ck-full");
     let o = ga(
         &budget,
-        &["--threads", "1", "--out", full.to_str().unwrap(), "--checkpoint", ck_full.to_str().unwrap()],
+        &[
+            "--threads",
+            "1",
+            "--out",
+            full.to_str().unwrap(),
+            "--checkpoint",
+            ck_full.to_str().unwrap(),
+        ],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 
@@ -93,7 +113,14 @@ fn killed_and_resumed_run_gives_the_uninterrupted_dataset() {
     let mut child = Command::new(exe())
         .arg("ga")
         .args(&budget)
-        .args(["--threads", "2", "--out", out.to_str().unwrap(), "--checkpoint", ck.to_str().unwrap()])
+        .args([
+            "--threads",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--checkpoint",
+            ck.to_str().unwrap(),
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -107,7 +134,10 @@ fn killed_and_resumed_run_gives_the_uninterrupted_dataset() {
             child.try_wait().unwrap().is_none(),
             "the run finished before it could be killed"
         );
-        assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint appeared");
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no checkpoint appeared"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
     child.kill().unwrap(); // SIGKILL on Unix
@@ -117,22 +147,51 @@ fn killed_and_resumed_run_gives_the_uninterrupted_dataset() {
     assert!(!out.exists(), "a killed run must not leave a dataset");
 
     // Without --resume, an existing checkpoint is not overwritten.
-    let o = ga(&budget, &["--out", out.to_str().unwrap(), "--checkpoint", ck.to_str().unwrap()]);
+    let o = ga(
+        &budget,
+        &[
+            "--out",
+            out.to_str().unwrap(),
+            "--checkpoint",
+            ck.to_str().unwrap(),
+        ],
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
     // A different sweep cannot resume it.
     let mut other = budget.clone();
     let n = other.len();
     other[n - 2] = "6"; // --seed 6
-    let o = ga(&other, &["--resume", "--out", out.to_str().unwrap(), "--checkpoint", ck.to_str().unwrap()]);
+    let o = ga(
+        &other,
+        &[
+            "--resume",
+            "--out",
+            out.to_str().unwrap(),
+            "--checkpoint",
+            ck.to_str().unwrap(),
+        ],
+    );
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("different sweep") && err.contains("seed"), "{err}");
+    assert!(
+        err.contains("different sweep") && err.contains("seed"),
+        "{err}"
+    );
 
     // Resumed (on 2 threads): byte-identical to the uninterrupted 1-thread run.
     let o = ga(
         &budget,
-        &["--threads", "2", "--resume", "--json", "--out", out.to_str().unwrap(), "--checkpoint", ck.to_str().unwrap()],
+        &[
+            "--threads",
+            "2",
+            "--resume",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+            "--checkpoint",
+            ck.to_str().unwrap(),
+        ],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rep: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -146,7 +205,16 @@ fn killed_and_resumed_run_gives_the_uninterrupted_dataset() {
     std::fs::create_dir_all(&ck).unwrap();
     std::fs::write(&cp, "{\"format\": \"hexcpg-ga-checkpoint\", \"sweep\": {").unwrap();
     let out2 = d.join("again.json");
-    let o = ga(&budget, &["--resume", "--out", out2.to_str().unwrap(), "--checkpoint", ck.to_str().unwrap()]);
+    let o = ga(
+        &budget,
+        &[
+            "--resume",
+            "--out",
+            out2.to_str().unwrap(),
+            "--checkpoint",
+            ck.to_str().unwrap(),
+        ],
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("corrupt checkpoint"));
     assert!(!out2.exists());
@@ -185,11 +253,23 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
     let r = Command::new(exe())
-        .args(["ga", "--population", "4", "--generations", "1", "--out", "/nonexistent-dir/d.json"])
+        .args([
+            "ga",
+            "--population",
+            "4",
+            "--generations",
+            "1",
+            "--out",
+            "/nonexistent-dir/d.json",
+        ])
         .output()
         .unwrap();
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("--out"));
-    assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0, "nothing may be written");
+    assert_eq!(
+        std::fs::read_dir(&d).unwrap().count(),
+        0,
+        "nothing may be written"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -12,7 +12,10 @@ fn bin() -> &'static str {
 }
 
 fn run(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("the binary runs")
+    Command::new(bin())
+        .args(args)
+        .output()
+        .expect("the binary runs")
 }
 
 fn dir() -> PathBuf {
@@ -60,7 +63,14 @@ fn train_json_reports_every_factor_and_is_reproducible() {
     let d = dir();
     let again = d.join("again.json");
     let o = run(&[
-        "train", "--dataset", ds.to_str().unwrap(), "--out", again.to_str().unwrap(), "--epochs", "200", "--json",
+        "train",
+        "--dataset",
+        ds.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--epochs",
+        "200",
+        "--json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -70,13 +80,31 @@ fn train_json_reports_every_factor_and_is_reproducible() {
         assert!(x["heldout_loss"].as_f64().unwrap() < x["heldout_loss_initial"].as_f64().unwrap());
         assert!(x["heldout_accuracy"].as_f64().is_some());
     }
-    assert_eq!(std::fs::read(model).unwrap(), std::fs::read(&again).unwrap(), "same seed, same bytes");
+    assert_eq!(
+        std::fs::read(model).unwrap(),
+        std::fs::read(&again).unwrap(),
+        "same seed, same bytes"
+    );
 }
 
 fn evaluate_json(model: &Path, ds: &Path, threads: &str) -> serde_json::Value {
     let o = run(&[
-        "evaluate", "--model", model.to_str().unwrap(), "--dataset", ds.to_str().unwrap(), "--paths", "2",
-        "--runs", "1", "--terrains", "flat,nonflat", "--json", "--threads", threads, "--seed", "4",
+        "evaluate",
+        "--model",
+        model.to_str().unwrap(),
+        "--dataset",
+        ds.to_str().unwrap(),
+        "--paths",
+        "2",
+        "--runs",
+        "1",
+        "--terrains",
+        "flat,nonflat",
+        "--json",
+        "--threads",
+        threads,
+        "--seed",
+        "4",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     serde_json::from_slice(&o.stdout).unwrap()
@@ -92,8 +120,15 @@ fn evaluate_json_contract_same_seed_same_json_any_thread_count() {
     assert_eq!(rows.len(), 2 * 3, "2 terrains x 3 controllers");
     for r in rows {
         for k in [
-            "terrain", "path", "controller", "runs", "successes", "mean_cross_track_m",
-            "mean_cross_track_worst_removed_m", "mean_cross_track_success_m", "falls",
+            "terrain",
+            "path",
+            "controller",
+            "runs",
+            "successes",
+            "mean_cross_track_m",
+            "mean_cross_track_worst_removed_m",
+            "mean_cross_track_success_m",
+            "falls",
         ] {
             assert!(r.get(k).is_some(), "missing {k} in {r}");
         }
@@ -108,7 +143,13 @@ fn evaluate_json_contract_same_seed_same_json_any_thread_count() {
 #[test]
 fn bench_pgm_prints_the_timings() {
     let (_, model) = fixtures();
-    let o = run(&["bench", "--pgm", "--model", model.to_str().unwrap(), "--json"]);
+    let o = run(&[
+        "bench",
+        "--pgm",
+        "--model",
+        model.to_str().unwrap(),
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let b = v["beam_search_ms"].as_f64().unwrap();
@@ -120,13 +161,38 @@ fn bench_pgm_prints_the_timings() {
 fn bad_model_files_are_clear_errors() {
     let d = dir();
     let missing = d.join("nope.json");
-    assert_exit2(&run(&["evaluate", "--model", missing.to_str().unwrap(), "--controllers", "pgm"]), "cannot read model");
+    assert_exit2(
+        &run(&[
+            "evaluate",
+            "--model",
+            missing.to_str().unwrap(),
+            "--controllers",
+            "pgm",
+        ]),
+        "cannot read model",
+    );
     let corrupt = d.join("corrupt.json");
-    std::fs::write(&corrupt, "{\"format\": \"hexcpg-pgm-model\", \"version\": 1, \"factors\": [").unwrap();
-    assert_exit2(&run(&["evaluate", "--model", corrupt.to_str().unwrap(), "--controllers", "pgm"]), "not a valid PGM model file");
+    std::fs::write(
+        &corrupt,
+        "{\"format\": \"hexcpg-pgm-model\", \"version\": 1, \"factors\": [",
+    )
+    .unwrap();
+    assert_exit2(
+        &run(&[
+            "evaluate",
+            "--model",
+            corrupt.to_str().unwrap(),
+            "--controllers",
+            "pgm",
+        ]),
+        "not a valid PGM model file",
+    );
     let wrong = d.join("wrong.json");
     std::fs::write(&wrong, "{\"hello\": 1}").unwrap();
-    assert_exit2(&run(&["bench", "--pgm", "--model", wrong.to_str().unwrap()]), "not a valid PGM model file");
+    assert_exit2(
+        &run(&["bench", "--pgm", "--model", wrong.to_str().unwrap()]),
+        "not a valid PGM model file",
+    );
 }
 
 #[test]
@@ -139,11 +205,28 @@ fn a_dataset_with_missing_fields_is_a_clear_error() {
     )
     .unwrap();
     let out = d.join("m.json");
-    assert_exit2(&run(&["train", "--dataset", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]), "missing field");
+    assert_exit2(
+        &run(&[
+            "train",
+            "--dataset",
+            bad.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "missing field",
+    );
     assert!(!out.exists());
     let (_, model) = fixtures();
     assert_exit2(
-        &run(&["evaluate", "--model", model.to_str().unwrap(), "--dataset", bad.to_str().unwrap(), "--controllers", "oracle"]),
+        &run(&[
+            "evaluate",
+            "--model",
+            model.to_str().unwrap(),
+            "--dataset",
+            bad.to_str().unwrap(),
+            "--controllers",
+            "oracle",
+        ]),
         "missing field",
     );
 }
@@ -155,21 +238,71 @@ fn bad_paths_and_flags_are_clear_errors() {
     let m = model.to_str().unwrap();
     let one = d.join("one.json");
     std::fs::write(&one, r#"{"waypoints": [[0, 0]]}"#).unwrap();
-    assert_exit2(&run(&["evaluate", "--model", m, "--controllers", "pgm", "--path", one.to_str().unwrap()]), "at least 2");
+    assert_exit2(
+        &run(&[
+            "evaluate",
+            "--model",
+            m,
+            "--controllers",
+            "pgm",
+            "--path",
+            one.to_str().unwrap(),
+        ]),
+        "at least 2",
+    );
     let nan = d.join("nan.json");
     std::fs::write(&nan, r#"{"waypoints": [[0, 0], [1, NaN]]}"#).unwrap();
-    assert_exit2(&run(&["evaluate", "--model", m, "--controllers", "pgm", "--path", nan.to_str().unwrap()]), "not a valid path file");
+    assert_exit2(
+        &run(&[
+            "evaluate",
+            "--model",
+            m,
+            "--controllers",
+            "pgm",
+            "--path",
+            nan.to_str().unwrap(),
+        ]),
+        "not a valid path file",
+    );
     let null = d.join("null.json");
     std::fs::write(&null, r#"{"waypoints": [[0, 0], [1, null]]}"#).unwrap();
-    assert_exit2(&run(&["evaluate", "--model", m, "--controllers", "pgm", "--path", null.to_str().unwrap()]), "waypoints[1][1]");
+    assert_exit2(
+        &run(&[
+            "evaluate",
+            "--model",
+            m,
+            "--controllers",
+            "pgm",
+            "--path",
+            null.to_str().unwrap(),
+        ]),
+        "waypoints[1][1]",
+    );
     assert_exit2(&run(&["evaluate", "--model", m, "--paths", "4"]), "path");
-    assert_exit2(&run(&["evaluate", "--model", m, "--terrains", "moon"]), "terrain");
-    assert_exit2(&run(&["evaluate", "--model", m, "--controllers", "magic"]), "controller");
-    assert_exit2(&run(&["evaluate", "--model", m, "--switch-margin", "-1"]), "--switch-margin");
+    assert_exit2(
+        &run(&["evaluate", "--model", m, "--terrains", "moon"]),
+        "terrain",
+    );
+    assert_exit2(
+        &run(&["evaluate", "--model", m, "--controllers", "magic"]),
+        "controller",
+    );
+    assert_exit2(
+        &run(&["evaluate", "--model", m, "--switch-margin", "-1"]),
+        "--switch-margin",
+    );
     assert_exit2(&run(&["evaluate", "--model", m, "--runs", "0"]), "--runs");
     let (ds, _) = fixtures();
     assert_exit2(
-        &run(&["train", "--dataset", ds.to_str().unwrap(), "--out", d.join("x.json").to_str().unwrap(), "--holdout", "2"]),
+        &run(&[
+            "train",
+            "--dataset",
+            ds.to_str().unwrap(),
+            "--out",
+            d.join("x.json").to_str().unwrap(),
+            "--holdout",
+            "2",
+        ]),
         "holdout",
     );
 }

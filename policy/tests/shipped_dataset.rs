@@ -54,6 +54,10 @@ fn records_are_complete_and_mirrored() {
         assert_eq!(r.pgm.expand().to_vec(), r.cpg);
     }
     let mirrored = d.records.iter().filter(|r| r.mirrored).count();
-    let positive = d.records.iter().filter(|r| !r.mirrored && r.curvature > 0.0 && r.robot == "standard").count();
+    let positive = d
+        .records
+        .iter()
+        .filter(|r| !r.mirrored && r.curvature > 0.0 && r.robot == "standard")
+        .count();
     assert_eq!(mirrored, positive, "one mirror image per c > 0 record");
 }
