@@ -15,7 +15,7 @@ use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
 use hexcpg_policy::cli_pgm;
 use hexcpg_policy::ga::GaConfig;
 use hexcpg_policy::sweep::SweepConfig;
-use hexcpg_policy::{bench, ga_driver, params_file};
+use hexcpg_policy::{bench, dataset, ga_driver, params_file};
 use serde_json::json;
 
 #[derive(Parser)]
@@ -196,13 +196,6 @@ enum Command {
     },
 }
 
-fn write_json_atomic(path: &PathBuf, value: &serde_json::Value) -> Result<(), String> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| e.to_string())?;
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, text).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
-}
-
 /// Parses a comma-separated list of numbers; an empty list or a non-number names the flag.
 fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, String> {
     let items: Vec<&str> = text
@@ -294,7 +287,8 @@ fn run(cli: Cli) -> Result<(), String> {
                     "obstacles": ep.terrain().obstacles,
                     "path": ep.path().points().iter().map(|p| [p.x, p.y]).collect::<Vec<_>>(),
                 });
-                write_json_atomic(path, &tr)?;
+                let text = serde_json::to_string_pretty(&tr).map_err(|e| e.to_string())?;
+                dataset::write_atomic(path, &text)?;
             }
             if json {
                 println!(

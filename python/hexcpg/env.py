@@ -177,10 +177,19 @@ class HexCPGEnv(gym.Env):
 
     # -- configuration ------------------------------------------------------------------
     def _episode_spec(self, opts: dict, rng: np.random.Generator) -> tuple[int, str]:
-        """Draws the episode seed and builds the episode's JSON config from the options."""
+        """Draws the episode seed and builds the episode's JSON config from the options; with
+        ``config_json`` (an exact episode) that configuration is used verbatim."""
         seed = int(rng.integers(0, 2**63 - 1))
         if opts.get("episode_seed") is not None:
             seed = _episode_seed(opts["episode_seed"])
+        exact = opts.get("config_json")
+        if exact is not None:
+            if isinstance(exact, dict):
+                exact = json.dumps(exact)
+            if not isinstance(exact, str):
+                raise TypeError(f"config_json must be JSON text or a dict, got {type(exact).__name__}")
+            _core.validate_config(exact)
+            return seed, exact
         cfg = copy.deepcopy(self._base)
         terrain = opts["terrain"]
         height = opts["obstacle_height"]
@@ -238,20 +247,7 @@ class HexCPGEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         opts = self._options(options)
         super().reset(seed=seed)
-        exact = opts.pop("config_json", None)
-        if exact is not None:
-            # An exact episode: the given configuration, verbatim.
-            if isinstance(exact, dict):
-                exact = json.dumps(exact)
-            if not isinstance(exact, str):
-                raise TypeError(f"config_json must be JSON text or a dict, got {type(exact).__name__}")
-            _core.validate_config(exact)
-            ep_seed = int(self.np_random.integers(0, 2**63 - 1))
-            if opts.get("episode_seed") is not None:
-                ep_seed = _episode_seed(opts["episode_seed"])
-            cfg = exact
-        else:
-            ep_seed, cfg = self._episode_spec(opts, self.np_random)
+        ep_seed, cfg = self._episode_spec(opts, self.np_random)
         self._ep = _core.EpisodeHandle(ep_seed, cfg)
         self._last_params = None
         obs = self._ep.observe()

@@ -25,7 +25,6 @@ truncation flags, terminal observations and step infos (``tests/test_sb3.py``).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from typing import Any
 
@@ -35,7 +34,7 @@ from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from . import _core
-from .env import HexCPGEnv, _episode_seed, check_action
+from .env import HexCPGEnv, check_action
 
 
 class HexCPGSB3VecEnv(VecEnv):
@@ -75,19 +74,7 @@ class HexCPGSB3VecEnv(VecEnv):
         for j, i in enumerate(indices):
             e = self.envs[i]
             opts = e._options(options[j] if options else None)
-            exact = opts.pop("config_json", None)
-            if exact is not None:  # as HexCPGEnv.reset: the configuration verbatim
-                if isinstance(exact, dict):
-                    exact = json.dumps(exact)
-                if not isinstance(exact, str):
-                    raise TypeError(f"config_json must be JSON text or a dict, got {type(exact).__name__}")
-                _core.validate_config(exact)
-                s = int(e.np_random.integers(0, 2**63 - 1))
-                if opts.get("episode_seed") is not None:
-                    s = _episode_seed(opts["episode_seed"])
-                c = exact
-            else:
-                s, c = e._episode_spec(opts, e.np_random)
+            s, c = e._episode_spec(opts, e.np_random)
             seeds.append(s)
             cfgs.append(c)
         return seeds, cfgs
