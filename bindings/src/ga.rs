@@ -2,17 +2,17 @@
 //! ([`score_genomes`]), and the sweep as ask/tell over rollout jobs ([`GaSweep`],
 //! [`evaluate_jobs`]) so that `scripts/ga_ray.py` can run the rollouts on Ray and still produce
 //! the dataset of `hexcpg ga`, byte for byte. Only conversion and error mapping live here; the
-//! logic is in `hexcpg_policy::{ga, sweep}`.
+//! logic is in `hexcpg_policy::{ga, sweep, ga_driver}`.
 
 use hexcpg_env::params::{PgmParams, NUM_PGM_PARAMS};
 use hexcpg_policy::ga::{genome_of, Ga, GaConfig, Genome};
-use hexcpg_policy::sweep::{field_seed, run_job, Job, Outcome, Sweep, SweepConfig};
+use hexcpg_policy::ga_driver;
+use hexcpg_policy::sweep::{Job, Outcome, Sweep, SweepConfig};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use rayon::prelude::*;
 
 fn verr(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -145,54 +145,27 @@ pub fn score_genomes<'py>(
     threads: usize,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let g = genomes_of(&genomes)?;
-    // The sweep's own checks name the field and its range.
-    let check = SweepConfig {
-        heights: vec![obstacle_height],
-        curvatures: vec![curvature],
-        robots: vec![robot.to_string()],
-        fields,
-        seconds,
-        density,
-        keep: 1,
-        ga: GaConfig {
-            population: 2,
-            generations: 1,
-            elite: 0,
-            ..GaConfig::default()
-        },
-        seed,
-    };
-    check.validate().map_err(verr)?;
-    let jobs: Vec<Job> = g
-        .iter()
-        .enumerate()
-        .flat_map(|(i, genome)| {
-            (0..fields).map(move |f| Job {
-                run: 0,
-                individual: Some(i),
-                field: f,
-                genome: *genome,
+    let scores = py
+        .detach(|| {
+            ga_driver::score_genomes(
+                &g,
                 obstacle_height,
-                density,
                 curvature,
-                robot: robot.to_string(),
-                field_seed: field_seed(seed, f),
+                robot,
+                fields,
                 seconds,
-            })
+                density,
+                seed,
+                threads,
+            )
         })
-        .collect();
-    let outcomes = py.detach(|| run_jobs(&jobs, threads))?;
-    let scores: Vec<f64> = outcomes
-        .chunks(fields)
-        .map(|c| c.iter().map(|o| o.fitness).sum::<f64>() / fields as f64)
-        .collect();
+        .map_err(PyValueError::new_err)?;
     Ok(scores.into_pyarray(py))
 }
 
 fn run_jobs(jobs: &[Job], threads: usize) -> PyResult<Vec<Outcome>> {
     let pool = hexcpg_env::batch::thread_pool(threads).map_err(verr)?;
-    pool.install(|| jobs.par_iter().map(run_job).collect::<Result<Vec<_>, _>>())
-        .map_err(verr)
+    ga_driver::evaluate_jobs(&pool, jobs, &|| {}).map_err(PyValueError::new_err)
 }
 
 /// Runs rollout jobs (a JSON list, as `GASweep.ask_jobs` gives) on `threads` threads with the

@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::dataset::{probe_writable, write_atomic, Dataset};
-use crate::sweep::{run_job, Job, Outcome, Sweep, SweepConfig};
+use crate::ga::{GaConfig, Genome};
+use crate::sweep::{run_job, Job, Outcome, RunSpec, Sweep, SweepConfig};
 
 /// File name of the checkpoint inside the checkpoint folder.
 pub const CHECKPOINT_FILE: &str = "ga-checkpoint.json";
@@ -81,6 +82,58 @@ pub fn evaluate_jobs(
             })
             .collect()
     })
+}
+
+/// Scores genomes as the sweep does: the mean fitness over the `fields` fields of one
+/// (height, curvature, robot) triple, with `density`, `seconds` and `seed` as in
+/// [`SweepConfig`] (whose checks name a bad value), on a pool of `threads` threads.
+#[allow(clippy::too_many_arguments)]
+pub fn score_genomes(
+    genomes: &[Genome],
+    obstacle_height: f64,
+    curvature: f64,
+    robot: &str,
+    fields: usize,
+    seconds: f64,
+    density: f64,
+    seed: u64,
+    threads: usize,
+) -> Result<Vec<f64>, String> {
+    let config = SweepConfig {
+        heights: vec![obstacle_height],
+        curvatures: vec![curvature],
+        robots: vec![robot.to_string()],
+        fields,
+        seconds,
+        density,
+        keep: 1,
+        ga: GaConfig {
+            population: 2,
+            generations: 1,
+            elite: 0,
+            ..GaConfig::default()
+        },
+        seed,
+    };
+    config.validate().map_err(|e| e.to_string())?;
+    let run = RunSpec {
+        index: 0,
+        obstacle_height,
+        curvature,
+        robot: robot.to_string(),
+        seed: 0,
+    };
+    let jobs: Vec<Job> = genomes
+        .iter()
+        .enumerate()
+        .flat_map(|(i, g)| config.fitness_jobs(&run, Some(i), *g))
+        .collect();
+    let pool = hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())?;
+    let outcomes = evaluate_jobs(&pool, &jobs, &|| {})?;
+    Ok(outcomes
+        .chunks(fields)
+        .map(|c| c.iter().map(|o| o.fitness).sum::<f64>() / fields as f64)
+        .collect())
 }
 
 /// Runs (or resumes) the sweep and writes the dataset.

@@ -147,6 +147,32 @@ impl SweepConfig {
     }
 }
 
+impl SweepConfig {
+    /// The rollouts of one fitness evaluation: `genome` on each of the `fields` fields of
+    /// `run` (field `f` with seed [`field_seed`]`(seed, f)`).
+    pub fn fitness_jobs(
+        &self,
+        run: &RunSpec,
+        individual: Option<usize>,
+        genome: Genome,
+    ) -> Vec<Job> {
+        (0..self.fields)
+            .map(|f| Job {
+                run: run.index,
+                individual,
+                field: f,
+                genome,
+                obstacle_height: run.obstacle_height,
+                density: self.density,
+                curvature: run.curvature,
+                robot: run.robot.clone(),
+                field_seed: field_seed(self.seed, f),
+                seconds: self.seconds,
+            })
+            .collect()
+    }
+}
+
 /// One GA run of the sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
@@ -372,20 +398,7 @@ impl Sweep {
         let tripod = genome_of(&Gait::Tripod.default_params());
         for run in &self.runs {
             let mut push = |individual: Option<usize>, genome: Genome| {
-                for f in 0..c.fields {
-                    jobs.push(Job {
-                        run: run.spec.index,
-                        individual,
-                        field: f,
-                        genome,
-                        obstacle_height: run.spec.obstacle_height,
-                        density: c.density,
-                        curvature: run.spec.curvature,
-                        robot: run.spec.robot.clone(),
-                        field_seed: field_seed(c.seed, f),
-                        seconds: c.seconds,
-                    });
-                }
+                jobs.extend(c.fitness_jobs(&run.spec, individual, genome));
             };
             if run.tripod.is_none() {
                 push(None, tripod);
