@@ -69,6 +69,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--keep", type=int, default=None)
     p.add_argument("--elite", type=int, default=2)
     p.add_argument("--density", type=float, default=2.0)
+    p.add_argument("--fall-penalty", type=float, default=4.0, help="m subtracted per fall (0 = the paper's fitness)")
     p.add_argument("--out", required=True)
     p.add_argument("--checkpoint", default=None, help="folder of ga-checkpoint.json (default: the dataset's folder)")
     p.add_argument("--resume", action="store_true")
@@ -96,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
         "fields": args.fields,
         "seconds": args.seconds,
         "density": args.density,
+        "fall_penalty": args.fall_penalty,
         "seed": args.seed,
         "keep": args.keep if args.keep is not None else min(9, args.population),
     }

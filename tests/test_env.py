@@ -199,3 +199,19 @@ def test_short_ppo_run_completes():
     model.learn(total_timesteps=192)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert action.shape == (18,)
+
+
+def test_info_says_why_the_robot_fell():
+    env = gymnasium.make("HexCPG-v0", terrain="obstacles", obstacle_height=0.05, config={"fall_tilt_deg": 5.0})
+    obs, info = env.reset(seed=0)
+    tripod = env.unwrapped.params_to_action(np.array(
+        [0.08] * 6 + [0.06] * 6 + [np.pi] * 5 + [0.20]))
+    causes = []
+    for _ in range(40):
+        obs, r, term, trunc, info = env.step(tripod)
+        causes.append(info["fall_cause"])
+        if term:
+            break
+    assert term and info["fell"]
+    assert info["fall_cause"] == "tilt"
+    assert all(c is None for c in causes[:-1])

@@ -126,11 +126,12 @@ impl GeneticAlgorithm {
     }
 }
 
-/// Scores genomes (shape `(n, 9)`): the mean line integral over `fields` obstacle fields of
-/// the given height (the sweep's fitness), on a pool of `threads` threads with the GIL
-/// released. Field `f` has the sweep's seed `field_seed(seed, f)`.
+/// Scores genomes (shape `(n, 9)`): the sweep's fitness, the mean over `fields` obstacle
+/// fields of the given height of the line integral minus `fall_penalty` per fall, on a pool
+/// of `threads` threads with the GIL released. Field `f` has the sweep's seed
+/// `field_seed(seed, f)`.
 #[pyfunction]
-#[pyo3(signature = (genomes, curvature, obstacle_height=0.0, density=2.0, robot="standard", fields=1, seconds=6.0, seed=0, threads=0))]
+#[pyo3(signature = (genomes, curvature, obstacle_height=0.0, density=2.0, robot="standard", fields=1, seconds=6.0, seed=0, threads=0, fall_penalty=hexcpg_policy::sweep::DEFAULT_FALL_PENALTY))]
 #[allow(clippy::too_many_arguments)]
 pub fn score_genomes<'py>(
     py: Python<'py>,
@@ -143,6 +144,7 @@ pub fn score_genomes<'py>(
     seconds: f64,
     seed: u64,
     threads: usize,
+    fall_penalty: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let g = genomes_of(&genomes)?;
     let scores = py
@@ -156,6 +158,7 @@ pub fn score_genomes<'py>(
                 seconds,
                 density,
                 seed,
+                fall_penalty,
                 threads,
             )
         })

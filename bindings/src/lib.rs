@@ -61,6 +61,7 @@ fn info_dict<'py>(
     d.set_item("pose", pose)?;
     d.set_item("ik_clamps", i.ik_clamps)?;
     d.set_item("fell", i.fell)?;
+    d.set_item("fall_cause", i.fall_cause.map(|c| c.as_str()))?;
     d.set_item("reached_goal", i.reached_goal)?;
     d.set_item("progress", i.progress)?;
     d.set_item("sim_time", i.sim_time)?;

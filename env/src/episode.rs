@@ -131,6 +131,9 @@ pub struct StepInfo {
     pub ik_clamps: u64,
     /// The robot fell during the period.
     pub fell: bool,
+    /// Why it fell (`None` while it has not).
+    #[serde(default)]
+    pub fall_cause: Option<FallCause>,
     /// The robot reached the path's end.
     pub reached_goal: bool,
     /// Arc length of the closest path point (m).
@@ -173,6 +176,9 @@ pub struct EpisodeSummary {
     pub fitness: f64,
     /// The robot fell.
     pub fell: bool,
+    /// Why it fell (`None` while it has not).
+    #[serde(default)]
+    pub fall_cause: Option<FallCause>,
     /// The robot reached the path's end.
     pub reached_goal: bool,
     /// Simulated time of the stepped periods (settling excluded, s).
@@ -185,6 +191,26 @@ pub struct EpisodeSummary {
     pub ik_clamps: u64,
     /// Mean cross-track error sampled at every control period (m).
     pub mean_cross_track_m: f64,
+}
+
+/// What ended an episode as a fall.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FallCause {
+    /// The body tilted beyond [`EpisodeConfig::fall_tilt_deg`].
+    Tilt,
+    /// The body (not a leg) touched the ground or an obstacle.
+    BodyContact,
+}
+
+impl FallCause {
+    /// The name used in JSON and in Python's `info["fall_cause"]`: `tilt` or `body_contact`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            FallCause::Tilt => "tilt",
+            FallCause::BodyContact => "body_contact",
+        }
+    }
 }
 
 /// `{x, y, yaw}`.
@@ -222,6 +248,7 @@ pub struct Episode {
     last_sample_xy: V2,
     start_xy: V2,
     fell: bool,
+    fall_cause: Option<FallCause>,
     reached_goal: bool,
     max_joint_error: f64,
     ik_clamps: u64,
@@ -335,6 +362,7 @@ impl Episode {
             last_sample_xy: V2::zeros(),
             start_xy: V2::zeros(),
             fell: false,
+            fall_cause: None,
             reached_goal: false,
             max_joint_error: 0.0,
             ik_clamps: 0,
@@ -486,6 +514,7 @@ impl Episode {
             pose,
             ik_clamps: self.ik_clamps - clamps_before,
             fell: self.fell,
+            fall_cause: self.fall_cause,
             reached_goal: self.reached_goal,
             progress: self.tracker.s,
             sim_time: self.sim_time(),
@@ -554,8 +583,14 @@ impl Episode {
             .narrow_phase
             .contact_pairs_with(self.robot.body_collider)
             .any(|c| c.has_any_active_contact());
-        if cos_tilt < self.config.fall_tilt_deg.to_radians().cos() || body_down {
+        let tilted = cos_tilt < self.config.fall_tilt_deg.to_radians().cos();
+        if (tilted || body_down) && !self.fell {
             self.fell = true;
+            self.fall_cause = Some(if tilted {
+                FallCause::Tilt
+            } else {
+                FallCause::BodyContact
+            });
         }
         let err = self
             .robot
@@ -635,6 +670,7 @@ impl Episode {
             },
             fitness: self.fitness,
             fell: self.fell,
+            fall_cause: self.fall_cause,
             reached_goal: self.reached_goal,
             sim_seconds: self.sim_time(),
             physics_steps: self.physics_steps,

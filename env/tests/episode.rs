@@ -328,3 +328,47 @@ fn roughness_is_zero_on_flat_ground_and_positive_on_obstacles() {
     }
     assert!(e > 0.0);
 }
+
+#[test]
+fn a_fall_reports_its_cause() {
+    let ep = rollout(0, &EpisodeConfig::default(), &tripod(), 3.0).unwrap();
+    let s = ep.summary();
+    assert!(!s.fell);
+    assert_eq!(s.fall_cause, None);
+
+    // A 5 deg tilt limit is crossed on 0.05 m boxes long before the body touches one.
+    let cfg = EpisodeConfig {
+        terrain: TerrainConfig::obstacles(0.05, 2.0),
+        fall_tilt_deg: 5.0,
+        ..Default::default()
+    };
+    let s = rollout(0, &cfg, &tripod(), 20.0).unwrap().summary();
+    assert!(s.fell);
+    assert_eq!(s.fall_cause, Some(hexcpg_env::FallCause::Tilt));
+
+    // A high-stepping tripod grounds its body on 0.10 m boxes (measured: at 7.9 s).
+    let high = PgmParams {
+        b: 0.09,
+        ..Gait::Tripod.default_params()
+    }
+    .expand();
+    let cfg = EpisodeConfig {
+        terrain: TerrainConfig::obstacles(0.1, 2.0),
+        ..Default::default()
+    };
+    let (mut ep, _) = Episode::reset(1000, &cfg).unwrap();
+    let mut last = None;
+    for _ in 0..50 {
+        let r = ep.step(&high).unwrap();
+        last = Some(r.info.clone());
+        if r.terminated {
+            break;
+        }
+    }
+    let s = ep.summary();
+    assert!(s.fell);
+    assert_eq!(s.fall_cause, Some(hexcpg_env::FallCause::BodyContact));
+    let info = last.unwrap();
+    assert!(info.fell);
+    assert_eq!(info.fall_cause, s.fall_cause);
+}

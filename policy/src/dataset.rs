@@ -56,7 +56,8 @@ pub struct Record {
     /// The same parameters expanded to the 18 CPG parameters (vector order `a0..a5, b0..b5,
     /// k1..k5, h`).
     pub cpg: Vec<f64>,
-    /// Fitness: mean line integral through the curvature's guiding field over the fields (m).
+    /// Fitness: mean over the fields of the line integral through the curvature's guiding
+    /// field, minus the sweep's fall penalty for each fall (m).
     pub fitness: f64,
     /// Fraction of the fields on which the robot fell.
     pub fell_fraction: f64,
@@ -64,6 +65,40 @@ pub struct Record {
     pub mirrored: bool,
     /// Provenance.
     pub provenance: Provenance,
+    /// The record re-scored on unseen fields (`hexcpg validate`); absent until validated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<Validation>,
+}
+
+/// A record re-scored on obstacle fields the GA never saw ([`crate::validate`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Validation {
+    /// Unseen fields.
+    pub fields: usize,
+    /// Simulated seconds per rollout.
+    pub seconds: f64,
+    /// Master seed of the validation fields.
+    pub seed: u64,
+    /// Fall penalty of the fitness (m).
+    pub fall_penalty: f64,
+    /// Mean fitness over the fields (line integral minus the fall penalty, m).
+    pub fitness: f64,
+    /// Fraction of the fields on which the robot fell.
+    pub fell_fraction: f64,
+    /// Mean realized curvature (1/m).
+    pub realized_curvature: f64,
+}
+
+impl Record {
+    /// The fall fraction that says how robust the record is: the validation's when it has
+    /// one, else the GA's own.
+    pub fn robust_fell_fraction(&self) -> f64 {
+        self.validation
+            .as_ref()
+            .map(|v| v.fell_fraction)
+            .unwrap_or(self.fell_fraction)
+    }
 }
 
 /// Summary of one GA run (one (height, curvature, robot) triple).

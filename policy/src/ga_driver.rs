@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::dataset::{probe_writable, write_atomic, Dataset};
 use crate::ga::{GaConfig, Genome};
-use crate::sweep::{run_job, Job, Outcome, RunSpec, Sweep, SweepConfig};
+use crate::sweep::{average, run_job, Job, Outcome, RunSpec, Sweep, SweepConfig};
 
 /// File name of the checkpoint inside the checkpoint folder.
 pub const CHECKPOINT_FILE: &str = "ga-checkpoint.json";
@@ -85,8 +85,8 @@ pub fn evaluate_jobs(
 }
 
 /// Scores genomes as the sweep does: the mean fitness over the `fields` fields of one
-/// (height, curvature, robot) triple, with `density`, `seconds` and `seed` as in
-/// [`SweepConfig`] (whose checks name a bad value), on a pool of `threads` threads.
+/// (height, curvature, robot) triple, with `density`, `seconds`, `seed` and `fall_penalty` as
+/// in [`SweepConfig`] (whose checks name a bad value), on a pool of `threads` threads.
 #[allow(clippy::too_many_arguments)]
 pub fn score_genomes(
     genomes: &[Genome],
@@ -97,6 +97,7 @@ pub fn score_genomes(
     seconds: f64,
     density: f64,
     seed: u64,
+    fall_penalty: f64,
     threads: usize,
 ) -> Result<Vec<f64>, String> {
     let config = SweepConfig {
@@ -114,6 +115,7 @@ pub fn score_genomes(
             ..GaConfig::default()
         },
         seed,
+        fall_penalty,
     };
     config.validate().map_err(|e| e.to_string())?;
     let run = RunSpec {
@@ -132,7 +134,7 @@ pub fn score_genomes(
     let outcomes = evaluate_jobs(&pool, &jobs, &|| {})?;
     Ok(outcomes
         .chunks(fields)
-        .map(|c| c.iter().map(|o| o.fitness).sum::<f64>() / fields as f64)
+        .map(|c| average(c, fall_penalty).fitness)
         .collect())
 }
 

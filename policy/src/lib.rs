@@ -15,3 +15,4 @@ pub mod ga_driver;
 pub mod params_file;
 pub mod pgm;
 pub mod sweep;
+pub mod validate;

@@ -15,7 +15,7 @@ use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
 use hexcpg_policy::cli_pgm;
 use hexcpg_policy::ga::GaConfig;
 use hexcpg_policy::sweep::SweepConfig;
-use hexcpg_policy::{bench, dataset, ga_driver, params_file};
+use hexcpg_policy::{bench, dataset, ga_driver, params_file, validate};
 use serde_json::json;
 
 #[derive(Parser)]
@@ -148,6 +148,10 @@ enum Command {
         /// Obstacle density (obstacles per m^2), in [0, 20].
         #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
         density: f64,
+        /// Subtracted from a rollout's line integral when the robot fell (m), in [0, 100];
+        /// 0 = the paper's fitness.
+        #[arg(long, default_value_t = hexcpg_policy::sweep::DEFAULT_FALL_PENALTY, allow_hyphen_values = true)]
+        fall_penalty: f64,
         /// The dataset file to write (JSON).
         #[arg(long)]
         out: PathBuf,
@@ -161,6 +165,37 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Print one JSON object with the run's figures.
+        #[arg(long)]
+        json: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Re-scores every record of a GA dataset on obstacle fields the GA never saw, and writes
+    /// the dataset with each record's `validation` (train's --max-fell-fraction uses it).
+    Validate {
+        /// The GA dataset (JSON).
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Where the validated dataset goes (may be the same file; written atomically).
+        #[arg(long)]
+        out: PathBuf,
+        /// Unseen obstacle fields per record, in [1, 1000].
+        #[arg(long, default_value_t = 4)]
+        fields: usize,
+        /// Simulated seconds per rollout, in [0.5, 600].
+        #[arg(long, default_value_t = 25.0, allow_hyphen_values = true)]
+        seconds: f64,
+        /// Master seed of the validation fields.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Subtracted from a rollout's line integral when the robot fell (m), in [0, 100].
+        #[arg(long, default_value_t = hexcpg_policy::sweep::DEFAULT_FALL_PENALTY, allow_hyphen_values = true)]
+        fall_penalty: f64,
+        /// Rollout threads (0 = one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Print one JSON object with the figures.
         #[arg(long)]
         json: bool,
         /// No progress bar.
@@ -317,6 +352,7 @@ fn run(cli: Cli) -> Result<(), String> {
             keep,
             elite,
             density,
+            fall_penalty,
             out,
             checkpoint,
             resume,
@@ -339,6 +375,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 density,
                 seed,
                 keep: keep.unwrap_or(population.min(9)),
+                fall_penalty,
             };
             // Name the flag: `heights = 0.5 ...` becomes `--heights = 0.5 ...`.
             config
@@ -365,6 +402,53 @@ fn run(cli: Cli) -> Result<(), String> {
                     r.runs, r.records, r.out, r.rollouts, r.rollouts_per_s, r.physics_steps_per_s,
                     r.threads, r.wall_seconds
                 );
+            }
+            Ok(())
+        }
+        Command::Validate {
+            dataset,
+            out,
+            fields,
+            seconds,
+            seed,
+            fall_penalty,
+            threads,
+            json,
+            quiet,
+        } => {
+            let config = validate::ValidationConfig {
+                fields,
+                seconds,
+                seed,
+                fall_penalty,
+            };
+            config
+                .validate()
+                .map_err(|e| format!("--{}", e.to_string().replacen('_', "-", 1)))?;
+            if threads > 256 {
+                return Err(format!(
+                    "--threads = {threads} is out of range: allowed [0, 256]"
+                ));
+            }
+            let text = std::fs::read_to_string(&dataset)
+                .map_err(|e| format!("--dataset {}: {e}", dataset.display()))?;
+            let mut d = dataset::Dataset::from_json(&text)
+                .map_err(|e| format!("--dataset {}: {e}", dataset.display()))?;
+            dataset::probe_writable(&out).map_err(|e| format!("--out: {e}"))?;
+            let mut r = validate::run(&mut d, &config, threads, !quiet && !json)?;
+            dataset::write_atomic(&out, &d.to_json())?;
+            r.out = out.display().to_string();
+            if json {
+                println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
+            } else {
+                println!(
+                    "{} records validated on {} unseen fields x {} s ({} rollouts, {:.1} s on {} threads) -> {}; {} fell on at most a quarter of the fields",
+                    r.records, fields, seconds, r.rollouts, r.wall_seconds, r.threads, r.out,
+                    r.records_fell_at_most_a_quarter
+                );
+                for [h, f] in &r.fell_fraction_by_height {
+                    println!("  obstacle height {h:.3} m: mean fell fraction {f:.2}");
+                }
             }
             Ok(())
         }

@@ -335,7 +335,10 @@ pub struct TrainConfig {
     /// Which curvature of a record is its behaviour `B`. Default [`Behaviour::Commanded`].
     pub behaviour: Behaviour,
     /// Records whose fraction of fields with a fall exceeds this are left out, in `[0, 1]`
-    /// (1 = keep every record). Default 1.
+    /// (1 = keep every record): the fraction of the record's validation on unseen fields
+    /// (`hexcpg validate`) when it has one, else the GA's own. Default 0: only gaits that
+    /// never fell, as for the shipped model (on the course with the selection seed 1: 24
+    /// successes of 30, against 20 with 0.25).
     pub max_fell_fraction: f64,
 }
 
@@ -373,7 +376,7 @@ impl Default for TrainConfig {
             weight_decay: 1e-4,
             eval_every: 10,
             behaviour: Behaviour::Commanded,
-            max_fell_fraction: 1.0,
+            max_fell_fraction: 0.0,
         }
     }
 }
@@ -892,13 +895,13 @@ pub fn train(
     let records: Vec<Record> = dataset
         .records
         .iter()
-        .filter(|r| r.fell_fraction <= config.max_fell_fraction)
+        .filter(|r| r.robust_fell_fraction() <= config.max_fell_fraction)
         .cloned()
         .collect();
     let records = &records;
     if records.len() < 2 {
         return Err(format!(
-            "the dataset has {} records (with fell_fraction <= {}); training needs at least 2",
+            "the dataset has {} records (with a fell fraction <= {}); training needs at least 2",
             records.len(),
             config.max_fell_fraction
         ));
@@ -1064,6 +1067,7 @@ pub mod synthetic {
                     generation: 0,
                     rank: i,
                 },
+                validation: None,
             });
         }
         Dataset {

@@ -5,7 +5,11 @@
 //! - **Fitness** of an individual = mean over `fields` obstacle fields of the line integral of
 //!   the body's path through the commanded curvature's guiding field (DESIGN.md section 5),
 //!   each rollout `seconds` long (shorter if the robot falls: a fall ends the rollout, so it
-//!   scores only the distance walked before it).
+//!   scores only the distance walked before it), minus [`SweepConfig::fall_penalty`] for each
+//!   rollout that ended in a fall. `fall_penalty = 0` is the paper's fitness. The penalty is
+//!   there because the paper's fitness barely charges for a fall late in a short rollout: on
+//!   0.10 m boxes the GA's best individuals of a 10 s, 5-field sweep without it fell in 11 of
+//!   12 unseen 25 s rollouts (the tripod in 4).
 //! - **Fields**: field `f` has the seed [`field_seed`]`(seed, f)` in every run, so all runs and
 //!   the tripod baseline see the same terrains.
 //! - A rollout's result depends only on its [`Job`] (parameters, field seed, config), so the
@@ -48,7 +52,15 @@ pub struct SweepConfig {
     pub seed: u64,
     /// Distinct individuals kept per run, in `1..=population`.
     pub keep: usize,
+    /// Subtracted from a rollout's line integral when the robot fell (m), in `[0, 100]`;
+    /// 0 = the paper's fitness. Missing from a file written before it existed: 0.
+    #[serde(default)]
+    pub fall_penalty: f64,
 }
+
+/// Default [`SweepConfig::fall_penalty`] (m): about what a robust gait walks in a 10 s
+/// rollout, so a fall costs more than any gain in speed.
+pub const DEFAULT_FALL_PENALTY: f64 = 4.0;
 
 impl Default for SweepConfig {
     fn default() -> Self {
@@ -62,6 +74,7 @@ impl Default for SweepConfig {
             density: 2.0,
             seed: 0,
             keep: 9,
+            fall_penalty: DEFAULT_FALL_PENALTY,
         }
     }
 }
@@ -106,6 +119,7 @@ impl SweepConfig {
         }
         ConfigError::check_range("seconds", self.seconds, 0.5, 600.0)?;
         ConfigError::check_range("density", self.density, 0.0, 20.0)?;
+        ConfigError::check_range("fall_penalty", self.fall_penalty, 0.0, 100.0)?;
         if self.keep < 1 || self.keep > self.ga.population {
             return Err(ConfigError::OutOfRange {
                 field: "keep".into(),
@@ -189,7 +203,7 @@ pub struct RunSpec {
 }
 
 /// SplitMix64 of `(a, b)`: a well-spread seed from two integers.
-fn mix(a: u64, b: u64) -> u64 {
+pub(crate) fn mix(a: u64, b: u64) -> u64 {
     let mut z = a
         .wrapping_mul(0x9E37_79B9_7F4A_7C15)
         .wrapping_add(b)
@@ -289,7 +303,7 @@ pub fn run_job(job: &Job) -> Result<Outcome, ConfigError> {
 /// Per-individual means over the fields.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Scored {
-    /// Mean fitness.
+    /// Mean fitness (line integral minus the fall penalty).
     pub fitness: f64,
     /// Mean realized curvature.
     pub realized_curvature: f64,
@@ -299,10 +313,24 @@ pub struct Scored {
     pub fell_fraction: f64,
 }
 
-fn average(outcomes: &[Outcome]) -> Scored {
+/// The fitness of one rollout: its line integral, minus `fall_penalty` if the robot fell.
+pub fn rollout_fitness(o: &Outcome, fall_penalty: f64) -> f64 {
+    if o.fell {
+        o.fitness - fall_penalty
+    } else {
+        o.fitness
+    }
+}
+
+/// Per-individual means of the outcomes of one fitness evaluation.
+pub fn average(outcomes: &[Outcome], fall_penalty: f64) -> Scored {
     let n = outcomes.len().max(1) as f64;
     Scored {
-        fitness: outcomes.iter().map(|o| o.fitness).sum::<f64>() / n,
+        fitness: outcomes
+            .iter()
+            .map(|o| rollout_fitness(o, fall_penalty))
+            .sum::<f64>()
+            / n,
         realized_curvature: outcomes.iter().map(|o| o.realized_curvature).sum::<f64>() / n,
         roughness: outcomes.iter().map(|o| o.roughness).sum::<f64>() / n,
         fell_fraction: outcomes.iter().filter(|o| o.fell).count() as f64 / n,
@@ -426,17 +454,18 @@ impl Sweep {
             ));
         }
         let fields = self.config.fields;
+        let penalty = self.config.fall_penalty;
         let mut k = 0;
         for run in &mut self.runs {
             if run.tripod.is_none() {
-                run.tripod = Some(average(&outcomes[k..k + fields]));
+                run.tripod = Some(average(&outcomes[k..k + fields], penalty));
                 run.rollouts += fields as u64;
                 k += fields;
             }
             let n = run.ga.ask().len();
             let mut scored = Vec::with_capacity(n);
             for _ in 0..n {
-                scored.push(average(&outcomes[k..k + fields]));
+                scored.push(average(&outcomes[k..k + fields], penalty));
                 k += fields;
             }
             run.rollouts += (n * fields) as u64;
@@ -504,6 +533,7 @@ impl Sweep {
                         generation: run.ga.generation - 1,
                         rank,
                     },
+                    validation: None,
                 };
                 if symmetric && run.spec.curvature > 0.0 {
                     let m: PgmParams = pgm.mirror();
@@ -686,9 +716,47 @@ mod tests {
                 },
                 "robots",
             ),
+            (
+                SweepConfig {
+                    fall_penalty: -1.0,
+                    ..tiny()
+                },
+                "fall_penalty",
+            ),
         ] {
             let e = cfg.validate().unwrap_err().to_string();
             assert!(e.contains(field), "{e}");
         }
+    }
+
+    #[test]
+    fn a_fall_costs_the_penalty_and_only_a_fall() {
+        let walked = Outcome {
+            fitness: 3.0,
+            realized_curvature: 0.1,
+            roughness: 0.0,
+            fell: false,
+            physics_steps: 10,
+        };
+        let fell = Outcome {
+            fitness: 2.0,
+            fell: true,
+            ..walked
+        };
+        assert_eq!(rollout_fitness(&walked, 4.0), 3.0);
+        assert_eq!(rollout_fitness(&fell, 4.0), -2.0);
+        assert_eq!(rollout_fitness(&fell, 0.0), 2.0, "0 = the paper's fitness");
+        let s = average(&[walked, fell], 4.0);
+        assert_eq!(s.fitness, 0.5);
+        assert_eq!(s.fell_fraction, 0.5);
+    }
+
+    #[test]
+    fn files_without_a_fall_penalty_read_as_the_papers_fitness() {
+        let mut v = serde_json::to_value(tiny()).unwrap();
+        v.as_object_mut().unwrap().remove("fall_penalty");
+        let old: SweepConfig = serde_json::from_value(v).unwrap();
+        assert_eq!(old.fall_penalty, 0.0);
+        assert_eq!(SweepConfig::default().fall_penalty, DEFAULT_FALL_PENALTY);
     }
 }

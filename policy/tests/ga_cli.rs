@@ -240,6 +240,7 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
         (&["--robots", "spider"], "--robots"),
         (&["--keep", "50"], "--keep"),
         (&["--density", "-1"], "--density"),
+        (&["--fall-penalty", "-1"], "--fall-penalty"),
         (&["--bogus", "1"], "--bogus"),
     ];
     for (args, needle) in cases {
@@ -271,5 +272,72 @@ fn bad_input_is_a_clear_error_and_writes_nothing() {
         0,
         "nothing may be written"
     );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn validate_rescores_every_record_on_unseen_fields() {
+    let d = tmpdir("validate");
+    let ds = d.join("d.json");
+    let o = ga(TINY, &["--out", ds.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let validate = |threads: &str, out: &Path| {
+        Command::new(exe())
+            .args(["validate", "--dataset", ds.to_str().unwrap(), "--out"])
+            .arg(out)
+            .args([
+                "--fields",
+                "2",
+                "--seconds",
+                "1",
+                "--quiet",
+                "--json",
+                "--threads",
+                threads,
+            ])
+            .output()
+            .unwrap()
+    };
+    let (one, two) = (d.join("v1.json"), d.join("v2.json"));
+    let r = validate("1", &one);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert!(validate("2", &two).status.success());
+    assert_eq!(std::fs::read(&one).unwrap(), std::fs::read(&two).unwrap());
+    let v = hexcpg_policy::dataset::Dataset::from_json(&std::fs::read_to_string(&one).unwrap())
+        .unwrap();
+    let orig =
+        hexcpg_policy::dataset::Dataset::from_json(&std::fs::read_to_string(&ds).unwrap()).unwrap();
+    assert_eq!(report["records"], v.records.len());
+    assert_eq!(report["rollouts"], 2 * v.records.len());
+    for (a, b) in v.records.iter().zip(&orig.records) {
+        let val = a.validation.as_ref().expect("every record validated");
+        assert_eq!((val.fields, val.seconds), (2, 1.0));
+        assert!(val.fitness.is_finite() && (0.0..=1.0).contains(&val.fell_fraction));
+        assert_eq!(a.pgm, b.pgm, "validation leaves the record itself alone");
+        assert!(b.validation.is_none());
+    }
+
+    for (args, needle) in [
+        (vec!["--dataset", "/nonexistent.json"], "--dataset"),
+        (vec!["--fields", "0"], "--fields"),
+        (vec!["--seconds", "0.1"], "--seconds"),
+        (vec!["--fall-penalty", "-2"], "--fall-penalty"),
+    ] {
+        let mut cmd = Command::new(exe());
+        cmd.arg("validate");
+        if args[0] != "--dataset" {
+            cmd.args(["--dataset", ds.to_str().unwrap()]);
+        }
+        let r = cmd
+            .args(&args)
+            .args(["--out", d.join("bad.json").to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert!(!d.join("bad.json").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }

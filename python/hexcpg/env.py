@@ -109,7 +109,8 @@ class HexCPGEnv(gym.Env):
 
     ## Episode end
     ``terminated`` when the robot falls (body tilt above 60 deg or the body touching the
-    terrain) or, on a path, reaches its end (within 0.3 m). The time limit comes from
+    terrain; ``info["fall_cause"]`` says which: ``"tilt"`` or ``"body_contact"``, ``None`` while
+    it has not fallen) or, on a path, reaches its end (within 0.3 m). The time limit comes from
     ``max_episode_steps`` in the registration (200 steps = 100 s), as ``truncated``.
 
     ## Arguments

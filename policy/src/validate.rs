@@ -1,0 +1,293 @@
+//! Validation of a GA dataset on obstacle fields the GA never saw (`hexcpg validate`).
+//!
+//! The GA keeps the individuals that scored best on its own few fields over short rollouts, so
+//! a kept gait can be fragile elsewhere: on 0.10 m boxes the best individuals of a 10 s,
+//! 5-field sweep fell in 11 of 12 unseen 25 s rollouts. Validation re-scores every record
+//! (its own parameters, obstacle height, commanded curvature and robot, the dataset's obstacle
+//! density) on `fields` new fields of `seconds` each and stores the result in the record's
+//! [`Validation`]. `hexcpg train --max-fell-fraction` then filters on the validation's fall
+//! fraction where a record has one.
+//!
+//! - Validation field `f` has the seed [`validation_field_seed`]`(seed, f)`, which differs from
+//!   every GA field seed ([`crate::sweep::field_seed`]) for the same master seed.
+//! - A rollout depends only on its [`Job`], so the result does not depend on the thread count.
+
+use hexcpg_env::ConfigError;
+use serde::{Deserialize, Serialize};
+
+use crate::dataset::{Dataset, Validation};
+use crate::ga::genome_of;
+use crate::sweep::{average, Job, Outcome};
+
+/// Settings of a validation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ValidationConfig {
+    /// Unseen obstacle fields per record, in `1..=1000`.
+    pub fields: usize,
+    /// Simulated seconds per rollout, in `[0.5, 600]`.
+    pub seconds: f64,
+    /// Master seed of the validation fields.
+    pub seed: u64,
+    /// Subtracted from a rollout's line integral when the robot fell (m), in `[0, 100]`, as
+    /// in the GA ([`crate::sweep::SweepConfig::fall_penalty`]).
+    pub fall_penalty: f64,
+}
+
+impl Default for ValidationConfig {
+    fn default() -> Self {
+        ValidationConfig {
+            fields: 4,
+            seconds: 25.0,
+            seed: 0,
+            fall_penalty: crate::sweep::DEFAULT_FALL_PENALTY,
+        }
+    }
+}
+
+impl ValidationConfig {
+    /// Checks every field; the error names the first bad one and its allowed range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::check_range("fields", self.fields as f64, 1.0, 1000.0)?;
+        ConfigError::check_range("seconds", self.seconds, 0.5, 600.0)?;
+        ConfigError::check_range("fall_penalty", self.fall_penalty, 0.0, 100.0)?;
+        Ok(())
+    }
+}
+
+/// The seed of validation field `f` (SplitMix64 of the seed and `0x7a11_d000 + f`; the GA's
+/// fields use `0xf1e1_d000 + f`).
+pub fn validation_field_seed(seed: u64, f: usize) -> u64 {
+    crate::sweep::mix(seed, 0x7a11_d000 + f as u64)
+}
+
+/// The obstacle density the dataset's GA used (its `config.density`; 2 when absent).
+pub fn dataset_density(dataset: &Dataset) -> f64 {
+    dataset
+        .config
+        .get("density")
+        .and_then(|v| v.as_f64())
+        .unwrap_or(2.0)
+}
+
+/// The rollouts of a validation: for each record in order, its parameters on each field.
+pub fn validation_jobs(dataset: &Dataset, config: &ValidationConfig) -> Vec<Job> {
+    let density = dataset_density(dataset);
+    dataset
+        .records
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| {
+            (0..config.fields).map(move |f| Job {
+                run: r.provenance.run,
+                individual: Some(i),
+                field: f,
+                genome: genome_of(&r.pgm),
+                obstacle_height: r.obstacle_height,
+                density,
+                curvature: r.curvature,
+                robot: r.robot.clone(),
+                field_seed: validation_field_seed(config.seed, f),
+                seconds: config.seconds,
+            })
+        })
+        .collect()
+}
+
+/// Stores the outcomes of [`validation_jobs`] (same order) in the records' `validation`.
+pub fn apply(
+    dataset: &mut Dataset,
+    config: &ValidationConfig,
+    outcomes: &[Outcome],
+) -> Result<(), String> {
+    let n = dataset.records.len() * config.fields;
+    if outcomes.len() != n {
+        return Err(format!("expected {n} outcomes, got {}", outcomes.len()));
+    }
+    for (r, chunk) in dataset
+        .records
+        .iter_mut()
+        .zip(outcomes.chunks(config.fields))
+    {
+        let s = average(chunk, config.fall_penalty);
+        r.validation = Some(Validation {
+            fields: config.fields,
+            seconds: config.seconds,
+            seed: config.seed,
+            fall_penalty: config.fall_penalty,
+            fitness: s.fitness,
+            fell_fraction: s.fell_fraction,
+            realized_curvature: s.realized_curvature,
+        });
+    }
+    Ok(())
+}
+
+/// Figures of a finished validation (`hexcpg validate --json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ValidationReport {
+    /// The validated dataset file.
+    pub out: String,
+    /// Records validated.
+    pub records: usize,
+    /// Rollouts run.
+    pub rollouts: usize,
+    /// Records whose validation fell on at most a quarter of the fields.
+    pub records_fell_at_most_a_quarter: usize,
+    /// Mean validation fall fraction per obstacle height: `[height, fraction]` pairs.
+    pub fell_fraction_by_height: Vec<[f64; 2]>,
+    /// Wall seconds.
+    pub wall_seconds: f64,
+    /// Threads used.
+    pub threads: usize,
+}
+
+/// Validates `dataset` on a pool of `threads` threads (0 = one per core), with a progress bar
+/// on stderr when `progress`; the caller writes the result.
+pub fn run(
+    dataset: &mut Dataset,
+    config: &ValidationConfig,
+    threads: usize,
+    progress: bool,
+) -> Result<ValidationReport, String> {
+    config.validate().map_err(|e| e.to_string())?;
+    let jobs = validation_jobs(dataset, config);
+    let pool = hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())?;
+    let pb = indicatif::ProgressBar::with_draw_target(
+        Some(jobs.len() as u64),
+        if progress {
+            indicatif::ProgressDrawTarget::stderr()
+        } else {
+            indicatif::ProgressDrawTarget::hidden()
+        },
+    );
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "validate [{bar:30}] {pos}/{len} rollouts | {elapsed_precise} elapsed, ETA {eta_precise}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let t0 = std::time::Instant::now();
+    let outcomes = crate::ga_driver::evaluate_jobs(&pool, &jobs, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    apply(dataset, config, &outcomes)?;
+    let mut heights: Vec<f64> = dataset.records.iter().map(|r| r.obstacle_height).collect();
+    heights.sort_by(f64::total_cmp);
+    heights.dedup();
+    let by_height = heights
+        .iter()
+        .map(|&h| {
+            let f: Vec<f64> = dataset
+                .records
+                .iter()
+                .filter(|r| r.obstacle_height == h)
+                .map(|r| r.robust_fell_fraction())
+                .collect();
+            [h, f.iter().sum::<f64>() / f.len().max(1) as f64]
+        })
+        .collect();
+    Ok(ValidationReport {
+        out: String::new(),
+        records: dataset.records.len(),
+        rollouts: jobs.len(),
+        records_fell_at_most_a_quarter: dataset
+            .records
+            .iter()
+            .filter(|r| r.robust_fell_fraction() <= 0.25)
+            .count(),
+        fell_fraction_by_height: by_height,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        threads: pool.current_num_threads(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::{field_seed, run_job, Sweep, SweepConfig};
+
+    fn tiny_dataset() -> Dataset {
+        let cfg = SweepConfig {
+            heights: vec![0.05],
+            curvatures: vec![0.4],
+            ga: crate::ga::GaConfig {
+                population: 3,
+                generations: 1,
+                elite: 1,
+                ..Default::default()
+            },
+            fields: 1,
+            seconds: 1.0,
+            keep: 2,
+            ..SweepConfig::default()
+        };
+        let mut s = Sweep::new(cfg).unwrap();
+        while !s.is_done() {
+            let jobs = s.ask();
+            let out: Vec<Outcome> = jobs.iter().map(|j| run_job(j).unwrap()).collect();
+            s.tell(&jobs, &out).unwrap();
+        }
+        s.dataset().unwrap()
+    }
+
+    #[test]
+    fn validation_fields_are_new_and_every_record_gets_a_result() {
+        for f in 0..100 {
+            for g in 0..100 {
+                assert_ne!(validation_field_seed(0, f), field_seed(0, g));
+            }
+        }
+        let mut d = tiny_dataset();
+        let cfg = ValidationConfig {
+            fields: 2,
+            seconds: 1.0,
+            ..Default::default()
+        };
+        let jobs = validation_jobs(&d, &cfg);
+        assert_eq!(jobs.len(), d.records.len() * 2);
+        assert!(jobs
+            .iter()
+            .all(|j| j.obstacle_height == 0.05 && j.density == 2.0));
+        let out: Vec<Outcome> = jobs.iter().map(|j| run_job(j).unwrap()).collect();
+        assert!(apply(&mut d, &cfg, &out[1..]).is_err());
+        apply(&mut d, &cfg, &out).unwrap();
+        for (r, c) in d.records.iter().zip(out.chunks(2)) {
+            let v = r.validation.as_ref().unwrap();
+            assert_eq!(v.fitness, average(c, cfg.fall_penalty).fitness);
+            assert_eq!((v.fields, v.seconds), (2, 1.0));
+        }
+        let text = d.to_json();
+        assert_eq!(Dataset::from_json(&text).unwrap(), d);
+    }
+
+    #[test]
+    fn bad_settings_name_the_field() {
+        for (cfg, field) in [
+            (
+                ValidationConfig {
+                    fields: 0,
+                    ..Default::default()
+                },
+                "fields",
+            ),
+            (
+                ValidationConfig {
+                    seconds: 0.1,
+                    ..Default::default()
+                },
+                "seconds",
+            ),
+            (
+                ValidationConfig {
+                    fall_penalty: f64::NAN,
+                    ..Default::default()
+                },
+                "fall_penalty",
+            ),
+        ] {
+            let e = cfg.validate().unwrap_err().to_string();
+            assert!(e.contains(field), "{e}");
+        }
+    }
+}
