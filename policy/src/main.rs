@@ -231,6 +231,21 @@ enum Command {
     },
 }
 
+/// A config check's error as a flag's: `heights = 0.5 ...` becomes `--heights = 0.5 ...`.
+fn flag_error(e: ConfigError) -> String {
+    format!("--{}", e.to_string().replacen('_', "-", 1))
+}
+
+/// `--threads` of the rollout pool: 0 (one per core) to 256.
+fn check_threads(threads: usize) -> Result<(), String> {
+    if threads > 256 {
+        return Err(format!(
+            "--threads = {threads} is out of range: allowed [0, 256]"
+        ));
+    }
+    Ok(())
+}
+
 /// Parses a comma-separated list of numbers; an empty list or a non-number names the flag.
 fn parse_list(flag: &str, text: &str) -> Result<Vec<f64>, String> {
     let items: Vec<&str> = text
@@ -377,15 +392,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 keep: keep.unwrap_or(population.min(9)),
                 fall_penalty,
             };
-            // Name the flag: `heights = 0.5 ...` becomes `--heights = 0.5 ...`.
-            config
-                .validate()
-                .map_err(|e| format!("--{}", e.to_string().replacen('_', "-", 1)))?;
-            if threads > 256 {
-                return Err(format!(
-                    "--threads = {threads} is out of range: allowed [0, 256]"
-                ));
-            }
+            config.validate().map_err(flag_error)?;
+            check_threads(threads)?;
             let opts = ga_driver::DriverOptions {
                 out,
                 checkpoint_dir: checkpoint,
@@ -422,14 +430,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 seed,
                 fall_penalty,
             };
-            config
-                .validate()
-                .map_err(|e| format!("--{}", e.to_string().replacen('_', "-", 1)))?;
-            if threads > 256 {
-                return Err(format!(
-                    "--threads = {threads} is out of range: allowed [0, 256]"
-                ));
-            }
+            config.validate().map_err(flag_error)?;
+            check_threads(threads)?;
             let text = std::fs::read_to_string(&dataset)
                 .map_err(|e| format!("--dataset {}: {e}", dataset.display()))?;
             let mut d = dataset::Dataset::from_json(&text)
