@@ -38,8 +38,8 @@ pub struct TrainArgs {
     /// Seed of the split and the initial weights.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Which curvature labels a record's behaviour B: commanded (the GA's) or realized.
-    #[arg(long, default_value = "commanded")]
+    /// Which curvature labels a record's behaviour B: realized (the curvature the record's parameters walked) or commanded (the GA's, the paper's label).
+    #[arg(long, default_value = "realized")]
     pub behaviour: String,
     /// Leave out records that fell on more than this fraction of their GA fields, in [0, 1].
     #[arg(long, default_value_t = TrainConfig::default().max_fell_fraction, allow_hyphen_values = true)]
