@@ -41,7 +41,7 @@ pub struct TrainArgs {
     /// Which curvature labels a record's behaviour B: realized (the curvature the record's parameters walked) or commanded (the GA's, the paper's label).
     #[arg(long, default_value = "realized")]
     pub behaviour: String,
-    /// Leave out records that fell on more than this fraction of their GA fields, in [0, 1].
+    /// Leave out records that fell on more than this fraction of their fields (the validation's when the record has one, else the GA's), in [0, 1].
     #[arg(long, default_value_t = TrainConfig::default().max_fell_fraction, allow_hyphen_values = true)]
     pub max_fell_fraction: f64,
     /// Print the training report as one JSON object.

@@ -335,15 +335,16 @@ pub struct TrainConfig {
     /// Which curvature of a record is its behaviour `B`. Default [`Behaviour::Realized`]: on
     /// the shipped dataset it lowered the course's mean cross-track error from 0.24 to 0.15 m
     /// (seed 0), 0.18 to 0.12 m (seed 1) and 0.28 to 0.17 m (seed 7, 30 runs a path) at about
-    /// the same successes and kept flat terrain at 0.04-0.06 m; [`Behaviour::Commanded`] is the paper's label. A file without
-    /// the field was written before it existed, with commanded labels, and reads so.
+    /// the same successes and kept flat terrain at 0.04-0.06 m; [`Behaviour::Commanded`] is
+    /// the paper's label. A file without the field was written before it existed, with
+    /// commanded labels, and reads so.
     #[serde(default = "Behaviour::commanded")]
     pub behaviour: Behaviour,
     /// Records whose fraction of fields with a fall exceeds this are left out, in `[0, 1]`
     /// (1 = keep every record): the fraction of the record's validation on unseen fields
     /// (`hexcpg validate`) when it has one, else the GA's own. Default 0: only gaits that
-    /// never fell, as for the shipped model (on the course with the selection seed 1: 24
-    /// successes of 30, against 20 with 0.25).
+    /// never fell, as for the shipped model (chosen with commanded labels on the course,
+    /// selection seed 1: 24 successes of 30, against 20 with 0.25).
     pub max_fell_fraction: f64,
 }
 
