@@ -186,6 +186,74 @@ impl Dataset {
         Dataset::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
+    /// The obstacle density the dataset's GA used (its `config.density`; 2 when absent, as
+    /// in files written before the sweep recorded it).
+    pub fn density(&self) -> f64 {
+        self.config
+            .get("density")
+            .and_then(|v| v.as_f64())
+            .unwrap_or(2.0)
+    }
+
+    /// Concatenates datasets (`hexcpg merge`): the runs in order, the records with their
+    /// `provenance.run` shifted to index the merged run list, and `config` =
+    /// `{"density": d, "merged": [each part's config]}` for provenance.
+    ///
+    /// The parts must share one obstacle density (validation re-scores every record at the
+    /// dataset's density) and must not hold the same GA run twice (same height, curvature,
+    /// robot and seed), which would count its records twice in training.
+    pub fn merge(parts: &[Dataset]) -> Result<Dataset, String> {
+        let first = parts.first().ok_or("merge needs at least one dataset")?;
+        let density = first.density();
+        let mut runs: Vec<RunSummary> = Vec::new();
+        let mut records = Vec::new();
+        let mut configs = Vec::new();
+        for (p, part) in parts.iter().enumerate() {
+            if part.density() != density {
+                return Err(format!(
+                    "dataset {p} has obstacle density {} but dataset 0 has {density}: \
+                     merged datasets must share one density",
+                    part.density()
+                ));
+            }
+            for r in &part.runs {
+                if let Some(q) = runs.iter().position(|o| {
+                    o.obstacle_height == r.obstacle_height
+                        && o.curvature == r.curvature
+                        && o.robot == r.robot
+                        && o.seed == r.seed
+                }) {
+                    return Err(format!(
+                        "dataset {p} repeats GA run {q} (height {}, curvature {}, robot {}, seed {})",
+                        r.obstacle_height, r.curvature, r.robot, r.seed
+                    ));
+                }
+                runs.push(r.clone());
+            }
+            let offset = runs.len() - part.runs.len();
+            for (i, r) in part.records.iter().enumerate() {
+                if r.provenance.run >= part.runs.len() {
+                    return Err(format!(
+                        "dataset {p}: records[{i}].provenance.run = {} but it has {} runs",
+                        r.provenance.run,
+                        part.runs.len()
+                    ));
+                }
+                let mut r = r.clone();
+                r.provenance.run += offset;
+                records.push(r);
+            }
+            configs.push(part.config.clone());
+        }
+        Ok(Dataset {
+            format: DATASET_FORMAT.to_string(),
+            version: DATASET_VERSION,
+            config: serde_json::json!({ "density": density, "merged": configs }),
+            runs,
+            records,
+        })
+    }
+
     /// The dataset as pretty JSON (f64 values round-trip exactly).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a dataset always serialises")
@@ -243,6 +311,57 @@ mod tests {
             "records":[{"obstacle_height":0.0,"roughness":0.0,"curvature":0.0}]}"#;
         let e = Dataset::from_json(text).unwrap_err();
         assert!(e.contains("missing field"), "{e}");
+    }
+
+    /// Two disjoint parts of the shipped dataset: its first 3 runs and the 3 after them.
+    fn two_parts() -> (Dataset, Dataset) {
+        let full = crate::defaults::dataset().unwrap();
+        let part = |runs: std::ops::Range<usize>| {
+            let mut d = full.clone();
+            d.runs = full.runs[runs.clone()].to_vec();
+            d.records = full
+                .records
+                .iter()
+                .filter(|r| runs.contains(&r.provenance.run))
+                .map(|r| {
+                    let mut r = r.clone();
+                    r.provenance.run -= runs.start;
+                    r
+                })
+                .collect();
+            d
+        };
+        (part(0..3), part(3..6))
+    }
+
+    #[test]
+    fn merge_reindexes_provenance_and_keeps_both_configs() {
+        let (a, b) = two_parts();
+        let m = Dataset::merge(&[a.clone(), b.clone()]).unwrap();
+        assert_eq!(m.runs.len(), a.runs.len() + b.runs.len());
+        assert_eq!(m.records.len(), a.records.len() + b.records.len());
+        assert_eq!(m.density(), a.density());
+        assert_eq!(m.config["merged"][1], b.config);
+        // Every record still points at the run it came from.
+        for r in &m.records {
+            let run = &m.runs[r.provenance.run];
+            assert_eq!(
+                (run.obstacle_height, run.seed),
+                (r.obstacle_height, r.provenance.seed)
+            );
+        }
+        // The merged file reads back as a dataset.
+        assert_eq!(Dataset::from_json(&m.to_json()).unwrap(), m);
+    }
+
+    #[test]
+    fn merge_rejects_a_repeated_run_and_a_second_density() {
+        let (a, mut b) = two_parts();
+        let e = Dataset::merge(&[a.clone(), a.clone()]).unwrap_err();
+        assert!(e.contains("repeats GA run 0"), "{e}");
+        b.config = serde_json::json!({"density": 3.0});
+        let e = Dataset::merge(&[a, b]).unwrap_err();
+        assert!(e.contains("density 3"), "{e}");
     }
 
     #[test]

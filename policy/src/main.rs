@@ -1,7 +1,8 @@
 //! `hexcpg`: the command-line program of the hexcpg project.
 //!
-//! Subcommands: `rollout` (one episode with fixed CPG parameters) and `bench` (physics
-//! throughput). Errors print one line naming the bad field and exit with status 2.
+//! Subcommands: `rollout` (one episode with fixed CPG parameters), `bench` (physics
+//! throughput), the GA pipeline (`ga`, `validate`, `merge`) and the PGM's (`train`,
+//! `evaluate`). Errors print one line naming the bad field and exit with status 2.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -201,6 +202,19 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+    },
+    /// Concatenates GA datasets (same obstacle density, no GA run twice) into one: runs in
+    /// order, record provenance re-indexed, each part's config kept under config.merged.
+    Merge {
+        /// The datasets (JSON), comma-separated, at least 2.
+        #[arg(long, value_delimiter = ',', required = true)]
+        datasets: Vec<PathBuf>,
+        /// Where the merged dataset goes (written atomically).
+        #[arg(long)]
+        out: PathBuf,
+        /// Print one JSON object with the figures.
+        #[arg(long)]
+        json: bool,
     },
     /// Physics throughput: one episode on one thread, then N episodes on N threads.
     Bench {
@@ -451,6 +465,44 @@ fn run(cli: Cli) -> Result<(), String> {
                 for [h, f] in &r.fell_fraction_by_height {
                     println!("  obstacle height {h:.3} m: mean fell fraction {f:.2}");
                 }
+            }
+            Ok(())
+        }
+        Command::Merge {
+            datasets,
+            out,
+            json,
+        } => {
+            if datasets.len() < 2 {
+                return Err(format!(
+                    "--datasets: {} file given, merge needs at least 2",
+                    datasets.len()
+                ));
+            }
+            let parts = datasets
+                .iter()
+                .map(|p| dataset::Dataset::load(p).map_err(|e| format!("--datasets: {e}")))
+                .collect::<Result<Vec<_>, _>>()?;
+            let merged = dataset::Dataset::merge(&parts).map_err(|e| format!("--datasets: {e}"))?;
+            dataset::write_atomic(&out, &merged.to_json()).map_err(|e| format!("--out: {e}"))?;
+            if json {
+                println!(
+                    "{}",
+                    json!({
+                        "out": out.display().to_string(),
+                        "datasets": datasets.len(),
+                        "runs": merged.runs.len(),
+                        "records": merged.records.len(),
+                    })
+                );
+            } else {
+                println!(
+                    "{} datasets -> {}: {} GA runs, {} records",
+                    datasets.len(),
+                    out.display(),
+                    merged.runs.len(),
+                    merged.records.len()
+                );
             }
             Ok(())
         }

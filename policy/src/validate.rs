@@ -61,18 +61,9 @@ pub fn validation_field_seed(seed: u64, f: usize) -> u64 {
     crate::sweep::mix(seed, 0x7a11_d000 + f as u64)
 }
 
-/// The obstacle density the dataset's GA used (its `config.density`; 2 when absent).
-pub fn dataset_density(dataset: &Dataset) -> f64 {
-    dataset
-        .config
-        .get("density")
-        .and_then(|v| v.as_f64())
-        .unwrap_or(2.0)
-}
-
 /// The rollouts of a validation: for each record in order, its parameters on each field.
 pub fn validation_jobs(dataset: &Dataset, config: &ValidationConfig) -> Vec<Job> {
-    let density = dataset_density(dataset);
+    let density = dataset.density();
     dataset
         .records
         .iter()

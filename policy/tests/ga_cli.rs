@@ -341,3 +341,54 @@ fn validate_rescores_every_record_on_unseen_fields() {
     assert!(!d.join("bad.json").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn merge_concatenates_two_sweeps_and_refuses_bad_input() {
+    let d = tmpdir("merge");
+    let (a, b, m) = (d.join("a.json"), d.join("b.json"), d.join("m.json"));
+    let o = ga(TINY, &["--out", a.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut other: Vec<&str> = TINY.to_vec();
+    let s = other.iter().position(|a| *a == "--seed").unwrap();
+    other[s + 1] = "4";
+    let o = ga(&other, &["--out", b.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let merge = |files: &str, out: &Path| {
+        Command::new(exe())
+            .args(["merge", "--json", "--datasets", files, "--out"])
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let both = format!("{},{}", a.display(), b.display());
+    let o = merge(&both, &m);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let load = |p: &Path| {
+        hexcpg_policy::dataset::Dataset::from_json(&std::fs::read_to_string(p).unwrap()).unwrap()
+    };
+    let (da, db, dm) = (load(&a), load(&b), load(&m));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["records"], da.records.len() + db.records.len());
+    assert_eq!(dm.runs.len(), da.runs.len() + db.runs.len());
+    assert_eq!(dm.records[da.records.len()].provenance.run, da.runs.len());
+    assert_eq!(dm.config["merged"][0]["seed"], 3);
+    assert_eq!(dm.config["merged"][1]["seed"], 4);
+
+    let twice = format!("{},{}", a.display(), a.display());
+    for (files, needle) in [
+        (twice.as_str(), "repeats GA run"),
+        (a.to_str().unwrap(), "at least 2"),
+        (
+            &format!("{},/nonexistent.json", a.display()) as &str,
+            "--datasets",
+        ),
+    ] {
+        let bad = d.join("bad.json");
+        let o = merge(files, &bad);
+        assert_eq!(o.status.code(), Some(2), "{files}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{files}: {err}");
+        assert!(!bad.exists());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
