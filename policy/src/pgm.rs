@@ -335,8 +335,9 @@ pub struct TrainConfig {
     /// Which curvature of a record is its behaviour `B`. Default [`Behaviour::Realized`]: on
     /// the shipped dataset it lowered the course's mean cross-track error from 0.24 to 0.15 m
     /// (seed 0), 0.18 to 0.12 m (seed 1) and 0.28 to 0.17 m (seed 7, 30 runs a path) at about
-    /// the same successes and kept flat terrain at 0.04-0.06 m; [`Behaviour::Commanded`] is
-    /// the paper's label. A file without the field was written before it existed, with
+    /// the same successes and kept flat terrain at 0.04-0.06 m, each with one training seed
+    /// (the spread between training seeds is larger: README, "The PGM controller");
+    /// [`Behaviour::Commanded`] is the paper's label. A file without the field was written before it existed, with
     /// commanded labels, and reads so.
     #[serde(default = "Behaviour::commanded")]
     pub behaviour: Behaviour,
