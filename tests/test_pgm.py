@@ -169,3 +169,11 @@ def test_evaluation_episodes_replay_in_the_gym_env(files, tmp_path):
         env.reset(options={"episode_seed": "seven"})
     with pytest.raises(ValueError):
         hexcpg._core.evaluation_episodes(0, [7], ["flat"], 1)
+    # The evaluation's roughness estimate averages 1 m around the robot (the env's default is
+    # 0.5 m); the map covers the disc, and the replayed env measures E with it.
+    hm = json.loads(eps[0]["config_json"])["heightmap"]
+    assert hm["roughness_radius"] == 1.0 and hm["half_extent"] == 1.0
+    wide = hexcpg._core.evaluation_episodes(5, [2], ["nonflat"], 1, roughness_radius=0.7)
+    assert json.loads(wide[0]["config_json"])["heightmap"]["roughness_radius"] == 0.7
+    with pytest.raises(ValueError, match="roughness_radius"):
+        hexcpg._core.evaluation_episodes(5, [2], ["nonflat"], 1, roughness_radius=0.0)

@@ -168,7 +168,7 @@ impl PgmCore {
 /// with `terrain`, `path`, `run`, `episode_seed`, `config_json` (the exact `EpisodeConfig`)
 /// and `max_steps` (the time limit in control periods).
 #[pyfunction]
-#[pyo3(signature = (seed, paths, terrains, runs, robot="standard", param_ramp=evaluate::DEFAULT_PARAM_RAMP))]
+#[pyo3(signature = (seed, paths, terrains, runs, robot="standard", param_ramp=evaluate::DEFAULT_PARAM_RAMP, roughness_radius=evaluate::DEFAULT_ROUGHNESS_RADIUS))]
 pub fn evaluation_episodes<'py>(
     py: Python<'py>,
     seed: u64,
@@ -177,6 +177,7 @@ pub fn evaluation_episodes<'py>(
     runs: usize,
     robot: &str,
     param_ramp: f64,
+    roughness_radius: f64,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let ps: Vec<PathSpec> = paths
         .iter()
@@ -188,7 +189,8 @@ pub fn evaluation_episodes<'py>(
         .collect::<PyResult<_>>()?;
     let robot = RobotModel::preset(robot).map_err(verr)?;
     let specs =
-        evaluate::evaluation_episodes(seed, &ps, &ts, runs, &robot, param_ramp).map_err(verr)?;
+        evaluate::evaluation_episodes(seed, &ps, &ts, runs, &robot, param_ramp, roughness_radius)
+            .map_err(verr)?;
     specs
         .iter()
         .map(|s| {

@@ -16,7 +16,7 @@ use crate::dataset::{probe_writable, write_atomic, Dataset};
 use crate::defaults;
 use crate::evaluate::{
     evaluate, evaluation_config, evaluation_episodes, ControllerKind, EvalSettings, EvalTerrain,
-    PathSpec, DEFAULT_PARAM_RAMP,
+    PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };
 use crate::pgm::{train, Context, PgmModel, TrainConfig};
 
@@ -41,6 +41,9 @@ pub struct TrainArgs {
     /// Which curvature labels a record's behaviour B: realized (the curvature the record's parameters walked) or commanded (the GA's, the paper's label).
     #[arg(long, default_value = "realized")]
     pub behaviour: String,
+    /// Which roughness labels a record's terrain E: height-mean (the mean measured E of the dataset's records with its obstacle height) or measured (the record's own, the paper's label).
+    #[arg(long, default_value = "height-mean")]
+    pub roughness_label: String,
     /// Leave out records that fell on more than this fraction of their fields (the validation's when the record has one, else the GA's), in [0, 1].
     #[arg(long, default_value_t = TrainConfig::default().max_fell_fraction, allow_hyphen_values = true)]
     pub max_fell_fraction: f64,
@@ -85,6 +88,9 @@ pub struct EvaluateArgs {
     /// Seconds over which each period's parameters blend in, in [0, 10].
     #[arg(long, default_value_t = DEFAULT_PARAM_RAMP, allow_hyphen_values = true)]
     pub param_ramp: f64,
+    /// Radius (m) of the roughness estimate E around the robot, in [0.05, 5] (the environment's default is 0.5).
+    #[arg(long, default_value_t = DEFAULT_ROUGHNESS_RADIUS, allow_hyphen_values = true)]
+    pub roughness_radius: f64,
     /// Robot model: standard or weak-leg.
     #[arg(long, default_value = "standard")]
     pub robot: String,
@@ -121,6 +127,8 @@ pub fn run_train(a: &TrainArgs) -> Result<(), String> {
         seed: a.seed,
         behaviour: crate::pgm::Behaviour::parse(&a.behaviour)
             .map_err(|e| format!("--behaviour: {e}"))?,
+        roughness_label: crate::pgm::RoughnessLabel::parse(&a.roughness_label)
+            .map_err(|e| format!("--roughness-label: {e}"))?,
         max_fell_fraction: a.max_fell_fraction,
         ..Default::default()
     };
@@ -257,6 +265,7 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
     check("--beam-width", a.beam_width as f64, 1.0, 1000.0)?;
     check("--switch-margin", a.switch_margin, 0.0, 1000.0)?;
     check("--param-ramp", a.param_ramp, 0.0, 10.0)?;
+    check("--roughness-radius", a.roughness_radius, 0.05, 5.0)?;
     check("--threads", a.threads as f64, 0.0, 1024.0)?;
     let robot = RobotModel::preset(&a.robot).map_err(|e| format!("--robot: {e}"))?;
     let model = if controllers.contains(&ControllerKind::Pgm) {
@@ -273,8 +282,16 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
         std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
         probe_writable(&out.join("results.json"))?;
     }
-    let specs = evaluation_episodes(a.seed, &paths, &terrains, a.runs, &robot, a.param_ramp)
-        .map_err(|e| e.to_string())?;
+    let specs = evaluation_episodes(
+        a.seed,
+        &paths,
+        &terrains,
+        a.runs,
+        &robot,
+        a.param_ramp,
+        a.roughness_radius,
+    )
+    .map_err(|e| e.to_string())?;
     let settings = EvalSettings {
         seed: a.seed,
         runs: a.runs,
@@ -282,6 +299,7 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
         beam_width: a.beam_width,
         switch_margin: a.switch_margin,
         param_ramp: a.param_ramp,
+        roughness_radius: a.roughness_radius,
         robot: a.robot.clone(),
     };
     let report = evaluate(
@@ -441,6 +459,7 @@ pub fn run_bench_pgm(model_path: &Option<PathBuf>, json: bool) -> Result<(), Str
         &path.waypoints,
         &RobotModel::standard(),
         DEFAULT_PARAM_RAMP,
+        DEFAULT_ROUGHNESS_RADIUS,
     )
     .map_err(|e| e.to_string())?;
     let (mut ep, mut obs) = Episode::reset(1, &cfg).map_err(|e| e.to_string())?;

@@ -22,6 +22,7 @@ use std::path::Path;
 
 use hexcpg_env::path::{evaluation_path, Polyline, V2};
 use hexcpg_env::robot::RobotModel;
+use hexcpg_env::sensing::HeightMapConfig;
 use hexcpg_env::terrain::TerrainConfig;
 use hexcpg_env::{ConfigError, Episode, EpisodeConfig, TaskConfig};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -36,6 +37,15 @@ use crate::pgm::PgmModel;
 pub const MIN_MEAN_SPEED: f64 = 0.1;
 /// Default parameter ramp (s) of the evaluation episodes.
 pub const DEFAULT_PARAM_RAMP: f64 = 0.25;
+/// Default radius (m) of the evaluation's roughness estimate `E` (the episodes' height map
+/// covers it: half width `max(radius, 0.5)`). The environment's default is 0.5 m; on the
+/// course, whose Poisson boxes (2 per m^2) put about 1.6 boxes in a 0.5 m disc, that `E`
+/// swings from 0 to twice the GA fields' mean between neighbouring periods, while a GA record's
+/// `E`, the mean over its fields and periods, is the same for any radius. 1 m (about 6 boxes)
+/// measures the same mean with about half the noise: with the height-mean model over training
+/// seeds 0-3, 104.5 successes of the 150 selection episodes on average against 94.5 for
+/// measured labels at 0.5 m (README, "The PGM controller").
+pub const DEFAULT_ROUGHNESS_RADIUS: f64 = 1.0;
 /// Obstacle density of the non-flat course (obstacles per m^2).
 pub const COURSE_DENSITY: f64 = 2.0;
 
@@ -162,13 +172,15 @@ impl PathSpec {
 
 /// The exact episode configuration of an evaluation episode: a path task on flat ground or the
 /// course (density [`COURSE_DENSITY`]), robot `robot`, parameter ramp `param_ramp_seconds`,
-/// a random CPG start phase; everything else at the environment's defaults (0.5 s control
+/// roughness radius `roughness_radius` (m; the height map's half width
+/// `max(roughness_radius, 0.5)`), a random CPG start phase; everything else at the environment's defaults (0.5 s control
 /// period, Pure Pursuit look-ahead 1 m, goal radius 0.3 m).
 pub fn evaluation_config(
     terrain: EvalTerrain,
     waypoints: &[[f64; 2]],
     robot: &RobotModel,
     param_ramp_seconds: f64,
+    roughness_radius: f64,
 ) -> Result<EpisodeConfig, ConfigError> {
     let mut cfg = EpisodeConfig::default();
     cfg.terrain = match terrain {
@@ -181,6 +193,8 @@ pub fn evaluation_config(
     cfg.robot = robot.clone();
     cfg.param_ramp_seconds = param_ramp_seconds;
     cfg.random_start_phase = true;
+    cfg.heightmap.roughness_radius = roughness_radius;
+    cfg.heightmap.half_extent = roughness_radius.max(HeightMapConfig::default().half_extent);
     cfg.validate()?;
     Ok(cfg)
 }
@@ -235,13 +249,16 @@ pub fn evaluation_episodes(
     runs: usize,
     robot: &RobotModel,
     param_ramp_seconds: f64,
+    roughness_radius: f64,
 ) -> Result<Vec<EpisodeSpec>, ConfigError> {
     ConfigError::check_range("runs", runs as f64, 1.0, 1000.0)?;
     ConfigError::check_range("param_ramp", param_ramp_seconds, 0.0, 10.0)?;
+    ConfigError::check_range("roughness_radius", roughness_radius, 0.05, 5.0)?;
     let mut out = Vec::new();
     for &t in terrains {
         for p in paths {
-            let config = evaluation_config(t, &p.waypoints, robot, param_ramp_seconds)?;
+            let config =
+                evaluation_config(t, &p.waypoints, robot, param_ramp_seconds, roughness_radius)?;
             let max_steps = (time_limit_s(p.length()) / config.control_period).ceil() as usize;
             for run in 0..runs {
                 out.push(EpisodeSpec {
@@ -429,6 +446,8 @@ pub struct EvalSettings {
     pub switch_margin: f64,
     /// Parameter ramp (s) of the episodes.
     pub param_ramp: f64,
+    /// Radius (m) of the episodes' roughness estimate `E`.
+    pub roughness_radius: f64,
     /// Robot model preset name.
     pub robot: String,
 }
@@ -878,6 +897,7 @@ mod tests {
             2,
             &RobotModel::standard(),
             DEFAULT_PARAM_RAMP,
+            DEFAULT_ROUGHNESS_RADIUS,
         )
         .unwrap();
         let settings = EvalSettings {
@@ -887,6 +907,7 @@ mod tests {
             beam_width: 10,
             switch_margin: 3.0,
             param_ramp: DEFAULT_PARAM_RAMP,
+            roughness_radius: DEFAULT_ROUGHNESS_RADIUS,
             robot: "standard".into(),
         };
         let a = evaluate(&specs, &settings, None, None, 1, false).unwrap();

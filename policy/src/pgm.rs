@@ -341,6 +341,11 @@ pub struct TrainConfig {
     /// commanded labels, and reads so.
     #[serde(default = "Behaviour::commanded")]
     pub behaviour: Behaviour,
+    /// Which roughness of a record is its terrain `E`. Default
+    /// [`RoughnessLabel::HeightMean`]. A file without the field was written before it
+    /// existed, with measured labels, and reads so.
+    #[serde(default = "RoughnessLabel::measured")]
+    pub roughness_label: RoughnessLabel,
     /// Records whose fraction of fields with a fall exceeds this are left out, in `[0, 1]`
     /// (1 = keep every record): the fraction of the record's validation on unseen fields
     /// (`hexcpg validate`) when it has one, else the GA's own. Default 0: only gaits that
@@ -378,6 +383,61 @@ impl Behaviour {
     }
 }
 
+/// The roughness that labels a record's terrain `E` in training.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RoughnessLabel {
+    /// The record's own measured `E`: the mean over its GA fields and control periods (the
+    /// paper's label).
+    Measured,
+    /// The mean measured `E` of every record of the dataset with the record's obstacle height:
+    /// one label per terrain instead of one per record, so the noise of a record's few fields
+    /// and of its gait's path over them (records of the 0.10 m fields range 0.0060-0.0100)
+    /// does not become a false link between `E` and the parameters (in the shipped dataset
+    /// only the 0.10 m runs with `c = +-1` measured `E` above 0.0086, so a high `E` meant
+    /// "walk a circle").
+    HeightMean,
+}
+
+impl RoughnessLabel {
+    /// [`RoughnessLabel::Measured`] (the value a file without the field reads as).
+    pub fn measured() -> RoughnessLabel {
+        RoughnessLabel::Measured
+    }
+
+    /// Parses `measured` or `height-mean`.
+    pub fn parse(s: &str) -> Result<RoughnessLabel, String> {
+        match s {
+            "measured" => Ok(RoughnessLabel::Measured),
+            "height-mean" => Ok(RoughnessLabel::HeightMean),
+            other => Err(format!(
+                "unknown roughness label {other:?}; allowed: measured, height-mean"
+            )),
+        }
+    }
+}
+
+/// Replaces each record's roughness by the mean roughness of the records of `all` with the
+/// same obstacle height (summed in `all`'s order); a height absent from `all` keeps the
+/// record's own value.
+pub fn relabel_roughness_by_height(records: &mut [Record], all: &[Record]) {
+    let mut sums: Vec<(f64, f64, usize)> = Vec::new();
+    for r in all {
+        match sums.iter_mut().find(|(h, _, _)| *h == r.obstacle_height) {
+            Some((_, s, n)) => {
+                *s += r.roughness;
+                *n += 1;
+            }
+            None => sums.push((r.obstacle_height, r.roughness, 1)),
+        }
+    }
+    for r in records {
+        if let Some((_, s, n)) = sums.iter().find(|(h, _, _)| *h == r.obstacle_height) {
+            r.roughness = s / *n as f64;
+        }
+    }
+}
+
 impl Default for TrainConfig {
     fn default() -> Self {
         TrainConfig {
@@ -388,6 +448,7 @@ impl Default for TrainConfig {
             weight_decay: 1e-4,
             eval_every: 10,
             behaviour: Behaviour::Realized,
+            roughness_label: RoughnessLabel::HeightMean,
             max_fell_fraction: 0.0,
         }
     }
@@ -904,12 +965,15 @@ pub fn train(
     mut progress: impl FnMut(usize),
 ) -> Result<PgmModel, String> {
     config.validate()?;
-    let records: Vec<Record> = dataset
+    let mut records: Vec<Record> = dataset
         .records
         .iter()
         .filter(|r| r.robust_fell_fraction() <= config.max_fell_fraction)
         .cloned()
         .collect();
+    if config.roughness_label == RoughnessLabel::HeightMean {
+        relabel_roughness_by_height(&mut records, &dataset.records);
+    }
     let records = &records;
     if records.len() < 2 {
         return Err(format!(
@@ -1121,6 +1185,88 @@ mod tests {
         assert_eq!(old.epochs, 10);
         let new: TrainConfig = serde_json::from_str(r#"{"behaviour": "realized"}"#).unwrap();
         assert_eq!(new.behaviour, Behaviour::Realized);
+    }
+
+    #[test]
+    fn train_config_defaults_to_height_mean_roughness_but_old_files_read_measured() {
+        assert_eq!(
+            TrainConfig::default().roughness_label,
+            RoughnessLabel::HeightMean
+        );
+        let old: TrainConfig = serde_json::from_str(r#"{"epochs": 10}"#).unwrap();
+        assert_eq!(old.roughness_label, RoughnessLabel::Measured);
+        let new: TrainConfig =
+            serde_json::from_str(r#"{"roughness_label": "height-mean"}"#).unwrap();
+        assert_eq!(new.roughness_label, RoughnessLabel::HeightMean);
+        assert_eq!(
+            RoughnessLabel::parse("measured"),
+            Ok(RoughnessLabel::Measured)
+        );
+        let e = RoughnessLabel::parse("mean").unwrap_err();
+        assert!(e.contains("measured, height-mean"), "{e}");
+    }
+
+    #[test]
+    fn height_mean_labels_average_every_record_of_a_height() {
+        let mut all = synthetic::dataset(4, 1).records;
+        for (r, (h, e)) in
+            all.iter_mut()
+                .zip([(0.1, 0.006), (0.1, 0.010), (0.05, 0.003), (0.1, 0.008)])
+        {
+            r.obstacle_height = h;
+            r.roughness = e;
+        }
+        // A filtered subset is labelled with the means over the whole dataset.
+        let mut kept = vec![all[1].clone(), all[2].clone()];
+        let mut stranger = all[0].clone();
+        stranger.obstacle_height = 0.2;
+        kept.push(stranger);
+        relabel_roughness_by_height(&mut kept, &all);
+        assert!(
+            (kept[0].roughness - 0.008).abs() < 1e-15,
+            "{}",
+            kept[0].roughness
+        );
+        assert_eq!(kept[1].roughness, 0.003);
+        // A height the dataset does not hold keeps its own value.
+        assert_eq!(kept[2].roughness, 0.006);
+    }
+
+    #[test]
+    fn height_mean_training_ignores_the_spread_of_e_within_a_height() {
+        // Two datasets whose records differ only in how E spreads around the same per-height
+        // means give the same model with height-mean labels, and different ones with measured.
+        let mut a = synthetic::dataset(40, 5);
+        for (i, r) in a.records.iter_mut().enumerate() {
+            r.obstacle_height = [0.0, 0.05, 0.1][i % 3];
+            // Multiples of 2^-10, so every sum below is exact.
+            r.roughness = [0.0, 3.0, 7.0][i % 3] / 1024.0;
+        }
+        let mut b = a.clone();
+        // Move E between pairs of records of the same height (i and i + 3): same means.
+        for i in (0..b.records.len() - 3).filter(|i| i % 6 == 1 || i % 6 == 2) {
+            let d = (i % 2 + 1) as f64 / 1024.0;
+            b.records[i].roughness += d;
+            b.records[i + 3].roughness -= d;
+        }
+        assert_ne!(a.records, b.records);
+        let cfg = |label| TrainConfig {
+            epochs: 30,
+            roughness_label: label,
+            ..Default::default()
+        };
+        let json = |ds: &Dataset, label| {
+            serde_json::to_string(&train(ds, &cfg(label), |_| {}).unwrap()).unwrap()
+        };
+        let (ha, hb) = (
+            json(&a, RoughnessLabel::HeightMean),
+            json(&b, RoughnessLabel::HeightMean),
+        );
+        assert_eq!(ha, hb);
+        assert_ne!(
+            json(&a, RoughnessLabel::Measured),
+            json(&b, RoughnessLabel::Measured)
+        );
     }
 
     #[test]

@@ -116,6 +116,7 @@ fn evaluate_json_contract_same_seed_same_json_any_thread_count() {
     let a = evaluate_json(model, ds, "1");
     let b = evaluate_json(model, ds, "2");
     assert_eq!(a, b);
+    assert_eq!(a["settings"]["roughness_radius"], 1.0);
     let rows = a["results"].as_array().unwrap();
     assert_eq!(rows.len(), 2 * 3, "2 terrains x 3 controllers");
     for r in rows {
@@ -292,17 +293,30 @@ fn bad_paths_and_flags_are_clear_errors() {
         "--switch-margin",
     );
     assert_exit2(&run(&["evaluate", "--model", m, "--runs", "0"]), "--runs");
-    let (ds, _) = fixtures();
     assert_exit2(
-        &run(&[
+        &run(&["evaluate", "--model", m, "--roughness-radius", "0"]),
+        "--roughness-radius",
+    );
+    assert_exit2(
+        &run(&["evaluate", "--model", m, "--roughness-radius", "NaN"]),
+        "--roughness-radius",
+    );
+    let (ds, _) = fixtures();
+    let out = d.join("x.json");
+    let train_with = |flag: &str, value: &str| {
+        run(&[
             "train",
             "--dataset",
             ds.to_str().unwrap(),
             "--out",
-            d.join("x.json").to_str().unwrap(),
-            "--holdout",
-            "2",
-        ]),
-        "holdout",
+            out.to_str().unwrap(),
+            flag,
+            value,
+        ])
+    };
+    assert_exit2(&train_with("--holdout", "2"), "holdout");
+    assert_exit2(
+        &train_with("--roughness-label", "mean"),
+        "--roughness-label",
     );
 }

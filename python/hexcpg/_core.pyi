@@ -48,7 +48,8 @@ class PgmCore:
     def report_json(self) -> str: ...
 
 def evaluation_episodes(
-    seed: int, paths: list[int], terrains: list[str], runs: int, robot: str = "standard", param_ramp: float = 0.25
+    seed: int, paths: list[int], terrains: list[str], runs: int, robot: str = "standard", param_ramp: float = 0.25,
+    roughness_radius: float = 1.0
 ) -> list[dict]:
     """The episodes of ``hexcpg evaluate``: dicts with ``terrain``, ``path``, ``run``, ``episode_seed``,
     ``config_json`` and ``max_steps``."""
