@@ -7,7 +7,9 @@ model ``M`` go through the PGM's beam search (in Rust); the most probable parame
 returned as an action in ``[-1, 1]^18``::
 
     import gymnasium, hexcpg
-    env = gymnasium.make("HexCPG-v0", task="path", path=2, terrain="course")
+    # E over 1 m, as in ``hexcpg evaluate`` (the environment's default is 0.5 m).
+    env = gymnasium.make("HexCPG-v0", task="path", path=2, terrain="course",
+                         config={"heightmap": {"roughness_radius": 1.0, "half_extent": 1.0}})
     policy = hexcpg.PGMPolicy.default()
     obs, info = env.reset(seed=0)
     state, start = None, True
