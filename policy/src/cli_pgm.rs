@@ -16,7 +16,7 @@ use crate::dataset::{probe_writable, write_atomic, Dataset};
 use crate::defaults;
 use crate::evaluate::{
     evaluate, evaluation_config, evaluation_episodes, ControllerKind, EvalSettings, EvalTerrain,
-    PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
+    PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS, ROUGHNESS_RADIUS_RANGE,
 };
 use crate::pgm::{train, Context, PgmModel, TrainConfig};
 
@@ -265,7 +265,8 @@ pub fn run_evaluate(a: &EvaluateArgs) -> Result<(), String> {
     check("--beam-width", a.beam_width as f64, 1.0, 1000.0)?;
     check("--switch-margin", a.switch_margin, 0.0, 1000.0)?;
     check("--param-ramp", a.param_ramp, 0.0, 10.0)?;
-    check("--roughness-radius", a.roughness_radius, 0.05, 5.0)?;
+    let (lo, hi) = ROUGHNESS_RADIUS_RANGE;
+    check("--roughness-radius", a.roughness_radius, lo, hi)?;
     check("--threads", a.threads as f64, 0.0, 1024.0)?;
     let robot = RobotModel::preset(&a.robot).map_err(|e| format!("--robot: {e}"))?;
     let model = if controllers.contains(&ControllerKind::Pgm) {

@@ -101,6 +101,25 @@ impl Record {
     }
 }
 
+/// `[height, mean of value]` for each obstacle height of `records`, heights ascending; each
+/// mean sums its records in their order.
+pub fn mean_by_height(records: &[Record], value: impl Fn(&Record) -> f64) -> Vec<[f64; 2]> {
+    let mut heights: Vec<f64> = records.iter().map(|r| r.obstacle_height).collect();
+    heights.sort_by(f64::total_cmp);
+    heights.dedup();
+    heights
+        .iter()
+        .map(|&h| {
+            let v: Vec<f64> = records
+                .iter()
+                .filter(|r| r.obstacle_height == h)
+                .map(&value)
+                .collect();
+            [h, v.iter().sum::<f64>() / v.len().max(1) as f64]
+        })
+        .collect()
+}
+
 /// Summary of one GA run (one (height, curvature, robot) triple).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

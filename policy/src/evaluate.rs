@@ -46,6 +46,8 @@ pub const DEFAULT_PARAM_RAMP: f64 = 0.25;
 /// seeds 0-3, 104.5 successes of the 150 selection episodes on average against 94.5 for
 /// measured labels at 0.5 m (README, "The PGM controller").
 pub const DEFAULT_ROUGHNESS_RADIUS: f64 = 1.0;
+/// Allowed range (m) of the evaluation's roughness radius.
+pub const ROUGHNESS_RADIUS_RANGE: (f64, f64) = (0.05, 5.0);
 /// Obstacle density of the non-flat course (obstacles per m^2).
 pub const COURSE_DENSITY: f64 = 2.0;
 
@@ -173,8 +175,9 @@ impl PathSpec {
 /// The exact episode configuration of an evaluation episode: a path task on flat ground or the
 /// course (density [`COURSE_DENSITY`]), robot `robot`, parameter ramp `param_ramp_seconds`,
 /// roughness radius `roughness_radius` (m; the height map's half width
-/// `max(roughness_radius, 0.5)`), a random CPG start phase; everything else at the environment's defaults (0.5 s control
-/// period, Pure Pursuit look-ahead 1 m, goal radius 0.3 m).
+/// `max(roughness_radius, 0.5)`), a random CPG start phase; everything else at the
+/// environment's defaults (0.5 s control period, Pure Pursuit look-ahead 1 m, goal radius
+/// 0.3 m).
 pub fn evaluation_config(
     terrain: EvalTerrain,
     waypoints: &[[f64; 2]],
@@ -253,7 +256,8 @@ pub fn evaluation_episodes(
 ) -> Result<Vec<EpisodeSpec>, ConfigError> {
     ConfigError::check_range("runs", runs as f64, 1.0, 1000.0)?;
     ConfigError::check_range("param_ramp", param_ramp_seconds, 0.0, 10.0)?;
-    ConfigError::check_range("roughness_radius", roughness_radius, 0.05, 5.0)?;
+    let (lo, hi) = ROUGHNESS_RADIUS_RANGE;
+    ConfigError::check_range("roughness_radius", roughness_radius, lo, hi)?;
     let mut out = Vec::new();
     for &t in terrains {
         for p in paths {

@@ -421,19 +421,10 @@ impl RoughnessLabel {
 /// same obstacle height (summed in `all`'s order); a height absent from `all` keeps the
 /// record's own value.
 pub fn relabel_roughness_by_height(records: &mut [Record], all: &[Record]) {
-    let mut sums: Vec<(f64, f64, usize)> = Vec::new();
-    for r in all {
-        match sums.iter_mut().find(|(h, _, _)| *h == r.obstacle_height) {
-            Some((_, s, n)) => {
-                *s += r.roughness;
-                *n += 1;
-            }
-            None => sums.push((r.obstacle_height, r.roughness, 1)),
-        }
-    }
+    let means = crate::dataset::mean_by_height(all, |r| r.roughness);
     for r in records {
-        if let Some((_, s, n)) = sums.iter().find(|(h, _, _)| *h == r.obstacle_height) {
-            r.roughness = s / *n as f64;
+        if let Some([_, m]) = means.iter().find(|[h, _]| *h == r.obstacle_height) {
+            r.roughness = *m;
         }
     }
 }

@@ -15,7 +15,7 @@
 use hexcpg_env::ConfigError;
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::{Dataset, Validation};
+use crate::dataset::{mean_by_height, Dataset, Record, Validation};
 use crate::ga::genome_of;
 use crate::sweep::{average, Job, Outcome};
 
@@ -163,21 +163,7 @@ pub fn run(
     let outcomes = crate::ga_driver::evaluate_jobs(&pool, &jobs, &|| pb.inc(1))?;
     pb.finish_and_clear();
     apply(dataset, config, &outcomes)?;
-    let mut heights: Vec<f64> = dataset.records.iter().map(|r| r.obstacle_height).collect();
-    heights.sort_by(f64::total_cmp);
-    heights.dedup();
-    let by_height = heights
-        .iter()
-        .map(|&h| {
-            let f: Vec<f64> = dataset
-                .records
-                .iter()
-                .filter(|r| r.obstacle_height == h)
-                .map(|r| r.robust_fell_fraction())
-                .collect();
-            [h, f.iter().sum::<f64>() / f.len().max(1) as f64]
-        })
-        .collect();
+    let by_height = mean_by_height(&dataset.records, Record::robust_fell_fraction);
     Ok(ValidationReport {
         out: String::new(),
         records: dataset.records.len(),
