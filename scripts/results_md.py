@@ -1,0 +1,628 @@
+#!/usr/bin/env python3
+"""Writes docs/results.md, and the results block of README.md, from the JSON the commands produce.
+
+Every figure in those tables is read from a committed file (docs/*.json, docs/robot_axis.csv, the
+shipped policy/data/*.json); each table names the file and the command that reproduces it. To
+refresh a table: run its command, then this script. Standard library only.
+
+    python scripts/results_md.py           # rewrite docs/results.md and README.md's block
+    python scripts/results_md.py --check   # exit 1 if either is stale (CI)
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+RESULTS_MD = "docs/results.md"
+README = "README.md"
+BEGIN = "<!-- results:begin -->"
+END = "<!-- results:end -->"
+HEXCPG = "target/release/hexcpg"
+PY = ".venv/bin/python"
+
+#: Each input: the file (relative to the repository root) and the command that writes it.
+INPUTS = {
+    "evaluation": ("docs/evaluation.json", f"{HEXCPG} evaluate --json > docs/evaluation.json"),
+    "model": ("policy/data/pgm_model.json", f"{HEXCPG} train --out policy/data/pgm_model.json"),
+    "dataset": ("policy/data/ga_dataset.json", None),  # command built from the file's config
+    "bench": ("docs/bench.json", f"{HEXCPG} bench --seconds 20 --json > docs/bench.json"),
+    "bench_multibody": ("docs/bench_multibody.json",
+                        f"{HEXCPG} bench --joints multibody --seconds 5 --json > docs/bench_multibody.json"),
+    "mujoco": ("docs/mujoco_compare.json",
+               f"{PY} scripts/mujoco_compare.py --compare {HEXCPG} --json > docs/mujoco_compare.json"),
+    "bench_pgm": ("docs/bench_pgm.json", f"{HEXCPG} bench --pgm --json > docs/bench_pgm.json"),
+    "bench_env": ("docs/bench_env.json",
+                  f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --json > docs/bench_env.json"),
+    "bench_ga": ("docs/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --json > docs/bench_ga.json"),
+    "bench_sb3": ("docs/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/bench_sb3.json"),
+    "benchmark": ("docs/benchmark.json", None),  # the file records its own command
+    "benchmark_weakleg": ("docs/benchmark_weakleg.json", None),
+    "robot_axis": ("docs/robot_axis.csv", None),
+    "ga_report": ("docs/ga_report.json", None),
+    "pgm_train_report": ("docs/pgm_train_report.json", None),
+}
+
+#: The paper's published results (its Tables I-III, average cross-track error in m; Table III
+#: with the successes of 10), the reference printed in brackets beside the PGM. These are the
+#: paper's numbers, not measurements of this repository; the same values as `PAPER_ALL`,
+#: `PAPER_WORST_REMOVED` and `PAPER_SUCCESS` in the Rust evaluation (a test compares them).
+PAPER = {
+    "all": {"flat": [0.35, 0.45, 0.49], "nonflat": [0.81, 0.66, 0.58]},
+    "worst_removed": {"flat": [0.34, 0.44, 0.47], "nonflat": [0.61, 0.59, 0.52]},
+    "success": {"flat": [(0.35, 10), (0.45, 10), (0.49, 10)],
+                "nonflat": [(0.59, 5), (0.37, 1), (None, 0)]},
+}
+
+TERRAIN = {"flat": "flat", "nonflat": "non-flat"}
+CONTROLLER = {"pgm": "PGM", "tripod": "tripod", "oracle": "oracle", "ppo": "PPO", "sac": "SAC"}
+BENCH_CONTROLLER = {"pgm": "PGM", "ppo": "PPO", "sac": "SAC", "tripod": "tripod + Pure Pursuit",
+                    "oracle": "GA-lookup oracle"}
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading and formatting
+
+def load(key: str):
+    """The parsed input `key`, or None when its file does not exist."""
+    path = ROOT / INPUTS[key][0]
+    if not path.exists():
+        return None
+    if path.suffix == ".csv":
+        with path.open(newline="") as f:
+            return list(csv.DictReader(f))
+    return json.loads(path.read_text())
+
+
+def source(key: str, command: str | None = None) -> str:
+    """The italic line under a table: the file it was read from and the command that wrote it."""
+    path, cmd = INPUTS[key]
+    cmd = command or cmd
+    if cmd:
+        return f"_From `{path}`, written by `{cmd}`._"
+    return f"_From `{path}`._"
+
+
+def missing(key: str) -> list[str]:
+    path, cmd = INPUTS[key]
+    how = f": run `{cmd}`" if cmd else ""
+    return [f"_Not measured yet (`{path}` does not exist){how}, then `python scripts/results_md.py`._", ""]
+
+
+def f2(x) -> str:
+    return "n/a" if x is None else f"{x:.2f}"
+
+
+def f3(x) -> str:
+    return "n/a" if x is None else f"{x:.3f}"
+
+
+def thousands(x, digits: int = 0) -> str:
+    return f"{x:,.{digits}f}"
+
+
+def table(header: list[str], rows: list[list[str]]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return out + [""]
+
+
+def num(x) -> str:
+    """A number as given on a command line (0.1, 4, 20)."""
+    return f"{x:g}"
+
+
+# ---------------------------------------------------------------------------------------------
+# Evaluation (hexcpg evaluate)
+
+def eval_index(ev: dict) -> tuple[dict, list, list, list]:
+    rows = {(r["terrain"], r["path"], r["controller"]): r for r in ev["results"]}
+    terrains, paths = [], []
+    for r in ev["results"]:
+        if r["terrain"] not in terrains:
+            terrains.append(r["terrain"])
+        if r["path"] not in paths:
+            paths.append(r["path"])
+    return rows, terrains, paths, ev["settings"]["controllers"]
+
+
+def paper_cell(kind: str, terrain: str, path: int) -> str:
+    if not 1 <= path <= 3:
+        return ""
+    if kind == "success":
+        err, n = PAPER["success"][terrain][path - 1]
+        return f" [{f2(err)} ({n})]"
+    return f" [{f2(PAPER[kind][terrain][path - 1])}]"
+
+
+def paper_cells_met(ev: dict) -> list[tuple[str, int, bool, bool, int]]:
+    """Per PGM (terrain, path 1-3): error at most the paper's, successes at least required."""
+    rows, terrains, paths, _ = eval_index(ev)
+    out = []
+    for t in terrains:
+        for p in paths:
+            r = rows.get((t, p, "pgm"))
+            if r is None or not 1 <= p <= 3:
+                continue
+            err_ok = r["mean_cross_track_m"] <= PAPER["all"][t][p - 1]
+            need = r["runs"] if t == "flat" else math.ceil(PAPER["success"][t][p - 1][1] * r["runs"] / 10)
+            out.append((t, p, err_ok, r["successes"] >= need, need))
+    return out
+
+
+def evaluation_section(ev: dict) -> list[str]:
+    rows, terrains, paths, ctrls = eval_index(ev)
+    s = ev["settings"]
+    out = ["## Evaluation (Tables I-III)", ""]
+    out += [f"The paper's protocol (docs/design.md section 9) on the shipped model and dataset: "
+            f"paths {', '.join(str(p) for p in paths)} x {', '.join(TERRAIN[t] for t in terrains)} "
+            f"x {s['runs']} runs, seed {s['seed']}, controllers {', '.join(ctrls)}; beam width "
+            f"{s['beam_width']}, switch margin {num(s['switch_margin'])} nats, parameter ramp "
+            f"{num(s['param_ramp'])} s, roughness radius {num(s['roughness_radius'])} m, robot "
+            f"{s['robot']}; time limits "
+            + ", ".join(f"{num(t)} s (path {p})" for p, t in ev["time_limits_s"])
+            + ". `bash scripts/evaluate.sh` runs the same evaluation (and writes the per-episode "
+              "`results/evaluation/results.json` and the plots). The paper's PGM in brackets.", ""]
+    src = source("evaluation")
+    header = ["", *[f"path {p}" for p in paths]]
+    for kind, title, key in [("all", "Table I: average cross-track error (m), all runs", "mean_cross_track_m"),
+                             ("worst_removed", "Table II: worst run removed", "mean_cross_track_worst_removed_m"),
+                             ("success", "Table III: successful runs only (successes)", "mean_cross_track_success_m")]:
+        body = []
+        for t in terrains:
+            for c in ctrls:
+                cells = []
+                for p in paths:
+                    r = rows.get((t, p, c))
+                    if r is None:
+                        cells.append("-")
+                        continue
+                    own = f2(r[key]) + (f" ({r['successes']})" if kind == "success" else "")
+                    cells.append(own + (paper_cell(kind, t, p) if c == "pgm" else ""))
+                body.append([f"{TERRAIN[t]}, {CONTROLLER.get(c, c)}", *cells])
+        out += [f"**{title}**", ""] + table(["terrain, controller", *header[1:]], body)
+    out += [src, ""]
+    body = []
+    for t in terrains:
+        for c in ctrls:
+            for p in paths:
+                r = rows.get((t, p, c))
+                if r:
+                    body.append([TERRAIN[t], p, CONTROLLER.get(c, c), f"{r['successes']}/{r['runs']}",
+                                 r["falls"], r["timeouts"], f"{r['mean_time_to_goal_s']:.1f}"
+                                 if r["mean_time_to_goal_s"] is not None else "n/a",
+                                 f2(r["mean_progress"]), f"{r['mean_phase_switches']:.1f}"])
+    out += ["**Outcomes per row**", ""]
+    out += table(["terrain", "path", "controller", "successes", "falls", "time-outs",
+                  "time to goal (s)", "progress", "phase switches"], body)
+    met = paper_cells_met(ev)
+    if met:
+        body = [[TERRAIN[t], p, f"{f2(rows[(t, p, 'pgm')]['mean_cross_track_m'])} vs "
+                 f"{f2(PAPER['all'][t][p - 1])}: {'met' if e else 'NOT met'}",
+                 f"{rows[(t, p, 'pgm')]['successes']} vs {need}: {'met' if ok else 'NOT met'}"]
+                for t, p, e, ok, need in met]
+        n = sum(1 for _, _, e, ok, _ in met if e and ok)
+        out += [f"**PGM against the paper's PGM**: {n} of {len(met)} cells met (error at most the "
+                f"paper's; successes at least the paper's, all runs on flat ground)", ""]
+        out += table(["terrain", "path", "error (m), PGM vs paper", "successes vs required"], body)
+    if "pgm" in ctrls and "tripod" in ctrls and "nonflat" in terrains:
+        body, sp, st, ep, et, n = [], 0, 0, 0.0, 0.0, 0
+        for p in paths:
+            a, b = rows.get(("nonflat", p, "pgm")), rows.get(("nonflat", p, "tripod"))
+            if not (a and b):
+                continue
+            sp, st, ep, et, n = sp + a["successes"], st + b["successes"], ep + a["mean_cross_track_m"], \
+                et + b["mean_cross_track_m"], n + 1
+            body.append([p, f"{a['successes']} vs {b['successes']} ({a['successes'] - b['successes']:+d})",
+                         f"{f2(a['mean_cross_track_m'])} vs {f2(b['mean_cross_track_m'])}",
+                         f"{a['falls']} / {a['timeouts']} vs {b['falls']} / {b['timeouts']}"])
+        body.append(["all", f"{sp} vs {st} ({sp - st:+d})", f"{f2(ep / n)} vs {f2(et / n)} "
+                     f"({100 * (ep - et) / et:+.0f} %)", ""])
+        out += ["**PGM against the tripod on the non-flat course**", ""]
+        out += table(["path", "successes, PGM vs tripod", "cross-track (m)", "falls / time-outs"], body)
+    return out + [src, ""]
+
+
+def headline(ev: dict) -> list[str]:
+    """The README's one table: cross-track error and successes per (terrain, controller, path)."""
+    rows, terrains, paths, ctrls = eval_index(ev)
+    s = ev["settings"]
+    body = []
+    for t in terrains:
+        for c in ctrls:
+            cells = []
+            for p in paths:
+                r = rows.get((t, p, c))
+                if r is None:
+                    cells.append("-")
+                    continue
+                cell = f"{f2(r['mean_cross_track_m'])} ({r['successes']}/{r['runs']})"
+                if c == "pgm" and 1 <= p <= 3:
+                    cell += f" [{f2(PAPER['all'][t][p - 1])} ({PAPER['success'][t][p - 1][1]}/10)]"
+                cells.append(cell)
+            falls = sum(rows[(t, p, c)]["falls"] for p in paths if (t, p, c) in rows)
+            touts = sum(rows[(t, p, c)]["timeouts"] for p in paths if (t, p, c) in rows)
+            body.append([f"{TERRAIN[t]}, {CONTROLLER.get(c, c)}", *cells, f"{falls} / {touts}"])
+    out = [f"`bash scripts/evaluate.sh` (seed {s['seed']}, {s['runs']} runs per path and terrain): "
+           "average cross-track error in m over all runs (successes / runs), the paper's PGM in "
+           "brackets.", ""]
+    out += table(["", *[f"path {p}" for p in paths], "falls / time-outs"], body)
+    met = paper_cells_met(ev)
+    n = sum(1 for _, _, e, ok, _ in met if e and ok)
+    out += [f"{n} of {len(met)} paper cells met. {source('evaluation')} Tables II-III, the "
+            "benchmark against RL and the performance figures: [docs/results.md](docs/results.md)."]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# The shipped model (training report) and dataset
+
+def training_section(model: dict) -> list[str]:
+    rep = model["report"]
+    cfg = rep["config"]
+    out = ["## The shipped PGM: training report", ""]
+    out += [f"`policy/data/pgm_model.json`: {rep['records']} records of the embedded dataset "
+            f"({rep['train_records']} trained on, {rep['heldout_records']} held out); epochs "
+            f"{cfg['epochs']}, held-out fraction {num(cfg['holdout'])}, seed {cfg['seed']}, "
+            f"learning rate {num(cfg['learning_rate'])}, weight decay {num(cfg['weight_decay'])}, "
+            f"behaviour labels `{cfg['behaviour']}`, roughness labels `{cfg.get('roughness_label', 'measured')}`, "
+            f"max fell fraction {num(cfg['max_fell_fraction'])}. Joint held-out NLL "
+            f"{-sum(f['heldout_log_likelihood'] for f in rep['factors']):.1f} nats.", ""]
+    body = [[f["variable"], ", ".join(f["parents"]) or "-", f["bins"],
+             f"{f['heldout_loss_initial']:.2f} -> {f['heldout_loss']:.2f}", f2(f["heldout_accuracy"]),
+             f2(f["train_accuracy"]), f["best_epoch"]] for f in rep["factors"]]
+    out += table(["factor", "parents", "bins", "held-out CE, initial -> trained (nats)",
+                  "held-out accuracy", "train accuracy", "best epoch"], body)
+    return out + [f"_From the `report` of `policy/data/pgm_model.json`, written by "
+                  f"`{INPUTS['model'][1]}` (the defaults; the same bytes again)._", ""]
+
+
+def dataset_commands(ds: dict) -> str:
+    c = ds["config"]
+    val = next((r["validation"] for r in ds["records"] if r.get("validation")), None)
+    ga = (f"{HEXCPG} ga --population {c['ga']['population']} --generations {c['ga']['generations']} "
+          f"--fields {c['fields']} --seconds {num(c['seconds'])} --fall-penalty {num(c['fall_penalty'])} "
+          f"--seed {c['seed']} --out D.json")
+    if val is None:
+        return ga
+    return (f"{ga}` then `{HEXCPG} validate --dataset D.json --out policy/data/ga_dataset.json "
+            f"--fields {val['fields']} --seconds {num(val['seconds'])}")
+
+
+def dataset_section(ds: dict) -> list[str]:
+    c = ds["config"]
+    runs, recs = ds["runs"], ds["records"]
+    mirrored = sum(r["mirrored"] for r in recs)
+    out = ["## The shipped GA dataset", ""]
+    out += [f"`policy/data/ga_dataset.json`: {len(runs)} GA runs (heights "
+            f"{', '.join(num(h) for h in c['heights'])} m x curvatures "
+            f"{', '.join(num(k) for k in c['curvatures'])} 1/m, robots {', '.join(c['robots'])}, "
+            f"density {num(c['density'])} per m^2), {len(recs)} records ({len(recs) - mirrored} kept + "
+            f"{mirrored} mirrored), {thousands(sum(r['rollouts'] for r in runs))} GA rollouts.", ""]
+    heights = sorted({r["obstacle_height"] for r in recs})
+    body = []
+    for h in heights:
+        rs = [r for r in recs if r["obstacle_height"] == h]
+        val = [r["validation"]["fell_fraction"] for r in rs if r.get("validation")]
+        body.append([num(h), len(rs), f2(sum(r["roughness"] for r in rs) / len(rs) * 100),
+                     f2(sum(r["fell_fraction"] for r in rs) / len(rs)),
+                     f2(sum(val) / len(val)) if val else "n/a",
+                     sum(1 for v in val if v == 0.0) if val else "n/a",
+                     f3(sum(r["pgm"]["b"] for r in rs) / len(rs))])
+    out += ["**Records per obstacle height**", ""]
+    out += table(["height (m)", "records", "mean E (cm)", "GA fell fraction", "validation fell fraction",
+                  "never fell in validation", "mean step height b (m)"], body)
+    curv = sorted({r["curvature"] for r in runs})
+    robots = sorted({r["robot"] for r in runs})
+    body = []
+    for rob in robots:
+        for h in sorted({r["obstacle_height"] for r in runs}):
+            cells = []
+            for k in curv:
+                r = next((r for r in runs if r["robot"] == rob and r["obstacle_height"] == h
+                          and r["curvature"] == k), None)
+                cells.append("-" if r is None else
+                             f"{r['best_fitness'][-1]:.2f} / {r['tripod_fitness']:.2f}")
+            body.append([f"{num(h)}" + (f" ({rob})" if len(robots) > 1 else ""), *cells])
+    beats = sum(1 for r in runs if r["best_fitness"][-1] > r["tripod_fitness"])
+    out += [f"**Best individual vs the fixed tripod**, fitness (m) on the same fields and curvature: "
+            f"the best beats the tripod in {beats} of {len(runs)} runs", ""]
+    out += table(["height (m) \\ curvature (1/m)", *[num(k) for k in curv]], body)
+    body = []
+    for r in runs:
+        if r["obstacle_height"] == 0.0 and r["curvature"] > 0 and r["robot"] == "standard":
+            err = (r["best_realized_curvature"] - r["curvature"]) / r["curvature"]
+            body.append([num(r["curvature"]), f3(r["best_realized_curvature"]), f"{100 * err:+.0f} %"])
+    if body:
+        out += ["**Realized curvature of the best individual on flat ground**", ""]
+        out += table(["commanded (1/m)", "realized (1/m)", "error"], body)
+    return out + [f"_From `policy/data/ga_dataset.json`, written by `{dataset_commands(ds)}`._", ""]
+
+
+# ---------------------------------------------------------------------------------------------
+# Performance
+
+def physics_section(bench, multibody, mujoco) -> list[str]:
+    out = ["## Performance", "", "### Physics (tripod on flat ground, 240 Hz)", ""]
+    if bench is None:
+        return out + missing("bench")
+    b = bench["batched"]
+    body = [["rapier, impulse joints, 1 thread", f"{thousands(bench['physics_steps_per_s'])} physics steps/s "
+             f"({bench['real_time_factor']:.0f}x real time)", "`docs/bench.json`"],
+            [f"rapier, {b['envs']} envs on {b['threads']} threads", f"{thousands(b['physics_steps_per_s'])} "
+             f"steps/s, {b['scaling']:.2f}x one thread", "same"],
+            ["worst joint anchor error", f"{bench['max_joint_error_mm']:.1f} mm", "same"]]
+    if multibody is not None:
+        body.append(["rapier, multibody joints, 1 thread", f"{thousands(multibody['physics_steps_per_s'])} "
+                     f"steps/s: impulse joints are {bench['physics_steps_per_s'] / multibody['physics_steps_per_s']:.1f}x "
+                     f"faster", "`docs/bench_multibody.json`"])
+    if mujoco is not None:
+        body.append([f"MuJoCo {mujoco['mujoco_version']}, same robot, 1 thread, Python control loop",
+                     f"{thousands(mujoco['physics_steps_per_s'])} steps/s (mj_step alone "
+                     f"{thousands(mujoco['mj_step_only_steps_per_s'])}); rapier "
+                     f"{mujoco['rapier_over_mujoco']:.2f}x MuJoCo, {mujoco['rapier_over_mj_step_only']:.2f}x "
+                     f"bare mj_step", "`docs/mujoco_compare.json`"])
+    out += table(["what", "figure", "file"], body)
+    out += [source("bench")]
+    if multibody is not None:
+        out += [source("bench_multibody")]
+    if mujoco is not None:
+        out += [source("mujoco")]
+    else:
+        out += missing("mujoco")[:1]
+    return out + [""]
+
+
+def pgm_bench_section(pb) -> list[str]:
+    out = ["### PGM inference (shipped model)", ""]
+    if pb is None:
+        return out + missing("bench_pgm")
+    out += table(["what", "figure"], [
+        [f"one beam search, K = {pb['beam_width']} (mean of {pb['beam_searches']})", f"{pb['beam_search_ms']:.2f} ms"],
+        [f"PGM controller per {num(pb['control_period_s'])} s control period (closed loop, "
+         f"{pb['periods']} periods)", f"{pb['controller_ms_per_period']:.2f} ms = "
+         f"{100 * pb['controller_fraction_of_period']:.2f} % of the period"],
+        ["sensing per period (height-map ray casts, E, Pure Pursuit)", f"{pb['sensing_ms_per_period']:.2f} ms"]])
+    return out + [source("bench_pgm"), ""]
+
+
+def env_bench_section(e) -> list[str]:
+    out = ["### Environment steps (0.5 s control period each)", ""]
+    if e is None:
+        return out + missing("bench_env")
+    out += table(["what", "env steps/s"], [
+        ["Rust episode API (`hexcpg rollout`, tripod, flat)", f"{e['rust_env_steps_per_s']:.1f}"],
+        ['`gymnasium.make("HexCPG-v0")`', f"{e['gym_env_steps_per_s']:.1f} ({e['gym_over_rust']:.2f}x Rust)"],
+        ["native vector env, 1 env", f"{e['vector_1_env_steps_per_s']:.1f}"],
+        ["native vector env, 2 envs", f"{e['vector_2_env_steps_per_s']:.1f} ({e['vector_2_over_1']:.2f}x one env; "
+         "per repeat " + ", ".join(f"{x:.2f}x" for x in e["vector_2_over_1_per_repeat"]) + ")"],
+        ["Gymnasium `Ant-v5` (MuJoCo)", f"{thousands(e['ant_v5_env_steps_per_s'])} = "
+         f"{e['ant_v5_sim_s_per_wall_s']:.1f} sim s per wall s; HexCPG-v0 {e['hexcpg_sim_s_per_wall_s']:.1f} "
+         f"({e['hexcpg_over_ant_sim_time']:.2f}x)"]])
+    return out + [source("bench_env"), ""]
+
+
+def ga_bench_section(g) -> list[str]:
+    out = ["### GA throughput", ""]
+    if g is None:
+        return out + missing("bench_ga")
+    t1, t2, ray = g["threads_1"], g["threads_2"], g["ray"]
+    out += [f"A small sweep of {num(g['rollout_seconds'])} s rollouts, fastest of the repeats.", ""]
+    out += table(["GA rollouts", "rollouts/s", "physics steps/s"], [
+        ["`hexcpg ga --threads 1`", f"{t1['rollouts_per_s']:.1f}", thousands(t1["physics_steps_per_s"])],
+        ["`hexcpg ga --threads 2`", f"{t2['rollouts_per_s']:.1f} ({g['scaling_2_threads']:.2f}x)",
+         thousands(t2["physics_steps_per_s"])],
+        [f"`scripts/ga_ray.py --workers {ray['workers']}` (local Ray)",
+         f"{ray['rollouts_per_s']:.1f} ({g['ray_over_2_threads']:.2f}x the 2 threads)",
+         thousands(ray["physics_steps_per_s"])]])
+    out += [f"The paper's sweep ({g['paper_sweep_rollouts']:.1e} rollouts) at the 1-thread rate: "
+            f"{g['paper_sweep_core_hours']:.0f} core-hours, {g['paper_sweep_hours_on_2_threads']:.0f} h "
+            "on 2 threads.", ""]
+    return out + [source("bench_ga"), ""]
+
+
+def sb3_bench_section(s) -> list[str]:
+    out = ["### The SB3 adapter against `DummyVecEnv`", ""]
+    if s is None:
+        return out + missing("bench_sb3")
+    cpu = s["cpu_per_wall"]
+    out += [f"{s['envs']} envs, {s['steps_per_repeat']} vector steps of random actions, {s['repeats']} "
+            f"interleaved repeats, fastest of each; load average {s['loadavg_1min_at_start']:.2f} at the start.", ""]
+    out += table(["", "env steps/s", "repeats", "cores used (CPU s / wall s)"], [
+        [f'`DummyVecEnv` over `gymnasium.make("HexCPG-v0")`', f"{s['dummy_vec_env_steps_per_s']:.0f}",
+         ", ".join(f"{x:.0f}" for x in s["all_runs"]["dummy"]), ", ".join(f2(x) for x in cpu["dummy"])],
+        ["`HexCPGSB3VecEnv`", f"{s['adapter_steps_per_s']:.0f} ({s['ratio']:.2f}x)",
+         ", ".join(f"{x:.0f}" for x in s["all_runs"]["adapter"]), ", ".join(f2(x) for x in cpu["adapter"])]])
+    return out + [source("bench_sb3"), ""]
+
+
+# ---------------------------------------------------------------------------------------------
+# Benchmark against RL
+
+def bench_terrain(b: dict, c: str, terrain: str) -> dict:
+    eps = [e for e in b["episodes"][c] if e["terrain"] == terrain]
+    return {"runs": len(eps), "err": sum(e["mean_cross_track"] for e in eps) / len(eps),
+            "succ": sum(e["success"] for e in eps)}
+
+
+def benchmark_freshness(b: dict, ev) -> list[str]:
+    """Whether the benchmark's PGM and oracle rows are the shipped model's (docs/evaluation.json)."""
+    if ev is None or b["protocol"]["robot"] != ev["settings"]["robot"] or b["protocol"]["seed"] != ev["settings"]["seed"]:
+        return []
+    rows, _, _, _ = eval_index(ev)
+    stale = []
+    for c in ("pgm", "oracle"):
+        for t, p in b["cells"]:
+            r, a = rows.get((t, p, c)), b["aggregates"].get(c, {}).get(f"{t}/{p}")
+            if r and a and r["successes"] != a["successes"]:
+                stale.append(c)
+                break
+    if not stale:
+        return ["Its PGM and oracle rows agree with `docs/evaluation.json` (the shipped model and dataset).", ""]
+    names = " and ".join(CONTROLLER[c] for c in stale)
+    return [f"**Stale**: the {names} rows differ from `docs/evaluation.json` (the same episodes on the "
+            "shipped model and dataset), so they are an earlier model's; the RL rows need "
+            "`scripts/train_rl.py` (about 10 min) before `scripts/benchmark.py` can refresh them.", ""]
+
+
+def benchmark_section(b, ev, ga_report, train_report) -> list[str]:
+    out = ["## Benchmark: the PGM against reinforcement learning", ""]
+    if b is None:
+        return out + missing("benchmark")
+    out += [f"The evaluation's {b['protocol']['episodes']} episodes (seed {b['protocol']['seed']}, robot "
+            f"{b['protocol']['robot']}) for five controllers; PPO and SAC trained by `scripts/train_rl.py` "
+            "(docs/benchmark.md describes the protocol).", ""]
+    out += benchmark_freshness(b, ev)
+    body = []
+    for c in b["controllers"]:
+        fl, nf = bench_terrain(b, c, "flat"), bench_terrain(b, c, "nonflat")
+        a, cost = b["aggregates"][c]["all"], b["cost"][c]
+        t = a["time_to_goal_s"]
+        body.append([BENCH_CONTROLLER.get(c, c), f"{f3(fl['err'])} / {f3(nf['err'])}",
+                     f"{fl['succ']}/{fl['runs']} / {nf['succ']}/{nf['runs']}", "n/a" if t is None else f"{t:.1f}",
+                     f"{a['falls']}/{a['runs']}", cost["offline_work"],
+                     thousands(cost["offline_cpu_s"]), f2(cost["online_ms"])])
+    out += table(["controller", "cross-track flat / non-flat (m)", "successes flat / non-flat",
+                  "time to goal (s)", "falls", "offline work", "offline CPU s", "online ms per step"], body)
+    out += [f"_From `docs/benchmark.json` (per path: `docs/benchmark.txt`), written by "
+            f"`{PY} {b['command']}` in {b['wall_seconds']:.0f} s._", ""]
+    body = []
+    for name, r in b.get("rl_training", {}).items():
+        hp = r["hyperparameters"]
+        body.append([CONTROLLER.get(name, name), thousands(r["env_steps"]),
+                     f"{r['env_steps'] * 0.5 / 3600:.1f} h", f"{r['wall_seconds']:.0f} s", f"{r['cpu_seconds']:.0f} s",
+                     r["num_envs"], r["policy_net"], ", ".join(f"{k} {v}" for k, v in hp.items())])
+    if body:
+        out += ["**RL training budget** (seed 0; stable-baselines3 "
+                f"{next(iter(b['rl_training'].values()))['stable_baselines3']})", ""]
+        out += table(["", "env steps", "simulated time", "wall", "CPU", "envs", "network", "hyper-parameters"], body)
+        out += ["_From `rl_training` in `docs/benchmark.json` (`scripts/train_rl.py`)._", ""]
+    body = []
+    if ga_report is not None:
+        body.append(["`hexcpg ga` (the PGM's and the oracle's dataset)", f"{ga_report['runs']} runs, "
+                     f"{ga_report['records']} records, {thousands(ga_report['rollouts'])} rollouts",
+                     f"{ga_report['wall_seconds']:.0f}", f"{ga_report['cpu_seconds']:.0f}", "`docs/ga_report.json`"])
+    if train_report is not None:
+        cfg = train_report["config"]
+        body.append(["`hexcpg train`", f"behaviour `{cfg['behaviour']}`, max fell fraction "
+                     f"{num(cfg['max_fell_fraction'])}", f"{train_report.get('wall_seconds', float('nan')):.0f}",
+                     f"{train_report.get('cpu_seconds', float('nan')):.0f}", "`docs/pgm_train_report.json`"])
+    if ga_report is not None and load("dataset") is not None:
+        shipped = sum(r["rollouts"] for r in load("dataset")["runs"])
+        if shipped != ga_report["rollouts"]:
+            body.append(["", f"not the shipped dataset's GA run ({thousands(shipped)} rollouts): the "
+                         "benchmark's PGM and oracle were built on an earlier dataset", "", "", ""])
+    if body:
+        out += ["**Offline cost inputs** (`scripts/benchmark.py --ga-report docs/ga_report.json "
+                "--pgm-train-report docs/pgm_train_report.json`)", ""]
+        out += table(["step", "what", "wall s", "CPU s", "file"], body)
+    return out
+
+
+def weakleg_section(w, axis) -> list[str]:
+    out = ["### The robot-model axis (weak-leg robot)", ""]
+    if w is None:
+        return out + missing("benchmark_weakleg")
+    body = []
+    for c in w["controllers"]:
+        fl, nf = bench_terrain(w, c, "flat"), bench_terrain(w, c, "nonflat")
+        a = w["aggregates"][c]["all"]
+        body.append([BENCH_CONTROLLER.get(c, c), f"{f3(fl['err'])} / {f3(nf['err'])}",
+                     f"{fl['succ']}/{fl['runs']} / {nf['succ']}/{nf['runs']}", f"{a['falls']}/{a['runs']}"])
+    out += table(["controller (weak-leg robot)", "cross-track flat / non-flat (m)", "successes flat / non-flat",
+                  "falls"], body)
+    out += [f"_From `docs/benchmark_weakleg.json`, written by `{PY} {w['command']}`._", ""]
+    if axis:
+        def short(policy: str) -> str:
+            blind = policy.startswith("mblind:")
+            base = policy.split(":")[1] if blind else policy.split(":")[0]
+            name = {"sb3": "PPO"}.get(base, CONTROLLER.get(base, base))
+            return f"{name}, `M`-blind" if blind else name
+        policies, robots = [], []
+        for r in axis:
+            if r["policy"] not in policies:
+                policies.append(r["policy"])
+            if r["robot"] not in robots:
+                robots.append(r["robot"])
+        body = []
+        for p in policies:
+            cells = []
+            for rob in robots:
+                rs = [r for r in axis if r["policy"] == p and r["robot"] == rob]
+                cells.append(f"{sum(r['success'] == 'True' for r in rs)}/{len(rs)} "
+                             f"({sum(r['fell'] == 'True' for r in rs)} falls)")
+            body.append([short(p), *cells])
+        heights = sorted({float(r["obstacle_height"]) for r in axis})
+        out += [f"**Does the PGM use `M`?** Successes on uniform obstacle fields (heights "
+                f"{', '.join(num(h) for h in heights)} m, paths and seeds as in the file); `M`-blind "
+                "copies see the standard robot's `M` whatever the robot.", ""]
+        out += table(["policy", *robots], body)
+        out += ["_From `docs/robot_axis.csv`, written by `scripts/batch_eval.py` (command in "
+                "docs/benchmark.md)._", ""]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Assembly
+
+def results_md() -> str:
+    ev = load("evaluation")
+    out = ["# Results", "",
+           "Generated by `python scripts/results_md.py` from the files named under each table; do not "
+           "edit by hand. To refresh a table, run the command under it, then the script "
+           "(`--check` fails when this file is stale). The model is in [design.md](design.md), the "
+           "history of variants tried in [experiments.md](experiments.md). Timings are from the "
+           "machine that ran the command (the project's 2-core machine, shared and noisy: each timing "
+           "is the fastest of its repeats).", ""]
+    out += evaluation_section(ev) if ev is not None else ["## Evaluation (Tables I-III)", ""] + missing("evaluation")
+    model, ds = load("model"), load("dataset")
+    if model is not None:
+        out += training_section(model)
+    if ds is not None:
+        out += dataset_section(ds)
+    out += physics_section(load("bench"), load("bench_multibody"), load("mujoco"))
+    out += pgm_bench_section(load("bench_pgm"))
+    out += env_bench_section(load("bench_env"))
+    out += ga_bench_section(load("bench_ga"))
+    out += sb3_bench_section(load("bench_sb3"))
+    out += benchmark_section(load("benchmark"), ev, load("ga_report"), load("pgm_train_report"))
+    out += weakleg_section(load("benchmark_weakleg"), load("robot_axis"))
+    while out and out[-1] == "":
+        out.pop()
+    return "\n".join(out) + "\n"
+
+
+def readme_with_block(readme: str) -> str:
+    ev = load("evaluation")
+    if BEGIN not in readme or END not in readme:
+        raise SystemExit(f"{README} has no {BEGIN} ... {END} block")
+    head, rest = readme.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    block = headline(ev) if ev is not None else missing("evaluation")[:1]
+    return head + BEGIN + "\n" + "\n".join(block).rstrip("\n") + "\n" + END + tail
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="exit 1 if docs/results.md or README.md is stale")
+    args = ap.parse_args(argv)
+    want = {RESULTS_MD: results_md(), README: readme_with_block((ROOT / README).read_text())}
+    stale = [p for p, text in want.items()
+             if not (ROOT / p).exists() or (ROOT / p).read_text() != text]
+    if args.check:
+        for p in stale:
+            print(f"{p} is stale: run python scripts/results_md.py", file=sys.stderr)
+        return 1 if stale else 0
+    for p in stale:
+        (ROOT / p).write_text(want[p])
+        print(f"wrote {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
