@@ -1,0 +1,74 @@
+"""The package declares what it imports: with only ``pip install .`` in an empty venv,
+``gymnasium.make("HexCPG-v0", render_mode="rgb_array")``, ``check_env`` and ``render()`` work."""
+
+from __future__ import annotations
+
+import ast
+import pathlib
+import re
+import subprocess
+import sys
+import tomllib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "python" / "hexcpg"
+# Modules of the package that only an extra makes importable (named in their own docstrings).
+OPTIONAL_MODULES = {"sb3.py": "sb3", "benchmarking.py": "sb3"}
+
+
+def _requirement_names(reqs: list[str]) -> set[str]:
+    return {re.split(r"[\[<>=!~ ;]", r, maxsplit=1)[0].strip().lower().replace("_", "-") for r in reqs}
+
+
+def _imports(path: pathlib.Path) -> set[str]:
+    """Top-level names of every absolute import in a file (at any depth: lazy ones too)."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            out.add(node.module.split(".")[0])
+    return out
+
+
+def test_every_third_party_import_of_the_package_is_declared():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    core = _requirement_names(project["dependencies"])
+    extras = {k: _requirement_names(v) for k, v in project["optional-dependencies"].items()}
+    # Import name -> distribution name where they differ.
+    dist = {"stable_baselines3": "stable-baselines3", "yaml": "pyyaml"}
+    stdlib = set(sys.stdlib_module_names) | {"__future__", "hexcpg"}
+    for f in sorted(PACKAGE.glob("*.py")):
+        declared = core | extras.get(OPTIONAL_MODULES.get(f.name, ""), set())
+        for mod in _imports(f) - stdlib:
+            if mod == "torch" and "stable-baselines3" in declared:
+                continue  # torch comes with stable-baselines3
+            name = dist.get(mod, mod).lower().replace("_", "-")
+            assert name in declared, f"python/hexcpg/{f.name} imports {mod!r}, which pyproject.toml does not declare"
+
+
+CHECK = """
+import warnings, gymnasium, hexcpg
+from gymnasium.utils.env_checker import check_env
+warnings.simplefilter("error")
+env = gymnasium.make("HexCPG-v0", render_mode="rgb_array")
+check_env(env.unwrapped)
+env.reset(seed=0)
+env.step(env.action_space.sample())
+frame = env.render()
+assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype.name == "uint8", frame.shape
+print("ok", frame.shape)
+"""
+
+
+def test_plain_pip_install_into_an_empty_venv_gives_a_working_package(tmp_path):
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    r = subprocess.run([str(py), "-m", "pip", "install", "--quiet", str(ROOT)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+    r = subprocess.run([str(py), "-W", "error", "-c", CHECK], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.startswith("ok")
