@@ -512,15 +512,27 @@ def benchmark_section(b, ev, ga_report, train_report) -> list[str]:
         body.append(["`hexcpg train`", f"behaviour `{cfg['behaviour']}`, max fell fraction "
                      f"{num(cfg['max_fell_fraction'])}", f"{train_report.get('wall_seconds', float('nan')):.0f}",
                      f"{train_report.get('cpu_seconds', float('nan')):.0f}", "`docs/pgm_train_report.json`"])
+    notes = []
     if ga_report is not None and load("dataset") is not None:
         shipped = sum(r["rollouts"] for r in load("dataset")["runs"])
         if shipped != ga_report["rollouts"]:
-            body.append(["", f"not the shipped dataset's GA run ({thousands(shipped)} rollouts): the "
-                         "benchmark's PGM and oracle were built on an earlier dataset", "", "", ""])
+            notes.append(f"`docs/ga_report.json` is not the shipped dataset's GA run ({thousands(shipped)} "
+                         "rollouts): the benchmark's PGM and oracle were built on an earlier dataset.")
+    model = load("model")
+    if train_report is not None and model is not None:
+        mine, shipped = train_report["config"], model["report"]["config"]
+        differ = [k for k in ("behaviour", "roughness_label", "max_fell_fraction", "seed")
+                  if mine.get(k, "measured" if k == "roughness_label" else None) != shipped.get(k)]
+        if differ or train_report["records"] != model["report"]["records"]:
+            notes.append("`docs/pgm_train_report.json` is not the shipped model's training (it differs in "
+                         + ", ".join(differ + (["records"] if train_report["records"] != model["report"]["records"] else []))
+                         + ").")
     if body:
         out += ["**Offline cost inputs** (`scripts/benchmark.py --ga-report docs/ga_report.json "
                 "--pgm-train-report docs/pgm_train_report.json`)", ""]
         out += table(["step", "what", "wall s", "CPU s", "file"], body)
+    if notes:
+        out += [" ".join(notes), ""]
     return out
 
 
