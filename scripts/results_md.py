@@ -341,6 +341,8 @@ def dataset_section(ds: dict) -> list[str]:
     if body:
         out += ["**Realized curvature of the best individual on flat ground**", ""]
         out += table(["commanded (1/m)", "realized (1/m)", "error"], body)
+    out += ["`policy/tests/shipped_dataset.rs` checks on the shipped file that the best beats the tripod in "
+            "every run and that the realized curvatures of 0.2, 0.4 and 1 on flat ground are within 25 %.", ""]
     return out + [f"_From `policy/data/ga_dataset.json`, written by `{dataset_commands(ds)}`._", ""]
 
 
