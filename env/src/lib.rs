@@ -12,6 +12,7 @@ pub mod cpg;
 pub mod episode;
 pub mod error;
 pub mod ik;
+pub mod obs_layout;
 pub mod params;
 pub mod path;
 pub mod robot;

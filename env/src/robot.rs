@@ -139,6 +139,9 @@ pub struct RobotModel {
     pub degraded_locked: bool,
 }
 
+/// Names of the robot model presets ([`RobotModel::preset`]).
+pub const ROBOT_PRESETS: [&str; 2] = ["standard", "weak-leg"];
+
 impl Default for RobotModel {
     fn default() -> Self {
         RobotModel::standard()

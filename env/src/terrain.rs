@@ -18,6 +18,12 @@ use crate::robot::{ROBOT_GROUP, SENSOR_GROUP, TERRAIN_GROUP};
 /// Obstacle heights used by the paper's GA sweep (m); 0 is flat ground.
 pub const PAPER_HEIGHTS: [f64; 6] = [0.0, 0.01, 0.025, 0.035, 0.05, 0.10];
 
+/// The non-zero [`PAPER_HEIGHTS`]: the heights of the sweep's obstacle fields (0 is flat
+/// ground, a terrain of its own).
+pub fn paper_obstacle_heights() -> Vec<f64> {
+    PAPER_HEIGHTS.iter().copied().filter(|&h| h > 0.0).collect()
+}
+
 /// Kind of terrain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
