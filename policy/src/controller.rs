@@ -57,6 +57,16 @@ pub trait Controller: Send {
     }
 }
 
+/// A controller's decisions along one episode's observations, in order, from a reset: what
+/// the evaluation's runner would decide had the episode shown it these observations.
+pub fn decide_sequence(
+    controller: &mut dyn Controller,
+    observations: &[Observation],
+) -> Vec<PgmParams> {
+    controller.reset();
+    observations.iter().map(|o| controller.act_pgm(o)).collect()
+}
+
 /// What one PGM decision did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Decision {
@@ -315,6 +325,20 @@ mod tests {
         let big = t.params_for(100.0);
         assert_eq!((big.a1, big.a2), (A_RANGE.1, A_RANGE.0));
         big.validate().unwrap();
+    }
+
+    #[test]
+    fn decide_sequence_resets_then_acts_in_order() {
+        let m = synthetic::model(300);
+        let seq = [obs(0.0, 0.0), obs(0.0095, 0.0), obs(0.0, 0.3)];
+        let mut c = PgmController::new(&m, 5, 0.0);
+        c.act(&obs(0.0095, 0.5));
+        let got = decide_sequence(&mut c, &seq);
+        let mut fresh = PgmController::new(&m, 5, 0.0);
+        let want: Vec<PgmParams> = seq.iter().map(|o| fresh.act_pgm(o)).collect();
+        assert_eq!(got, want);
+        let t = decide_sequence(&mut TripodController::default(), &seq);
+        assert_eq!(t[2], TripodController::default().params_for(0.3));
     }
 
     #[test]

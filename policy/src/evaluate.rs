@@ -24,13 +24,14 @@ use hexcpg_env::path::{evaluation_path, Polyline, V2};
 use hexcpg_env::robot::RobotModel;
 use hexcpg_env::sensing::HeightMapConfig;
 use hexcpg_env::terrain::TerrainConfig;
-use hexcpg_env::{ConfigError, Episode, EpisodeConfig, TaskConfig};
+use hexcpg_env::{ConfigError, Episode, EpisodeConfig, Observation, PgmParams, TaskConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, OracleController, PgmController, TripodController};
 use crate::dataset::Dataset;
+use crate::metrics::{periods_per_sample, EpisodeMeter};
 use crate::pgm::PgmModel;
 
 /// Slowest mean speed (m/s) a run may average before its time limit.
@@ -320,19 +321,27 @@ pub fn run_episode(
     spec: &EpisodeSpec,
     controller: &mut dyn Controller,
 ) -> Result<EpisodeResult, ConfigError> {
+    run_episode_with(spec, controller, |_, _| {})
+}
+
+/// [`run_episode`], calling `on_period(observation, decision)` at every control period with
+/// the observation the controller acted on and the parameters it chose.
+pub fn run_episode_with(
+    spec: &EpisodeSpec,
+    controller: &mut dyn Controller,
+    mut on_period: impl FnMut(&Observation, &PgmParams),
+) -> Result<EpisodeResult, ConfigError> {
     let (mut ep, mut obs) = Episode::reset(spec.episode_seed, &spec.config)?;
     controller.reset();
     let path = Polyline::new(&spec.config.task_waypoints())?;
-    let per_sample = ((1.0 / spec.config.control_period).round() as usize).max(1);
-    let mut samples = Vec::new();
-    let mut e_sum = 0.0;
+    let per_sample = periods_per_sample(spec.config.control_period);
+    let mut meter = EpisodeMeter::new(&spec.config)?;
     let mut switches = 0;
     let mut last_k: Option<[f64; 5]> = None;
-    let mut steps = 0;
     let mut done = false;
-    while steps < spec.max_steps && !done {
-        e_sum += obs.roughness;
+    while meter.steps() < spec.max_steps && !done {
         let pgm = controller.act_pgm(&obs);
+        on_period(&obs, &pgm);
         if let Some(k) = last_k {
             if k != pgm.k {
                 switches += 1;
@@ -340,19 +349,12 @@ pub fn run_episode(
         }
         last_k = Some(pgm.k);
         let r = ep.step(&pgm.expand())?;
-        steps += 1;
+        meter.record(&obs, &r);
         obs = r.observation;
         done = r.terminated;
-        if steps % per_sample == 0 {
-            let p = r.info.pose;
-            samples.push(path.project(V2::new(p.x, p.y)).signed_distance.abs());
-        }
     }
+    let m = meter.finish(&ep);
     let pose = ep.body_pose();
-    if samples.is_empty() {
-        samples.push(path.project(V2::new(pose.x, pose.y)).signed_distance.abs());
-    }
-    let s = ep.summary();
     let round = |x: f64| (x * 1000.0).round() / 1000.0;
     let trajectory = ep
         .trajectory()
@@ -368,19 +370,15 @@ pub fn run_episode(
         controller: controller.name().to_string(),
         run: spec.run,
         episode_seed: spec.episode_seed,
-        success: s.reached_goal,
-        fell: s.fell,
-        timed_out: !s.reached_goal && !s.fell,
-        time_s: s.sim_seconds,
-        mean_cross_track_m: samples.iter().sum::<f64>() / samples.len() as f64,
-        max_cross_track_m: samples.iter().cloned().fold(0.0, f64::max),
-        progress: if s.reached_goal {
-            1.0
-        } else {
-            progress.min(1.0)
-        },
+        success: m.success,
+        fell: m.fell,
+        timed_out: !m.success && !m.fell,
+        time_s: m.sim_time,
+        mean_cross_track_m: m.mean_cross_track,
+        max_cross_track_m: m.max_cross_track,
+        progress: if m.success { 1.0 } else { progress.min(1.0) },
         phase_switches: switches,
-        mean_roughness: e_sum / steps.max(1) as f64,
+        mean_roughness: m.mean_roughness,
         trajectory,
     })
 }
@@ -432,6 +430,30 @@ impl ControllerKind {
             ControllerKind::Tripod => "tripod",
             ControllerKind::Oracle => "oracle",
         }
+    }
+
+    /// The controller the evaluation runs for this kind: the PGM controller of `model` (beam
+    /// width `beam_width`, switch margin `switch_margin`), the tripod, or a copy of `oracle`.
+    pub fn controller<'a>(
+        self,
+        model: Option<&'a PgmModel>,
+        oracle: Option<&OracleController<'a>>,
+        beam_width: usize,
+        switch_margin: f64,
+    ) -> Result<Box<dyn Controller + 'a>, String> {
+        Ok(match self {
+            ControllerKind::Pgm => Box::new(PgmController::new(
+                model.ok_or("the pgm controller needs a model (--model)")?,
+                beam_width,
+                switch_margin,
+            )),
+            ControllerKind::Tripod => Box::new(TripodController::default()),
+            ControllerKind::Oracle => Box::new(
+                oracle
+                    .ok_or("the oracle controller needs a GA dataset (--dataset)")?
+                    .clone(),
+            ),
+        })
     }
 }
 
@@ -559,16 +581,16 @@ pub fn evaluate(
         Some(d) => Some(OracleController::new(d)?),
         None => None,
     };
-    for c in &settings.controllers {
-        match c {
-            ControllerKind::Pgm if model.is_none() => {
-                return Err("the pgm controller needs a model (--model)".into())
-            }
-            ControllerKind::Oracle if oracle.is_none() => {
-                return Err("the oracle controller needs a GA dataset (--dataset)".into())
-            }
-            _ => {}
-        }
+    let controller = |kind: ControllerKind| {
+        kind.controller(
+            model,
+            oracle.as_ref(),
+            settings.beam_width,
+            settings.switch_margin,
+        )
+    };
+    for &c in &settings.controllers {
+        controller(c)?;
     }
     let jobs: Vec<(usize, ControllerKind)> = specs
         .iter()
@@ -595,21 +617,8 @@ pub fn evaluate(
     let results: Result<Vec<EpisodeResult>, String> = pool.install(|| {
         jobs.par_iter()
             .map(|&(i, kind)| {
-                let spec = &specs[i];
-                let r = match kind {
-                    ControllerKind::Pgm => {
-                        let mut c = PgmController::new(
-                            model.expect("checked"),
-                            settings.beam_width,
-                            settings.switch_margin,
-                        );
-                        run_episode(spec, &mut c)
-                    }
-                    ControllerKind::Tripod => run_episode(spec, &mut TripodController::default()),
-                    ControllerKind::Oracle => {
-                        run_episode(spec, &mut oracle.clone().expect("checked"))
-                    }
-                };
+                let mut c = controller(kind).expect("checked");
+                let r = run_episode(&specs[i], c.as_mut());
                 pb.inc(1);
                 r.map_err(|e| e.to_string())
             })

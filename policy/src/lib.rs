@@ -12,6 +12,7 @@ pub mod defaults;
 pub mod evaluate;
 pub mod ga;
 pub mod ga_driver;
+pub mod metrics;
 pub mod params_file;
 pub mod pgm;
 pub mod sweep;

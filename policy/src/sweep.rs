@@ -58,6 +58,9 @@ pub struct SweepConfig {
     pub fall_penalty: f64,
 }
 
+/// Commanded curvatures (1/m) of the paper's GA sweep (the default [`SweepConfig::curvatures`]).
+pub const PAPER_CURVATURES: [f64; 5] = [0.0, 0.2, 0.286, 0.4, 1.0];
+
 /// Default [`SweepConfig::fall_penalty`] (m): about what a robust gait walks in a 10 s
 /// rollout, so a fall costs more than any gain in speed.
 pub const DEFAULT_FALL_PENALTY: f64 = 4.0;
@@ -66,7 +69,7 @@ impl Default for SweepConfig {
     fn default() -> Self {
         SweepConfig {
             heights: hexcpg_env::terrain::PAPER_HEIGHTS.to_vec(),
-            curvatures: vec![0.0, 0.2, 0.286, 0.4, 1.0],
+            curvatures: PAPER_CURVATURES.to_vec(),
             robots: vec!["standard".into()],
             ga: GaConfig::default(),
             fields: 10,
