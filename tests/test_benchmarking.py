@@ -1,30 +1,98 @@
-"""hexcpg.benchmarking: policy specs, the episode runner's measures, determinism."""
+"""hexcpg.benchmarking: the Python policies are the Rust controllers of ``hexcpg evaluate``, the
+episode runner measures what the evaluation measures, policy specs, determinism."""
 
 import json
+import pathlib
 
+import gymnasium
 import numpy as np
 import pytest
 
 from hexcpg import _core
-from hexcpg.benchmarking import (StandardModelView, TripodPurePursuit, env_episode_specs, load_policy,
-                                 polyline_distance, run_episodes)
+from hexcpg.benchmarking import (EpisodeSpec, StandardModelView, TripodPurePursuit, env_episode_specs,
+                                 load_policy, run_episodes)
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DATASET = ROOT / "policy" / "data" / "ga_dataset.json"
+#: One episode of ``hexcpg evaluate`` per (terrain, path), seed 0.
+EPISODES = _core.evaluation_episodes(0, [1, 2, 3], ["flat", "nonflat"], 1)
+#: The evaluation's tripod controller, as ``hexcpg evaluate`` builds and runs it.
+TRIPOD = _core.EvalController("tripod")
 
 
-def test_polyline_distance():
-    w = [[0, 0], [1, 0], [1, 0], [1, 1]]
-    assert polyline_distance(w, (0.5, 0.2)) == pytest.approx(0.2)
-    assert polyline_distance(w, (2.0, 0.5)) == pytest.approx(1.0)
-    assert polyline_distance(w, (-3.0, -4.0)) == pytest.approx(5.0)
+def actions_of(params: np.ndarray) -> np.ndarray:
+    """The float32 actions of rows of 18 CPG parameters (the env's action map, in Rust)."""
+    return np.stack([_core.params_to_action(p) for p in params]).astype(np.float32)
 
 
-def test_tripod_law_matches_the_rust_controller_constants():
-    t = TripodPurePursuit()
-    p = t.params(np.array([0.0, 1.0, -1.0]))
-    assert np.allclose(p[0], _core.gait_params("tripod"))
-    assert p[1, 0] == pytest.approx(0.08 * 1.35) and p[1, 3] == pytest.approx(0.08 * 0.65)
-    assert p[2, 0] == pytest.approx(0.08 * 0.65) and p[2, 5] == pytest.approx(0.08 * 1.35)
-    a, _ = t.predict(np.zeros((2, 29), dtype=np.float32))
-    assert a.shape == (2, 18) and a.dtype == np.float32
+@pytest.mark.parametrize("ep", EPISODES, ids=lambda e: f"{e['terrain']}-path{e['path']}")
+def test_tripod_policy_decides_as_the_rust_controller_through_the_gym_env(ep):
+    """The Python tripod drives ``HexCPG-v0`` on an evaluation episode; at every control period its
+    action is the Rust evaluation controller's decision for the same observation."""
+    policy = load_policy("tripod")
+    env = gymnasium.make("HexCPG-v0", task="path")
+    obs, info = env.reset(options={"episode_seed": ep["episode_seed"], "config_json": ep["config_json"]})
+    assert info["episode_seed"] == ep["episode_seed"]
+    seen, acted = [], []
+    for _ in range(ep["max_steps"]):
+        action, _ = policy.predict(obs)
+        assert action.shape == (18,) and action.dtype == np.float32
+        seen.append(obs)
+        acted.append(action)
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    seen = np.array(seen, dtype=np.float64)
+    rust = TRIPOD.decisions(seen)
+    assert rust.shape == (len(seen), 18)
+    np.testing.assert_array_equal(np.array(acted), actions_of(rust))
+    # The env ran the decisions (up to the float32 action) and the episode is the evaluation's:
+    # the same first observation as the Rust runner's.
+    np.testing.assert_allclose(info["params"], rust[-1], atol=1e-6)
+    trace = TRIPOD.run_episode(ep)
+    np.testing.assert_array_equal(trace["observations"][0].astype(np.float32), seen[0].astype(np.float32))
+
+
+def test_tripod_policy_on_the_rust_runners_own_observations_gives_its_decisions():
+    """Given the exact (float64) observations of ``hexcpg evaluate``'s runner, the Python tripod
+    returns the runner's decisions, bit for bit."""
+    trace = TRIPOD.run_episode(EPISODES[4])
+    obs, params = trace["observations"], trace["params"]
+    assert 0 < len(obs) == len(params) <= EPISODES[4]["max_steps"]
+    acts, _ = TripodPurePursuit().predict(obs)
+    np.testing.assert_array_equal(acts, actions_of(params))
+    single, _ = TripodPurePursuit().predict(obs[3])
+    np.testing.assert_array_equal(single, acts[3])
+    # Pure Pursuit steers: a left turn (B > 0) lengthens the right legs' steps (a0) over the left's (a5).
+    left = obs[:, _core.OBS_CURVATURE] > 0.05
+    assert left.any() and np.all(params[left, 0] > params[left, 5])
+
+
+def test_oracle_policy_decides_as_the_rust_oracle():
+    if not DATASET.is_file():
+        pytest.skip("no shipped GA dataset")
+    trace = TRIPOD.run_episode(EPISODES[3])
+    obs = trace["observations"]
+    acts, _ = load_policy(f"oracle:{DATASET}").predict(obs)
+    rust = _core.EvalController("oracle", dataset_json=DATASET.read_text()).decisions(obs)
+    np.testing.assert_array_equal(acts, actions_of(rust))
+    with pytest.raises(ValueError, match="observations"):
+        _core.OracleCore().act(np.zeros((2, 5)))
+
+
+def test_run_episodes_measures_what_the_rust_evaluation_measures():
+    """``run_episodes`` on the evaluation's flat episodes gives the outcomes of ``hexcpg
+    evaluate``'s runner; the only difference is the float32 observations and actions of the env's
+    interface, so the cross-track errors agree to a few millimetres."""
+    flat = [e for e in EPISODES if e["terrain"] == "flat"]
+    specs = [EpisodeSpec(e["episode_seed"], e["config_json"], e["max_steps"]) for e in flat]
+    got = run_episodes(TripodPurePursuit(), specs)
+    for e, r in zip(flat, got):
+        want = TRIPOD.run_episode(e)["result"]
+        assert (r.success, r.fell) == (want["success"], want["fell"])
+        assert r.sim_time == pytest.approx(want["time_s"], abs=0.5)
+        assert r.mean_cross_track == pytest.approx(want["mean_cross_track_m"], abs=0.005)
+        assert r.time_to_goal == (r.sim_time if r.success else None)
 
 
 def test_mblind_shows_the_standard_model_features():
@@ -35,10 +103,11 @@ def test_mblind_shows_the_standard_model_features():
             seen.append(np.array(obs))
             return np.zeros((len(obs), 18), np.float32), state
 
+    m = slice(*_core.OBS_MODEL)
     obs = np.full((2, 29), 0.5, dtype=np.float32)
     StandardModelView(Spy()).predict(obs)
-    assert np.array_equal(seen[0][:, 2:6], np.tile([1, 0, 1, 0], (2, 1)))
-    assert np.array_equal(seen[0][:, 6:], obs[:, 6:]) and obs[0, 2] == 0.5  # input untouched
+    assert np.array_equal(seen[0][:, m], np.tile(_core.robot_features("standard"), (2, 1)))
+    assert np.array_equal(seen[0][:, m.stop:], obs[:, m.stop:]) and obs[0, m.start] == 0.5  # input untouched
     assert isinstance(load_policy("mblind:tripod"), StandardModelView)
 
 
@@ -47,6 +116,26 @@ def test_mblind_shows_the_standard_model_features():
 def test_bad_specs(spec, err):
     with pytest.raises(err):
         load_policy(spec)
+
+
+def test_bad_observations_and_actions_are_value_errors():
+    with pytest.raises(ValueError, match=r"observations: expected shape \(n, 29\)"):
+        _core.tripod_actions(np.zeros((1, 5)))
+    bad = np.zeros((1, 29))
+    bad[0, _core.OBS_ROUGHNESS] = np.nan
+    with pytest.raises(ValueError, match=r"observations\[0\]: observation\[1\] \(roughness_E\)"):
+        _core.tripod_actions(bad)
+    with pytest.raises(ValueError, match="unknown controller"):
+        _core.EvalController("dqn")
+    with pytest.raises(ValueError, match="beam_width"):
+        _core.EvalController("pgm", beam_width=0)
+    batch = _core.MeteredBatch([EPISODES[0]["episode_seed"]], [EPISODES[0]["config_json"]], [2], 1)
+    with pytest.raises(ValueError, match=r"actions: expected shape \(1, 18\)"):
+        batch.step_actions(np.zeros((2, 18)))
+    with pytest.raises(ValueError, match=r"actions\[0\]"):
+        batch.step_actions(np.full((1, 18), np.nan))
+    with pytest.raises(ValueError, match="max_steps"):
+        _core.MeteredBatch([1, 2], [EPISODES[0]["config_json"]] * 2, [2], 1)
 
 
 def test_run_episodes_is_deterministic_and_ends_every_episode():

@@ -99,7 +99,8 @@ def test_vector_env_autoresets_on_the_next_step():
     assert trunc.all()
     obs, r, term, trunc, _ = venv.step(a)
     assert (r == 0).all() and not (term.any() or trunc.any())
-    assert np.allclose(obs[:, 12], obs[:, 12].mean(), atol=0.05), "fresh episodes stand at the start height"
+    z = obs[:, hexcpg.env.OBS_NAMES.index("height")]
+    assert np.allclose(z, z.mean(), atol=0.05), "fresh episodes stand at the start height"
 
 
 def test_bad_input_is_a_clear_error_and_the_env_stays_usable():
@@ -204,8 +205,7 @@ def test_short_ppo_run_completes():
 def test_info_says_why_the_robot_fell():
     env = gymnasium.make("HexCPG-v0", terrain="obstacles", obstacle_height=0.05, config={"fall_tilt_deg": 5.0})
     obs, info = env.reset(seed=0)
-    tripod = env.unwrapped.params_to_action(np.array(
-        [0.08] * 6 + [0.06] * 6 + [np.pi] * 5 + [0.20]))
+    tripod = env.unwrapped.params_to_action(hexcpg._core.gait_params("tripod"))
     causes = []
     for _ in range(40):
         obs, r, term, trunc, info = env.step(tripod)

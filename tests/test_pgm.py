@@ -61,6 +61,31 @@ def test_policy_drives_the_path_task(policy):
             break
 
 
+def test_default_policy_decides_as_the_rust_controller_through_the_gym_env():
+    """PGMPolicy drives ``HexCPG-v0`` on an evaluation episode; its actions are the decisions of
+    the evaluation's PGM controller (beam search, hysteresis) given the same observations."""
+    try:
+        policy = hexcpg.PGMPolicy.default()
+    except ValueError:
+        pytest.skip("this build embeds no PGM model")
+    ep = hexcpg._core.evaluation_episodes(0, [2], ["nonflat"], 1)[0]
+    env = gymnasium.make("HexCPG-v0", task="path")
+    obs, _ = env.reset(options={"episode_seed": ep["episode_seed"], "config_json": ep["config_json"]})
+    seen, acted = [], []
+    state, start = None, True
+    for _ in range(ep["max_steps"]):
+        action, state = policy.predict(obs, state=state, episode_start=start)
+        seen.append(obs)
+        acted.append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        start = False
+        if terminated or truncated:
+            break
+    rust = hexcpg._core.EvalController("pgm").decisions(np.array(seen, dtype=np.float64))
+    want = np.stack([hexcpg._core.params_to_action(p) for p in rust]).astype(np.float32)
+    np.testing.assert_array_equal(np.array(acted), want)
+
+
 def test_batched_predict_and_episode_start(policy):
     env = gymnasium.make("HexCPG-v0", task="path", path=1, terrain="flat")
     rows = []

@@ -11,12 +11,10 @@ use hexcpg_policy::sweep::{Job, Outcome, Sweep, SweepConfig};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-fn verr(e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
+use crate::verr;
 
 fn genomes_of(a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Genome>> {
     let shape = a.shape();
@@ -38,7 +36,7 @@ fn genomes_of(a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Genome>> {
 
 fn genome_matrix<'py>(py: Python<'py>, g: &[Genome]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows: Vec<Vec<f64>> = g.iter().map(|x| x.to_vec()).collect();
-    PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    crate::matrix(py, &rows, NUM_PGM_PARAMS)
 }
 
 /// The real-valued GA over the 9 PGM parameters, ask/tell (see `hexcpg_policy::ga`).
@@ -91,10 +89,7 @@ impl GeneticAlgorithm {
             .iter()
             .map(|h| vec![h.best, h.mean])
             .collect();
-        if rows.is_empty() {
-            return Ok(PyArray2::zeros(py, [0, 2], false));
-        }
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        crate::matrix(py, &rows, 2)
     }
 
     /// The last evaluated population, best first: `(genomes (n, 9), fitness (n,))`.
@@ -190,6 +185,12 @@ pub fn sweep_config(overrides_json: &str) -> PyResult<String> {
         serde_json::from_str(overrides_json).map_err(|e| verr(format!("sweep config: {e}")))?;
     cfg.validate().map_err(verr)?;
     Ok(serde_json::to_string(&cfg).expect("config serialises"))
+}
+
+/// `SweepConfig::default()` (the paper's budget, `hexcpg ga`'s defaults) as JSON.
+#[pyfunction]
+pub fn default_sweep_config_json() -> String {
+    serde_json::to_string(&SweepConfig::default()).expect("config serialises")
 }
 
 /// The GA sweep as ask/tell over rollout jobs (see `hexcpg_policy::sweep`).

@@ -1,37 +1,112 @@
 //! `hexcpg._core`: the pyo3 layer of the Python package.
 //!
-//! It only converts between Python/NumPy and the Rust types, maps [`ConfigError`] to
-//! `ValueError`, and releases the GIL around every simulation call. All logic lives in
-//! `hexcpg-env`, where it is tested.
+//! It only converts between Python/NumPy and the Rust types, maps errors
+//! ([`hexcpg_env::ConfigError`] and the policy crate's messages) to `ValueError`, and releases
+//! the GIL around every simulation call. All logic lives in `hexcpg-env` and `hexcpg-policy`,
+//! where it is tested.
 
 use std::sync::Mutex;
 
+mod controllers;
 mod ga;
-
 mod pgm;
 
 use hexcpg_env::batch::BatchEpisodes;
+use hexcpg_env::obs_layout::{OBS_CURVATURE, OBS_MODEL, OBS_ROUGHNESS};
 use hexcpg_env::params::{
-    action_to_cpg, cpg_bounds, cpg_to_action, CpgParams, Gait, CPG_PARAM_NAMES,
+    action_to_cpg, cpg_bounds, cpg_to_action, CpgParams, Gait, CPG_PARAM_NAMES, NUM_CPG_PARAMS,
+    PGM_PARAM_NAMES,
 };
 use hexcpg_env::path::{evaluation_path, random_path, NUM_EVALUATION_PATHS};
-use hexcpg_env::{
-    ConfigError, Episode, EpisodeConfig, Observation, StepResult, OBS_DIM, OBS_NAMES,
+use hexcpg_env::robot::{RobotModel, ROBOT_PRESETS};
+use hexcpg_env::terrain::{paper_obstacle_heights, PAPER_HEIGHTS};
+use hexcpg_env::{Episode, EpisodeConfig, Observation, StepResult, OBS_DIM, OBS_NAMES};
+use hexcpg_policy::sweep::PAPER_CURVATURES;
+use numpy::{
+    Element, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
 };
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
-fn value_error(e: ConfigError) -> PyErr {
+/// A `ValueError` with the message of `e`.
+fn verr(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
 fn parse_config(json: &str) -> PyResult<EpisodeConfig> {
     let cfg: EpisodeConfig =
         serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
-    cfg.validate().map_err(value_error)?;
+    cfg.validate().map_err(verr)?;
     Ok(cfg)
+}
+
+/// Parses and validates JSON `EpisodeConfig`s.
+fn parse_configs(jsons: &[String]) -> PyResult<Vec<EpisodeConfig>> {
+    jsons.iter().map(|c| parse_config(c)).collect()
+}
+
+/// The observations of an `(n, OBS_DIM)` array named `name`; `ValueError` names a bad row.
+fn observations_of(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Observation>> {
+    let shape = a.shape();
+    if shape[1] != OBS_DIM {
+        return Err(PyValueError::new_err(format!(
+            "{name}: expected shape (n, {OBS_DIM}), got {shape:?}"
+        )));
+    }
+    a.as_array()
+        .rows()
+        .into_iter()
+        .enumerate()
+        .map(|(i, row)| {
+            Observation::from_slice(&row.to_vec())
+                .map_err(|e| PyValueError::new_err(format!("{name}[{i}]: {e}")))
+        })
+        .collect()
+}
+
+/// The CPG parameters of the rows `rows` of an `(n, 18)` array of actions in `[-1, 1]`.
+fn params_of_actions(
+    actions: &PyReadonlyArray2<'_, f64>,
+    rows: impl Iterator<Item = usize>,
+) -> PyResult<Vec<CpgParams>> {
+    let a = actions.as_array();
+    rows.map(|i| {
+        action_to_cpg(&a.row(i).to_vec())
+            .map_err(|e| PyValueError::new_err(format!("actions[{i}]: {e}")))
+    })
+    .collect()
+}
+
+/// Rows of width `width` as a 2-D array (`(0, width)` when there are none).
+fn matrix<'py, T: Element + Copy>(
+    py: Python<'py>,
+    rows: &[Vec<T>],
+    width: usize,
+) -> PyResult<Bound<'py, PyArray2<T>>> {
+    if rows.is_empty() {
+        return Ok(PyArray2::zeros(py, [0, width], false));
+    }
+    PyArray2::from_vec2(py, rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// The actions in `[-1, 1]^18` of parameter sets, `(n, 18)` float32.
+fn action_matrix<'py>(
+    py: Python<'py>,
+    params: &[CpgParams],
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let rows: Vec<Vec<f32>> = params
+        .iter()
+        .map(|p| cpg_to_action(p).iter().map(|&x| x as f32).collect())
+        .collect();
+    matrix(py, &rows, NUM_CPG_PARAMS)
+}
+
+/// A serialisable Rust value as the Python object of its JSON (dicts, lists, numbers).
+fn to_python<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
 }
 
 fn obs_array<'py>(py: Python<'py>, o: &Observation) -> Bound<'py, PyArray1<f32>> {
@@ -40,7 +115,7 @@ fn obs_array<'py>(py: Python<'py>, o: &Observation) -> Bound<'py, PyArray1<f32>>
 
 fn obs_matrix<'py>(py: Python<'py>, obs: &[Observation]) -> PyResult<Bound<'py, PyArray2<f32>>> {
     let rows: Vec<Vec<f32>> = obs.iter().map(|o| o.to_vec()).collect();
-    PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    matrix(py, &rows, OBS_DIM)
 }
 
 fn info_dict<'py>(
@@ -92,9 +167,7 @@ impl EpisodeHandle {
     #[new]
     fn new(py: Python<'_>, seed: u64, config_json: &str) -> PyResult<Self> {
         let cfg = parse_config(config_json)?;
-        let (ep, _) = py
-            .detach(|| Episode::reset(seed, &cfg))
-            .map_err(value_error)?;
+        let (ep, _) = py.detach(|| Episode::reset(seed, &cfg)).map_err(verr)?;
         Ok(EpisodeHandle {
             inner: Mutex::new(ep),
         })
@@ -114,7 +187,7 @@ impl EpisodeHandle {
         py: Python<'py>,
         action: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, Bound<'py, PyDict>)> {
-        let params = action_to_cpg(&action_slice(&action)?).map_err(value_error)?;
+        let params = action_to_cpg(&action_slice(&action)?).map_err(verr)?;
         self.step_params_inner(py, params)
     }
 
@@ -124,7 +197,7 @@ impl EpisodeHandle {
         py: Python<'py>,
         params: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, Bound<'py, PyDict>)> {
-        let params = CpgParams::from_slice(&action_slice(&params)?).map_err(value_error)?;
+        let params = CpgParams::from_slice(&action_slice(&params)?).map_err(verr)?;
         self.step_params_inner(py, params)
     }
 
@@ -146,24 +219,21 @@ impl EpisodeHandle {
                 ]
             })
             .collect();
-        if rows.is_empty() {
-            return Ok(PyArray2::zeros(py, [0, 6], false));
-        }
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        matrix(py, &rows, 6)
     }
 
     /// The desired path's points, shape `(n, 2)`.
     fn path_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let ep = self.inner.lock().unwrap();
         let rows: Vec<Vec<f64>> = ep.path().points().iter().map(|p| vec![p.x, p.y]).collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        matrix(py, &rows, 2)
     }
 
     /// `[t, x, y, yaw]` at reset and after every step, shape `(n, 4)`.
     fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let ep = self.inner.lock().unwrap();
         let rows: Vec<Vec<f64>> = ep.trajectory().iter().map(|r| r.to_vec()).collect();
-        PyArray2::from_vec2(py, &rows).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        matrix(py, &rows, 4)
     }
 
     /// Whole-episode summary as JSON text.
@@ -181,7 +251,7 @@ impl EpisodeHandle {
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, Bound<'py, PyDict>)> {
         let r = py
             .detach(|| self.inner.lock().unwrap().step(&params))
-            .map_err(value_error)?;
+            .map_err(verr)?;
         Ok((
             obs_array(py, &r.observation),
             r.reward,
@@ -208,13 +278,10 @@ impl BatchHandle {
         config_jsons: Vec<String>,
         threads: usize,
     ) -> PyResult<Self> {
-        let cfgs = config_jsons
-            .iter()
-            .map(|c| parse_config(c))
-            .collect::<PyResult<Vec<_>>>()?;
+        let cfgs = parse_configs(&config_jsons)?;
         let (b, obs) = py
             .detach(|| BatchEpisodes::from_seeds(&seeds, &cfgs, threads))
-            .map_err(value_error)?;
+            .map_err(verr)?;
         Ok(BatchHandle {
             inner: Mutex::new(b),
             initial: Mutex::new(obs),
@@ -247,27 +314,10 @@ impl BatchHandle {
                 a.ncols()
             )));
         }
-        let params = a
-            .rows()
-            .into_iter()
-            .enumerate()
-            .map(|(i, row)| {
-                action_to_cpg(&row.to_vec())
-                    .map_err(|e| PyValueError::new_err(format!("actions[{i}]: {e}")))
-            })
-            .collect::<PyResult<Vec<_>>>()?;
+        let params = params_of_actions(&actions, 0..a.nrows())?;
         let rs = py
             .detach(|| self.inner.lock().unwrap().step_indices(&indices, &params))
-            .map_err(value_error)?;
-        if rs.is_empty() {
-            let none: Vec<f64> = vec![];
-            return Ok((
-                PyArray2::zeros(py, [0, OBS_DIM], false),
-                none.into_pyarray(py),
-                Vec::<bool>::new().into_pyarray(py),
-                vec![],
-            ));
-        }
+            .map_err(verr)?;
         let obs: Vec<Observation> = rs.iter().map(|r| r.observation.clone()).collect();
         let rewards: Vec<f64> = rs.iter().map(|r| r.reward).collect();
         let terms: Vec<bool> = rs.iter().map(|r| r.terminated).collect();
@@ -292,10 +342,7 @@ impl BatchHandle {
         seeds: Vec<u64>,
         config_jsons: Vec<String>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let cfgs = config_jsons
-            .iter()
-            .map(|c| parse_config(c))
-            .collect::<PyResult<Vec<_>>>()?;
+        let cfgs = parse_configs(&config_jsons)?;
         let obs = py
             .detach(|| {
                 self.inner
@@ -303,10 +350,7 @@ impl BatchHandle {
                     .unwrap()
                     .reset_each(&indices, &seeds, &cfgs)
             })
-            .map_err(value_error)?;
-        if obs.is_empty() {
-            return Ok(PyArray2::zeros(py, [0, OBS_DIM], false));
-        }
+            .map_err(verr)?;
         obs_matrix(py, &obs)
     }
 
@@ -323,7 +367,7 @@ fn action_to_params<'py>(
     action: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     Ok(action_to_cpg(&action_slice(&action)?)
-        .map_err(value_error)?
+        .map_err(verr)?
         .to_vec()
         .into_pyarray(py))
 }
@@ -334,7 +378,7 @@ fn params_to_action<'py>(
     py: Python<'py>,
     params: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let p = CpgParams::from_slice(&action_slice(&params)?).map_err(value_error)?;
+    let p = CpgParams::from_slice(&action_slice(&params)?).map_err(verr)?;
     Ok(cpg_to_action(&p).to_vec().into_pyarray(py))
 }
 
@@ -342,7 +386,7 @@ fn params_to_action<'py>(
 #[pyfunction]
 fn gait_params<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
     Ok(Gait::parse(name)
-        .map_err(value_error)?
+        .map_err(verr)?
         .default_params()
         .expand()
         .to_vec()
@@ -367,10 +411,29 @@ fn obs_names() -> Vec<&'static str> {
     OBS_NAMES.to_vec()
 }
 
+/// Names of the 9 PGM parameters (`a1, a2, b, h, k1..k5`).
+#[pyfunction]
+fn pgm_param_names() -> Vec<&'static str> {
+    PGM_PARAM_NAMES.to_vec()
+}
+
+/// The robot model preset `name` (one of `ROBOT_PRESETS`) as JSON text.
+#[pyfunction]
+fn robot_preset_json(name: &str) -> PyResult<String> {
+    let m = RobotModel::preset(name).map_err(verr)?;
+    serde_json::to_string(&m).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// The model features `M` (observation entries `OBS_MODEL`) of the robot preset `name`.
+#[pyfunction]
+fn robot_features(name: &str) -> PyResult<[f64; 4]> {
+    Ok(RobotModel::preset(name).map_err(verr)?.features())
+}
+
 /// Waypoints of evaluation path `n` (1..=3).
 #[pyfunction(name = "evaluation_path")]
 fn py_evaluation_path(n: usize) -> PyResult<Vec<[f64; 2]>> {
-    evaluation_path(n).map_err(value_error)
+    evaluation_path(n).map_err(verr)
 }
 
 /// A seeded random training path.
@@ -405,13 +468,29 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_random_path, m)?)?;
     m.add_function(wrap_pyfunction!(default_config_json, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
+    m.add_function(wrap_pyfunction!(pgm_param_names, m)?)?;
+    m.add_function(wrap_pyfunction!(robot_preset_json, m)?)?;
+    m.add_function(wrap_pyfunction!(robot_features, m)?)?;
     pgm::register(m)?;
+    controllers::register(m)?;
     m.add_class::<ga::GeneticAlgorithm>()?;
     m.add_class::<ga::GaSweep>()?;
     m.add_function(wrap_pyfunction!(ga::score_genomes, m)?)?;
     m.add_function(wrap_pyfunction!(ga::evaluate_jobs, m)?)?;
     m.add_function(wrap_pyfunction!(ga::sweep_config, m)?)?;
+    m.add_function(wrap_pyfunction!(ga::default_sweep_config_json, m)?)?;
     m.add("OBS_DIM", OBS_DIM)?;
+    m.add("OBS_CURVATURE", OBS_CURVATURE)?;
+    m.add("OBS_ROUGHNESS", OBS_ROUGHNESS)?;
+    m.add("OBS_MODEL", (OBS_MODEL.start, OBS_MODEL.end))?;
+    let py = m.py();
+    m.add("ROBOT_PRESETS", PyTuple::new(py, ROBOT_PRESETS)?)?;
+    m.add("GA_CURVATURES", PyTuple::new(py, PAPER_CURVATURES)?)?;
+    m.add("GA_HEIGHTS", PyTuple::new(py, PAPER_HEIGHTS)?)?;
+    m.add(
+        "GA_OBSTACLE_HEIGHTS",
+        PyTuple::new(py, paper_obstacle_heights())?,
+    )?;
     m.add("NUM_EVALUATION_PATHS", NUM_EVALUATION_PATHS)?;
     Ok(())
 }

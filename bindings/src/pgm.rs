@@ -2,33 +2,26 @@
 //! `hexcpg.PGMPolicy`) and the evaluation's episode list ([`evaluation_episodes`]), so Python
 //! code replays exactly the episodes of `hexcpg evaluate`.
 
-use hexcpg_env::params::{PgmParams, NUM_PGM_PARAMS};
+use hexcpg_env::params::{CpgParams, PgmParams, NUM_PGM_PARAMS};
 use hexcpg_env::robot::RobotModel;
-use hexcpg_env::OBS_DIM;
-use hexcpg_policy::controller::PgmController;
+use hexcpg_policy::controller::{observation_context, Decision, PgmController};
 use hexcpg_policy::evaluate::{self, EvalTerrain, PathSpec};
-use hexcpg_policy::pgm::{Context, PgmModel};
+use hexcpg_policy::pgm::PgmModel;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-fn verr(e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
+use crate::controllers::{check_beam, load_model};
+use crate::{action_matrix, matrix, observations_of, verr};
+
+/// One parameter set of the beam search: `(params9, probability, log_prob)`.
+type Candidate = (Vec<f64>, f64, f64);
 
 /// A trained PGM and its controller step.
 #[pyclass(module = "hexcpg._core")]
 pub struct PgmCore {
     model: PgmModel,
-}
-
-fn context_of(row: &[f64]) -> Context {
-    Context {
-        roughness: row[1],
-        curvature: row[0],
-        model: [row[2], row[3], row[4], row[5]],
-    }
 }
 
 #[pymethods]
@@ -37,16 +30,16 @@ impl PgmCore {
     #[new]
     #[pyo3(signature = (model_json=None))]
     fn new(model_json: Option<&str>) -> PyResult<Self> {
-        let model = match model_json {
-            Some(t) => PgmModel::from_json(t).map_err(verr)?,
-            None => hexcpg_policy::defaults::model().map_err(verr)?,
-        };
-        Ok(PgmCore { model })
+        Ok(PgmCore {
+            model: load_model(model_json)?,
+        })
     }
 
     /// One control period for a batch: `obs` of shape `(n, OBS_DIM)`, `state` of shape
     /// `(n, 9)` holding each row's parameters in force (`a1, a2, b, h, k1..k5`; a row of NaN =
-    /// none, an episode start). Returns `(params18 (n, 18), new_state (n, 9), switched (n,))`.
+    /// none, an episode start). Returns `(actions (n, 18) float32 in [-1, 1], new_state (n, 9),
+    /// switched (n,))`.
+    #[allow(clippy::type_complexity)]
     fn act<'py>(
         &self,
         py: Python<'py>,
@@ -55,107 +48,84 @@ impl PgmCore {
         beam_width: usize,
         switch_margin: f64,
     ) -> PyResult<(
-        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray2<f32>>,
         Bound<'py, PyArray2<f64>>,
         Bound<'py, PyArray1<bool>>,
     )> {
-        let (n, d) = (obs.shape()[0], obs.shape()[1]);
-        if d != OBS_DIM {
-            return Err(verr(format!(
-                "observation must have {OBS_DIM} columns, got {d}"
-            )));
-        }
+        let rows = observations_of(&obs, "observation")?;
+        let n = rows.len();
         if state.shape() != [n, NUM_PGM_PARAMS] {
             return Err(verr(format!(
                 "state must have shape ({n}, {NUM_PGM_PARAMS}), got {:?}",
                 state.shape()
             )));
         }
-        if !(1..=1000).contains(&beam_width) {
-            return Err(verr(format!(
-                "beam_width = {beam_width} is out of range [1, 1000]"
-            )));
-        }
-        if !(switch_margin.is_finite() && switch_margin >= 0.0) {
-            return Err(verr(format!(
-                "switch_margin = {switch_margin} must be finite and >= 0"
-            )));
-        }
-        let o = obs.as_array();
-        let s = state.as_array();
-        let mut rows = Vec::with_capacity(n);
-        for i in 0..n {
-            let row: Vec<f64> = o.row(i).to_vec();
-            if let Some(j) = row.iter().position(|v| !v.is_finite()) {
-                return Err(verr(format!("observation[{i}][{j}] is not finite")));
-            }
-            let st: Vec<f64> = s.row(i).to_vec();
-            let current = if st.iter().all(|v| v.is_nan()) {
-                None
-            } else {
-                Some(PgmParams::from_slice(&st).map_err(|e| verr(format!("state[{i}]: {e}")))?)
-            };
-            rows.push((row, current));
-        }
+        check_beam(beam_width, switch_margin)?;
+        let current = state
+            .as_array()
+            .rows()
+            .into_iter()
+            .enumerate()
+            .map(|(i, st)| {
+                let st = st.to_vec();
+                if st.iter().all(|v| v.is_nan()) {
+                    Ok(None)
+                } else {
+                    PgmParams::from_slice(&st)
+                        .map(Some)
+                        .map_err(|e| verr(format!("state[{i}]: {e}")))
+                }
+            })
+            .collect::<PyResult<Vec<_>>>()?;
         let model = &self.model;
-        let out: Vec<(Vec<f64>, Vec<f64>, bool)> = py.detach(|| {
+        let decisions: Vec<Decision> = py.detach(|| {
             rows.iter()
-                .map(|(row, cur)| {
-                    let d = PgmController::decide(
+                .zip(&current)
+                .map(|(o, cur)| {
+                    PgmController::decide(
                         model,
-                        &context_of(row),
+                        &observation_context(o),
                         cur.as_ref(),
                         beam_width,
                         switch_margin,
-                    );
-                    (d.params.expand().to_vec(), d.params.to_vec(), d.switched)
+                    )
                 })
                 .collect()
         });
-        let p18: Vec<Vec<f64>> = out.iter().map(|x| x.0.clone()).collect();
-        let p9: Vec<Vec<f64>> = out.iter().map(|x| x.1.clone()).collect();
-        let sw: Vec<bool> = out.iter().map(|x| x.2).collect();
-        let mk = |v: &Vec<Vec<f64>>, w: usize| -> PyResult<Bound<'py, PyArray2<f64>>> {
-            if v.is_empty() {
-                Ok(PyArray2::zeros(py, [0, w], false))
-            } else {
-                PyArray2::from_vec2(py, v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
-            }
-        };
+        let params: Vec<CpgParams> = decisions.iter().map(|d| d.params.expand()).collect();
+        let p9: Vec<Vec<f64>> = decisions.iter().map(|d| d.params.to_vec()).collect();
+        let sw: Vec<bool> = decisions.iter().map(|d| d.switched).collect();
         Ok((
-            mk(&p18, 18)?,
-            mk(&p9, NUM_PGM_PARAMS)?,
+            action_matrix(py, &params)?,
+            matrix(py, &p9, NUM_PGM_PARAMS)?,
             PyArray1::from_vec(py, sw),
         ))
     }
 
-    /// The beam search's top-`k` parameter sets for one context `(E, B, M)`:
-    /// a list of `(params9, probability, log_prob)`, most probable first.
+    /// The beam search's top-`k` parameter sets for each observation of `(n, OBS_DIM)`: per
+    /// row a list of `(params9, probability, log_prob)`, most probable first.
     fn distribution(
         &self,
-        roughness: f64,
-        curvature: f64,
-        model: [f64; 4],
+        py: Python<'_>,
+        obs: PyReadonlyArray2<'_, f64>,
         k: usize,
-    ) -> PyResult<Vec<(Vec<f64>, f64, f64)>> {
+    ) -> PyResult<Vec<Vec<Candidate>>> {
         if !(1..=1000).contains(&k) {
             return Err(verr(format!("k = {k} is out of range [1, 1000]")));
         }
-        if !(roughness.is_finite() && curvature.is_finite() && model.iter().all(|v| v.is_finite()))
-        {
-            return Err(verr("roughness, curvature and model must be finite"));
-        }
-        let ctx = Context {
-            roughness,
-            curvature,
-            model,
-        };
-        Ok(self
-            .model
-            .beam_search(&ctx, k)
-            .into_iter()
-            .map(|c| (c.params.to_vec(), c.probability, c.log_prob))
-            .collect())
+        let rows = observations_of(&obs, "observation")?;
+        let model = &self.model;
+        Ok(py.detach(|| {
+            rows.iter()
+                .map(|o| {
+                    model
+                        .beam_search(&observation_context(o), k)
+                        .into_iter()
+                        .map(|c| (c.params.to_vec(), c.probability, c.log_prob))
+                        .collect()
+                })
+                .collect()
+        }))
     }
 
     /// The training report as JSON text.

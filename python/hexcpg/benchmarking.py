@@ -2,22 +2,24 @@
 
 - ``load_policy(spec)``: ``"pgm"`` (the shipped PGM, ``hexcpg.PGMPolicy.default()``),
   ``"pgm:MODEL.json"``, ``"tripod"`` (the fixed tripod steered by Pure Pursuit),
-  ``"oracle:DATASET.json"`` (the GA-dataset lookup), ``"sb3:MODEL.zip"`` and ``"mblind:SPEC"``
-  (policy SPEC shown the standard robot's model features ``M``: the "ignores M" ablation) (any stable-baselines3 model; the algorithm is read from the file). Every
-  policy has stable-baselines3's ``predict(obs, state=None, episode_start=None,
-  deterministic=True) -> (actions, state)`` over a batch of observations.
+  ``"oracle:DATASET.json"`` (the GA-dataset lookup), ``"sb3:MODEL.zip"`` (any stable-baselines3
+  model; the algorithm is read from the file) and ``"mblind:SPEC"`` (policy SPEC shown the
+  standard robot's model features ``M``: the "ignores M" ablation). ``pgm``, ``tripod`` and
+  ``oracle`` are the Rust controllers of ``hexcpg evaluate`` (``policy/src/controller.rs``)
+  behind ``hexcpg._core``. Every policy has stable-baselines3's ``predict(obs, state=None,
+  episode_start=None, deterministic=True) -> (actions, state)`` over a batch of observations.
 - ``EpisodeSpec``: one episode (seed, full JSON config, step limit): what ``HexCPGEnv`` builds
   at a reset, or a row of ``hexcpg._core.evaluation_episodes``.
-- ``run_episodes(policy, specs)``: all episodes together in one ``_core.BatchHandle`` (Rust
+- ``run_episodes(policy, specs)``: all episodes together in one ``_core.MeteredBatch`` (Rust
   threads, GIL released), the policy called once per control period on the live episodes;
   returns one ``EpisodeResult`` per spec, in order. Same specs, same results.
 
-Metrics per episode: ``success`` (reached the path's end), ``fell``, ``steps``, ``sim_time``,
-``time_to_goal`` (simulated seconds, ``None`` unless successful), ``mean_cross_track`` (the
-distance from the body to the nearest point of the path, sampled at 1 Hz of simulated time:
-every ``round(1 / control_period)`` control periods; a run that ends before its first sample
-uses its final distance: the definition of ``hexcpg evaluate``, ``policy/src/evaluate.rs``),
-``return`` (sum of rewards), ``policy_seconds`` (wall time in ``predict``, shared equally by
+Metrics per episode, measured in Rust by the evaluation's own meter (``policy/src/metrics.rs``,
+the one ``hexcpg evaluate`` uses): ``success`` (reached the path's end), ``fell``, ``steps``,
+``sim_time``, ``time_to_goal`` (simulated seconds, ``None`` unless successful),
+``mean_cross_track`` (the distance from the body to the nearest point of the path sampled at
+1 Hz of simulated time, a run that ends before its first sample using its final distance),
+``return`` (sum of rewards); and ``policy_seconds`` (wall time in ``predict``, shared equally by
 the episodes of each call).
 """
 
@@ -31,8 +33,16 @@ from typing import Any, Protocol
 import numpy as np
 
 from . import _core
+from .env import observation_batch
 
 POLICY_KINDS = ("pgm", "pgm:MODEL.json", "tripod", "oracle:DATASET.json", "sb3:MODEL.zip")
+
+
+def evaluation_dynamics() -> dict:
+    """The dynamics of ``hexcpg evaluate``'s episodes (``evaluate::evaluation_config``): the
+    parameter ramp and the random CPG start phase, as ``EpisodeConfig`` keys."""
+    cfg = json.loads(_core.evaluation_episodes(0, [1], ["flat"], 1)[0]["config_json"])
+    return {k: cfg[k] for k in ("param_ramp_seconds", "random_start_phase")}
 
 
 class Policy(Protocol):
@@ -68,31 +78,14 @@ class EpisodeResult:
 
 # -- policies -------------------------------------------------------------------------------
 class TripodPurePursuit:
-    """The fixed tripod gait (``_core.gait_params("tripod")``: a0 = 0.08, b = 0.06, h = 0.20 m,
-    k = pi) steered by Pure Pursuit: the curvature command ``B = obs[0]`` (1 m look-ahead) sets
-    the right and left step lengths ``a1 = a0 (1 + g B)``, ``a2 = a0 (1 - g B)``, clipped to the
-    range of ``a``, with gain ``g = 0.35 m``: the law and gain of the Rust ``TripodController``
-    (``policy/src/controller.rs``, calibrated there by a turning test)."""
-
-    def __init__(self, gain: float = 0.35):
-        self.half_width = float(gain)
-        self.base = np.asarray(_core.gait_params("tripod"), dtype=np.float64)
-        lo, hi = np.array(_core.param_bounds()).T
-        self.lo, self.hi = lo, hi
-
-    def params(self, c: np.ndarray) -> np.ndarray:
-        c = np.asarray(c, dtype=np.float64).reshape(-1, 1)
-        p = np.repeat(self.base[None, :], len(c), axis=0)
-        a = self.base[0]
-        p[:, 0:3] = a * (1.0 + c * self.half_width)  # RF, RM, RH
-        p[:, 3:6] = a * (1.0 - c * self.half_width)  # LH, LM, LF
-        return np.clip(p, self.lo, self.hi)
+    """The Rust ``TripodController`` (``policy/src/controller.rs``): the fixed tripod gait
+    steered by Pure Pursuit's curvature command ``B`` through ``a1 = a0 (1 + g B)``,
+    ``a2 = a0 (1 - g B)`` with ``g = _core.TRIPOD_STEERING_GAIN``, computed in Rust
+    (``_core.tripod_actions``) for the whole batch."""
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        obs = np.asarray(observation, dtype=np.float64)
-        single = obs.ndim == 1
-        obs = obs.reshape(-1, obs.shape[-1])
-        acts = np.stack([_core.params_to_action(p) for p in self.params(obs[:, 0])]).astype(np.float32)
+        obs, single = observation_batch(observation)
+        acts = _core.tripod_actions(obs)
         return (acts[0] if single else acts), state
 
 
@@ -134,61 +127,37 @@ class SB3Policy:
 
 
 class OracleLookup:
-    """Python twin of the Rust ``OracleController`` (``policy/src/controller.rs``): the GA
-    dataset's record nearest to ``(E, B)`` (each axis divided by the dataset's standard
-    deviation) among the records whose model features equal the observation's ``M`` (all
-    records when none match); then the fittest record of that record's GA run (same obstacle
-    height, curvature, robot and mirror flag). Its 18 CPG parameters are the action."""
+    """The Rust ``OracleController`` (``policy/src/controller.rs``) over a GA dataset file: the
+    fittest record of the GA run of the record nearest to ``(E, B)`` for the robot's ``M``; its
+    18 CPG parameters are the action (``_core.OracleCore``, the whole batch in Rust)."""
 
     def __init__(self, dataset_path: str):
         try:
-            d = json.loads(open(dataset_path).read())
-            recs = d["records"]
-            self.e = np.array([r["roughness"] for r in recs], dtype=np.float64)
-            self.c = np.array([r["curvature"] for r in recs], dtype=np.float64)
-            self.m = np.array([r["model"] for r in recs], dtype=np.float64)
-            self.cpg = np.array([r["cpg"] for r in recs], dtype=np.float64)
-            self.fit = np.array([r["fitness"] for r in recs], dtype=np.float64)
-            self.run_key = [(r["obstacle_height"], r["curvature"], r["robot"], r["mirrored"]) for r in recs]
-        except (OSError, ValueError, KeyError, TypeError) as e:
+            with open(dataset_path, encoding="utf-8") as f:
+                text = f.read()
+            self._core = _core.OracleCore(text)
+        except (OSError, ValueError) as e:
             raise ValueError(f"oracle:{dataset_path}: not a readable GA dataset ({e})") from None
-        if len(self.e) == 0:
-            raise ValueError(f"oracle:{dataset_path}: the dataset has no records")
-        sd = lambda x: float(np.std(x)) if np.var(x) > 1e-18 else 1.0  # noqa: E731
-        self.scale = (sd(self.e), sd(self.c))
-        self.actions = np.stack([_core.params_to_action(p) for p in self.cpg]).astype(np.float32)
-
-    def lookup(self, e: float, c: float, m) -> int:
-        match = np.all(self.m == np.asarray(m, dtype=np.float64), axis=1)
-        usable = match if match.any() else np.ones(len(self.e), dtype=bool)
-        dist = ((self.e - e) / self.scale[0]) ** 2 + ((self.c - c) / self.scale[1]) ** 2
-        dist = np.where(usable, dist, np.inf)
-        nearest = int(np.argmin(dist))
-        key = self.run_key[nearest]
-        same = np.array([k == key for k in self.run_key]) & usable
-        return int(np.argmax(np.where(same, self.fit, -np.inf)))
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        obs = np.asarray(observation, dtype=np.float64)
-        single = obs.ndim == 1
-        obs = obs.reshape(-1, obs.shape[-1])
-        acts = self.actions[[self.lookup(o[1], o[0], o[2:6]) for o in obs]]
+        obs, single = observation_batch(observation)
+        acts = self._core.act(obs)
         return (acts[0] if single else acts), state
 
 
 class StandardModelView:
     """Wraps a policy so that it sees the standard robot's model features ``M`` (observation
-    entries 2-5 set to ``(1, 0, 1, 0)``) whatever the robot: the ablation "the policy ignores
-    ``M``" for the robot-model axis (spec prefix ``mblind:``)."""
+    entries ``_core.OBS_MODEL`` set to ``_core.robot_features("standard")``) whatever the robot:
+    the ablation "the policy ignores ``M``" for the robot-model axis (spec prefix ``mblind:``)."""
 
-    STANDARD_M = np.array([1.0, 0.0, 1.0, 0.0], dtype=np.float32)
+    STANDARD_M = np.array(_core.robot_features("standard"), dtype=np.float32)
 
     def __init__(self, inner: Policy):
         self.inner = inner
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.array(observation, dtype=np.float32, copy=True)
-        obs[..., 2:6] = self.STANDARD_M
+        obs[..., slice(*_core.OBS_MODEL)] = self.STANDARD_M
         return self.inner.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
@@ -234,84 +203,32 @@ def env_episode_specs(env_kwargs: dict, seeds: list[int], max_steps: int, meta: 
     return out
 
 
-def polyline_distance(waypoints, xy) -> float:
-    """Distance from the point ``xy`` to the nearest point of the polyline ``waypoints``."""
-    w = np.asarray(waypoints, dtype=np.float64)
-    keep = np.ones(len(w), dtype=bool)
-    keep[1:] = np.linalg.norm(np.diff(w, axis=0), axis=1) > 1e-9
-    w = w[keep]
-    a, b = w[:-1], w[1:]
-    t = b - a
-    p = np.asarray(xy, dtype=np.float64)
-    u = np.clip(np.einsum("ij,ij->i", p - a, t) / np.einsum("ij,ij->i", t, t), 0.0, 1.0)
-    q = a + t * u[:, None]
-    return float(np.sqrt(np.min(np.sum((p - q) ** 2, axis=1))))
-
-
 def run_episodes(policy: Policy, specs: list[EpisodeSpec], threads: int = 0, progress=None) -> list[EpisodeResult]:
     """Runs every spec to its end (termination or ``max_steps``) with ``policy``; see the module doc."""
     if not specs:
         return []
     n = len(specs)
-    cfgs = [json.loads(s.config_json) for s in specs]
-    periods = [float(c["control_period"]) for c in cfgs]
-    sample_every = [max(1, round(1.0 / p)) for p in periods]
-    waypoints = [c["task"].get("waypoints") if isinstance(c.get("task"), dict) else None for c in cfgs]
-
-    def distance(i, info):
-        if waypoints[i] is None:
-            return abs(info["cross_track"])
-        return polyline_distance(waypoints[i], (info["pose"]["x"], info["pose"]["y"]))
-    batch = _core.BatchHandle([int(s.episode_seed) for s in specs], [s.config_json for s in specs], int(threads))
-    obs = np.array(batch.initial_observations(), dtype=np.float32)
-    live = np.ones(n, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
-    ret = np.zeros(n)
-    ct_sum = np.zeros(n)
-    ct_n = np.zeros(n, dtype=np.int64)
-    success = np.zeros(n, dtype=bool)
-    fell = np.zeros(n, dtype=bool)
-    sim_time = np.zeros(n)
+    batch = _core.MeteredBatch([int(s.episode_seed) for s in specs], [s.config_json for s in specs],
+                               [int(s.max_steps) for s in specs], int(threads))
+    obs, live = batch.observations(), batch.live()
     pol_s = np.zeros(n)
-    max_steps = np.array([s.max_steps for s in specs])
     state = None
     episode_start = np.ones(n, dtype=bool)
     while live.any():
         idx = np.flatnonzero(live)
         t0 = time.perf_counter()
         # The policy sees every episode (fixed batch shape, for recurrent states); ended
-        # episodes keep their last observation and their actions are dropped.
+        # episodes keep their last observation and their actions are ignored.
         act, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=True)
         pol_s[idx] += (time.perf_counter() - t0) / len(idx)
         episode_start[:] = False
-        act = np.asarray(act, dtype=np.float64).reshape(n, 18)
-        o, r, term, infos = batch.step_actions(idx.tolist(), act[idx])
-        obs[idx] = o
-        for j, i in enumerate(idx):
-            info = infos[j]
-            steps[i] += 1
-            ret[i] += r[j]
-            sim_time[i] = info["sim_time"]
-            if steps[i] % sample_every[i] == 0:
-                ct_sum[i] += distance(i, info)
-                ct_n[i] += 1
-            if term[j] or steps[i] >= max_steps[i]:
-                live[i] = False
-                if ct_n[i] == 0:
-                    ct_sum[i], ct_n[i] = distance(i, info), 1
-                success[i] = bool(info["reached_goal"])
-                fell[i] = bool(info["fell"])
+        obs, live = batch.step_actions(np.asarray(act, dtype=np.float64).reshape(n, 18))
         if progress is not None:
             progress(int(len(idx)))
-    out = []
-    for i, s in enumerate(specs):
-        out.append(EpisodeResult(
-            success=bool(success[i]), fell=bool(fell[i]), steps=int(steps[i]), sim_time=float(sim_time[i]),
-            time_to_goal=float(sim_time[i]) if success[i] else None,
-            mean_cross_track=float(ct_sum[i] / ct_n[i]) if ct_n[i] else 0.0,
-            ret=float(ret[i]), policy_seconds=float(pol_s[i]), meta=dict(s.meta),
-        ))
-    return out
+    return [EpisodeResult(success=m["success"], fell=m["fell"], steps=m["steps"], sim_time=m["sim_time"],
+                          time_to_goal=m["time_to_goal"], mean_cross_track=m["mean_cross_track"],
+                          ret=m["return"], policy_seconds=float(pol_s[i]), meta=dict(s.meta))
+            for i, (s, m) in enumerate(zip(specs, batch.results()))]
 
 
 def policy_latency_ms(policy: Policy, obs: np.ndarray, repeats: int = 200, chunks: int = 3) -> float:

@@ -12,16 +12,19 @@ from gymnasium import spaces
 
 from . import _core
 
-#: Curvatures (1/m) the paper's GA commands; ``curvature="random"`` draws one with a random sign.
-GA_CURVATURES = (0.0, 0.2, 0.286, 0.4, 1.0)
+#: Curvatures (1/m) the paper's GA commands (Rust ``sweep::PAPER_CURVATURES``);
+#: ``curvature="random"`` draws one with a random sign.
+GA_CURVATURES = _core.GA_CURVATURES
 TASKS = ("curvature", "path")
 TERRAINS = ("flat", "obstacles", "course")
-#: ``terrain="random"`` draws one of ``TERRAINS`` per episode and, for ``"obstacles"``, one of these heights (m).
-RANDOM_OBSTACLE_HEIGHTS = (0.01, 0.025, 0.035, 0.05, 0.10)
-ROBOTS = {
-    "standard": {"leg_scale": 1.0, "degraded_leg": None, "degraded_strength": 1.0, "degraded_locked": False},
-    "weak-leg": {"leg_scale": 1.0, "degraded_leg": 1, "degraded_strength": 0.3, "degraded_locked": False},
-}
+#: ``terrain="random"`` draws one of ``TERRAINS`` per episode and, for ``"obstacles"``, one of
+#: these heights (m): the GA sweep's obstacle heights (Rust ``terrain::paper_obstacle_heights``).
+RANDOM_OBSTACLE_HEIGHTS = _core.GA_OBSTACLE_HEIGHTS
+#: The robot model presets (Rust ``RobotModel::preset``), as dicts of the Rust ``RobotModel``.
+ROBOTS = {name: json.loads(_core.robot_preset_json(name)) for name in _core.ROBOT_PRESETS}
+#: Names of the observation entries, in order (Rust ``OBS_NAMES``); ``_core.OBS_CURVATURE``,
+#: ``_core.OBS_ROUGHNESS`` and ``slice(*_core.OBS_MODEL)`` index ``B``, ``E`` and ``M``.
+OBS_NAMES = tuple(_core.obs_names())
 #: Observation bound: finite (Gymnasium warns on infinite boxes), far above any reachable value.
 OBS_BOUND = 1000.0
 RESET_OPTIONS = ("curvature", "path", "terrain", "obstacle_height", "density", "robot", "episode_seed", "config_json")
@@ -64,6 +67,23 @@ def check_action(action: Any, n: int | None = None) -> np.ndarray:
     return a
 
 
+def observation_batch(observation: Any) -> tuple[np.ndarray, bool]:
+    """An observation ``(OBS_DIM,)`` or a batch ``(n, OBS_DIM)`` as a contiguous float64 batch,
+    and whether it was a single one; ``TypeError``/``ValueError`` name the problem (the values
+    themselves are checked in Rust)."""
+    try:
+        obs = np.asarray(observation, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise TypeError(f"observation must be convertible to a float array: {e}") from None
+    single = obs.ndim == 1
+    if single:
+        obs = obs[None, :]
+    if obs.ndim != 2 or obs.shape[1] != _core.OBS_DIM:
+        raise ValueError(f"observation must have shape ({_core.OBS_DIM},) or (n, {_core.OBS_DIM}), "
+                         f"got {np.shape(observation)}")
+    return np.ascontiguousarray(obs), single
+
+
 class HexCPGEnv(gym.Env):
     r"""An 18-joint hexapod whose action is the 18 parameters of a task-space CPG.
 
@@ -85,7 +105,8 @@ class HexCPGEnv(gym.Env):
     physical parameters used.
 
     ## Observation space
-    ``Box(-1000, 1000, (29,), float32)`` (finite bounds far beyond any reachable value):
+    ``Box(-1000, 1000, (29,), float32)`` (finite bounds far beyond any reachable value; entry
+    names in ``OBS_NAMES``, from the Rust ``Observation``):
 
     | index | observation | unit |
     |---|---|---|
@@ -119,7 +140,7 @@ class HexCPGEnv(gym.Env):
     | ``task`` | ``"curvature"`` | ``"curvature"`` (hold a commanded curvature, the GA's setting) or ``"path"`` |
     | ``curvature`` | ``0.0`` | commanded curvature in [-2, 2] 1/m, or ``"random"`` (a GA curvature with a random sign each reset) |
     | ``path`` | ``"random"`` | for ``task="path"``: ``1``, ``2``, ``3`` (evaluation paths), ``"random"`` (a new seeded path each reset) or a list of ``[x, y]`` waypoints |
-    | ``terrain`` | ``"flat"`` | ``"flat"``, ``"obstacles"`` (Poisson boxes), ``"course"`` (heights rising along the path to 0.10 m) or ``"random"`` (each reset draws one of the three uniformly from ``np_random``, and for ``"obstacles"`` a height from ``RANDOM_OBSTACLE_HEIGHTS`` = 0.01, 0.025, 0.035, 0.05, 0.10 m, instead of ``obstacle_height``) |
+    | ``terrain`` | ``"flat"`` | ``"flat"``, ``"obstacles"`` (Poisson boxes), ``"course"`` (heights rising along the path to 0.10 m) or ``"random"`` (each reset draws one of the three uniformly from ``np_random``, and for ``"obstacles"`` a height from ``RANDOM_OBSTACLE_HEIGHTS``, the GA's obstacle heights, instead of ``obstacle_height``) |
     | ``obstacle_height`` | ``0.05`` | box height for ``"obstacles"``, in [0, 0.15] m |
     | ``density`` | ``2.0`` | obstacles per m^2, in [0, 20] |
     | ``robot`` | ``"standard"`` | ``"standard"``, ``"weak-leg"`` or a dict of the Rust ``RobotModel`` |
@@ -250,6 +271,7 @@ class HexCPGEnv(gym.Env):
         super().reset(seed=seed)
         ep_seed, cfg = self._episode_spec(opts, self.np_random)
         self._ep = _core.EpisodeHandle(ep_seed, cfg)
+        self._body_size = tuple(json.loads(cfg)["geometry"]["body_size"][:2])
         self._last_params = None
         obs = self._ep.observe()
         return obs, {"episode_seed": ep_seed}
@@ -284,7 +306,7 @@ class HexCPGEnv(gym.Env):
             return None
         from .render import draw_top_down
 
-        return draw_top_down(self._ep.obstacles(), self._ep.path_points(), self._ep.trajectory())
+        return draw_top_down(self._ep.obstacles(), self._ep.path_points(), self._ep.trajectory(), self._body_size)
 
     def close(self):
         self._ep = None

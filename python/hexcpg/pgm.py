@@ -32,13 +32,15 @@ from typing import Any
 import numpy as np
 
 from . import _core
+from .env import observation_batch
 
-#: Default beam width ``K``.
-DEFAULT_BEAM_WIDTH = 10
-#: Default phase-pattern hysteresis (nats); 0 is the paper's plain controller.
-DEFAULT_SWITCH_MARGIN = 3.0
-#: Names of the 9 PGM parameters (the state's columns).
-PGM_PARAM_NAMES = ("a1", "a2", "b", "h", "k1", "k2", "k3", "k4", "k5")
+#: Default beam width ``K`` (Rust ``controller::DEFAULT_BEAM_WIDTH``).
+DEFAULT_BEAM_WIDTH = _core.DEFAULT_BEAM_WIDTH
+#: Default phase-pattern hysteresis (nats; Rust ``controller::DEFAULT_SWITCH_MARGIN``); 0 is the
+#: paper's plain controller.
+DEFAULT_SWITCH_MARGIN = _core.DEFAULT_SWITCH_MARGIN
+#: Names of the 9 PGM parameters (the state's columns; Rust ``PGM_PARAM_NAMES``).
+PGM_PARAM_NAMES = tuple(_core.pgm_param_names())
 
 
 class PGMPolicy:
@@ -100,22 +102,6 @@ class PGMPolicy:
         """Forgets the state the policy keeps for ``state=None`` calls."""
         self._state = None
 
-    @staticmethod
-    def _batch(observation: Any) -> tuple[np.ndarray, bool]:
-        try:
-            obs = np.asarray(observation, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise TypeError(f"observation must be convertible to a float array: {e}") from None
-        single = obs.ndim == 1
-        if single:
-            obs = obs[None, :]
-        if obs.ndim != 2 or obs.shape[1] != _core.OBS_DIM:
-            raise ValueError(f"observation must have shape ({_core.OBS_DIM},) or (n, {_core.OBS_DIM}), "
-                             f"got {np.shape(observation)}")
-        if not np.all(np.isfinite(obs)):
-            raise ValueError("observation must be finite")
-        return obs, single
-
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Actions for a single observation (shape ``(29,)`` -> ``(18,)``) or a batch
@@ -124,20 +110,20 @@ class PGMPolicy:
         The PGM controller is deterministic (the most probable set); ``deterministic=False``
         is accepted for interface compatibility and gives the same actions.
         """
-        obs, single = self._batch(observation)
-        n = obs.shape[0]
+        obs, single = observation_batch(observation)
+        n, n_params = obs.shape[0], len(PGM_PARAM_NAMES)
         if state is None:
-            st = self._state if self._state is not None and self._state.shape == (n, 9) else None
-            st = np.full((n, 9), np.nan) if st is None else st.copy()
+            st = self._state if self._state is not None and self._state.shape == (n, n_params) else None
+            st = np.full((n, n_params), np.nan) if st is None else st.copy()
         else:
             try:
                 st = np.array(state, dtype=np.float64)
             except (TypeError, ValueError) as e:
                 raise TypeError(f"state must be convertible to a float array: {e}") from None
-            if st.shape == (9,) and n == 1:
+            if st.shape == (n_params,) and n == 1:
                 st = st[None, :]
-            if st.shape != (n, 9):
-                raise ValueError(f"state must have shape ({n}, 9), got {st.shape}")
+            if st.shape != (n, n_params):
+                raise ValueError(f"state must have shape ({n}, {n_params}), got {st.shape}")
         if episode_start is not None:
             es = np.asarray(episode_start)
             if es.ndim == 0:
@@ -145,10 +131,7 @@ class PGMPolicy:
             if es.shape != (n,):
                 raise ValueError(f"episode_start must have shape ({n},), got {es.shape}")
             st[es.astype(bool)] = np.nan
-        params, new_state, _ = self._core.act(np.ascontiguousarray(obs), np.ascontiguousarray(st),
-                                              self.beam_width, self.switch_margin)
-        actions = np.stack([_core.params_to_action(p) for p in params]).astype(np.float32)
-        actions = np.clip(actions, -1.0, 1.0)
+        actions, new_state, _ = self._core.act(obs, np.ascontiguousarray(st), self.beam_width, self.switch_margin)
         self._state = new_state.copy()
         return (actions[0] if single else actions), new_state
 
@@ -156,13 +139,10 @@ class PGMPolicy:
         """The beam search's top-``k`` parameter sets (default ``k`` = beam width) for an
         observation (or each row of a batch): dicts with ``params`` (the 9 named values),
         ``probability`` (normalised over the ``k``) and ``log_prob``, most probable first."""
-        obs, single = self._batch(observation)
+        obs, single = observation_batch(observation)
         k = self.beam_width if k is None else k
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
             raise TypeError(f"k must be an int, got {type(k).__name__}")
-        out = []
-        for row in obs:
-            top = self._core.distribution(float(row[1]), float(row[0]), [float(v) for v in row[2:6]], int(k))
-            out.append([{"params": dict(zip(PGM_PARAM_NAMES, p)), "probability": prob, "log_prob": lp}
-                        for p, prob, lp in top])
+        out = [[{"params": dict(zip(PGM_PARAM_NAMES, p)), "probability": prob, "log_prob": lp} for p, prob, lp in top]
+               for top in self._core.distribution(obs, int(k))]
         return out[0] if single else out

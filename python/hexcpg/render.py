@@ -7,9 +7,11 @@ import math
 import numpy as np
 
 
-def draw_top_down(obstacles: np.ndarray, path: np.ndarray, trajectory: np.ndarray, size: int = 480) -> np.ndarray:
+def draw_top_down(obstacles: np.ndarray, path: np.ndarray, trajectory: np.ndarray, body_size: tuple[float, float],
+                  size: int = 480) -> np.ndarray:
     """An RGB image (``size`` x ``size`` x 3, uint8) of the terrain around the robot: obstacles
-    shaded by height, the desired path, the body's trail and the robot's footprint."""
+    shaded by height, the desired path, the body's trail and the robot's footprint (the body's
+    ``body_size`` = (length, width), m, with a nose marking its front)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -33,7 +35,9 @@ def draw_top_down(obstacles: np.ndarray, path: np.ndarray, trajectory: np.ndarra
     ax.plot(path[:, 0], path[:, 1], "--", color="tab:blue", lw=1.5)
     ax.plot(trajectory[:, 1], trajectory[:, 2], "-", color="tab:red", lw=2)
     c, s = math.cos(yaw), math.sin(yaw)
-    body = [(x + c * px - s * py, y + s * px + c * py) for px, py in ((-0.25, -0.15), (0.25, -0.15), (0.32, 0.0), (0.25, 0.15), (-0.25, 0.15))]
+    bx, by = body_size[0] / 2, body_size[1] / 2
+    outline = ((-bx, -by), (bx, -by), (bx + 0.5 * by, 0.0), (bx, by), (-bx, by))
+    body = [(x + c * px - s * py, y + s * px + c * py) for px, py in outline]
     ax.add_patch(Polygon(body, closed=True, color="tab:orange", alpha=0.9))
     ax.text(x - half + 0.1, y + half - 0.3, f"t = {t:.1f} s", fontsize=10)
     ax.set_xlim(x - half, x + half)
