@@ -6,7 +6,8 @@ Grid: every combination of ``--policies`` x ``--heights`` x ``--densities`` x ``
 one ``HexCPGEnv`` episode per seed: ``HexCPGEnv(task="path", path=P, terrain=T,
 obstacle_height=H, density=D, robot=R).reset(seed=s)``, so the same seed gives every policy the
 same terrain), with the evaluation's dynamics (``hexcpg evaluate``: parameters blend in over
-``--param-ramp`` seconds, 0.25 by default, and the CPG starts at a seeded random phase). Height 0
+``--param-ramp`` seconds, by default the evaluation's, and the CPG starts at a seeded random
+phase; ``hexcpg.benchmarking.evaluation_dynamics()``). Height 0
 means flat ground; otherwise Poisson boxes of that height and density.
 With ``--address`` the cells run as Ray tasks on that cluster (``ray`` imported only then).
 
@@ -34,7 +35,6 @@ from pathlib import Path
 
 import numpy as np
 
-ROBOTS = ("standard", "weak-leg")
 COLUMNS = ("policy", "obstacle_height", "density", "path", "robot", "seed", "success", "fell", "mean_cross_track",
            "time_to_goal", "return", "steps", "sim_time")
 PLOTS = {"mean_cross_track": "mean cross-track error (m)", "success_rate": "success rate",
@@ -96,11 +96,17 @@ def parse_grid(args) -> dict:
             raise ValueError(f"--paths: each must be 1, 2, 3 or random, got {p!r}")
     if not paths:
         raise ValueError("--paths: at least one of 1, 2, 3, random")
+    from hexcpg import _core
+
     robots = [r.strip() for r in args.robots.split(",") if r.strip()]
-    if not robots or any(r not in ROBOTS for r in robots):
-        raise ValueError(f"--robots: each must be one of {', '.join(ROBOTS)}, got {args.robots!r}")
+    if not robots or any(r not in _core.ROBOT_PRESETS for r in robots):
+        raise ValueError(f"--robots: each must be one of {', '.join(_core.ROBOT_PRESETS)}, got {args.robots!r}")
     if args.max_steps < 1 or args.max_steps > 10_000:
         raise ValueError(f"--max-steps must be in [1, 10000], got {args.max_steps}")
+    if args.param_ramp is None:
+        from hexcpg.benchmarking import evaluation_dynamics
+
+        args.param_ramp = evaluation_dynamics()["param_ramp_seconds"]
     if not (np.isfinite(args.param_ramp) and 0.0 <= args.param_ramp <= 10.0):
         raise ValueError(f"--param-ramp must be in [0, 10] s, got {args.param_ramp}")
     return {
@@ -127,15 +133,18 @@ def cells(grid: dict) -> list[dict]:
 
 
 def run_cell(cell: dict, seeds: list[int], max_steps: int, threads: int = 0, policy=None,
-             param_ramp: float = 0.25) -> list[dict]:
-    """One cell: its seeds together in the native batch; one row per seed."""
-    from hexcpg.benchmarking import env_episode_specs, load_policy, run_episodes
+             param_ramp: float | None = None) -> list[dict]:
+    """One cell: its seeds together in the native batch; one row per seed (``param_ramp``:
+    ``None`` = the evaluation's)."""
+    from hexcpg.benchmarking import env_episode_specs, evaluation_dynamics, load_policy, run_episodes
 
     pol = policy if policy is not None else load_policy(cell["policy"])
     h = cell["obstacle_height"]
+    dynamics = evaluation_dynamics()
+    if param_ramp is not None:
+        dynamics["param_ramp_seconds"] = float(param_ramp)
     kw = dict(task="path", path=cell["path"], terrain="flat" if h == 0 else "obstacles",
-              obstacle_height=h, density=cell["density"], robot=cell["robot"],
-              config={"param_ramp_seconds": float(param_ramp), "random_start_phase": True})
+              obstacle_height=h, density=cell["density"], robot=cell["robot"], config=dynamics)
     specs = env_episode_specs(kw, seeds, max_steps, meta=dict(cell))
     rows = []
     for r in run_episodes(pol, specs, threads=threads):
@@ -239,7 +248,8 @@ def main(argv=None):
     ap.add_argument("--seeds", default="0-4", help="seeds: integers and ranges (0-9), each >= 0")
     ap.add_argument("--max-steps", type=int, default=200, help="control periods per episode at most")
     ap.add_argument("--threads", type=int, default=0, help="Rust threads per cell (0 = one per core)")
-    ap.add_argument("--param-ramp", type=float, default=0.25, help="seconds over which parameters blend in, [0, 10]")
+    ap.add_argument("--param-ramp", type=float, default=None,
+                    help="seconds over which parameters blend in, [0, 10] (default: the evaluation's)")
     ap.add_argument("--address", default=None, help="Ray cluster address: run the cells as Ray tasks")
     ap.add_argument("--out", default="results/batch_eval")
     ap.add_argument("--quiet", action="store_true")

@@ -19,6 +19,8 @@ import hexcpg
 from hexcpg import _core
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+#: Simulated seconds per env step: the default control period of the Rust ``EpisodeConfig``.
+PERIOD = json.loads(_core.default_config_json())["control_period"]
 
 
 def best(fn, repeats):
@@ -26,7 +28,7 @@ def best(fn, repeats):
 
 
 def rust_rate(steps):
-    out = subprocess.run([str(ROOT / "target/release/hexcpg"), "rollout", "--seconds", str(steps * 0.5), "--json"],
+    out = subprocess.run([str(ROOT / "target/release/hexcpg"), "rollout", "--seconds", str(steps * PERIOD), "--json"],
                          check=True, capture_output=True, text=True).stdout
     return steps / json.loads(out)["wall_seconds"]
 
@@ -86,12 +88,12 @@ def main():
     ant, ant_dt = max((ant_rate(20 * args.steps) for _ in range(args.repeats)), key=lambda x: x[0])
     r["ant_v5_env_steps_per_s"] = ant
     r["ant_v5_sim_s_per_wall_s"] = ant * ant_dt
-    r["hexcpg_sim_s_per_wall_s"] = r["gym_env_steps_per_s"] * 0.5
+    r["hexcpg_sim_s_per_wall_s"] = r["gym_env_steps_per_s"] * PERIOD
     r["hexcpg_over_ant_sim_time"] = r["hexcpg_sim_s_per_wall_s"] / r["ant_v5_sim_s_per_wall_s"]
     if args.json:
         print(json.dumps(r))
         return
-    print(f"Rust episode API        {r['rust_env_steps_per_s']:8.1f} env steps/s (0.5 s each)")
+    print(f"Rust episode API        {r['rust_env_steps_per_s']:8.1f} env steps/s ({PERIOD} s each)")
     print(f"gymnasium.make          {r['gym_env_steps_per_s']:8.1f} env steps/s = {r['gym_over_rust']:.3f}x Rust")
     print(f"vector env, 1 env       {r['vector_1_env_steps_per_s']:8.1f} env steps/s")
     print(f"vector env, 2 envs      {r['vector_2_env_steps_per_s']:8.1f} env steps/s = {r['vector_2_over_1']:.2f}x one env")

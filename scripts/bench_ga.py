@@ -21,8 +21,15 @@ from tqdm import tqdm
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HEXCPG = os.path.join(ROOT, "target", "release", "hexcpg")
 
-#: The paper's sweep: 6 heights x 5 curvatures, 100 individuals x 200 generations x 10 fields.
-PAPER_ROLLOUTS = 6 * 5 * 100 * 200 * 10
+
+def paper_rollouts() -> int:
+    """Rollouts of the paper's sweep (the Rust ``SweepConfig::default()``: 6 heights x 5
+    curvatures, 100 individuals x 200 generations x 10 fields)."""
+    from hexcpg import _core
+
+    d = json.loads(_core.default_sweep_config_json())
+    runs = len(d["heights"]) * len(d["curvatures"]) * len(d["robots"])
+    return runs * d["ga"]["population"] * d["ga"]["generations"] * d["fields"]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
                 if name not in best or rep_json["rollouts_per_s"] > best[name]["rollouts_per_s"]:
                     best[name] = rep_json
     one = best["threads_1"]["rollouts_per_s"]
+    PAPER_ROLLOUTS = paper_rollouts()
     core_hours = PAPER_ROLLOUTS / one / 3600.0
     report = {
         "rollout_seconds": args.seconds,

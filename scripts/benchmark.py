@@ -24,7 +24,7 @@ time to goal (successful runs), falls. The cost table gives the offline compute 
 or RL env steps, both also in simulated seconds, and CPU seconds where recorded) and the
 online compute per control step: ``hexcpg bench --pgm --json``'s ``controller_ms_per_period``
 for the PGM, the median ``predict`` latency on one observation (fastest of 3 chunks) for the others (the tripod and
-oracle through their Python twins in ``hexcpg.benchmarking``), and its share of the 0.5 s
+oracle through ``hexcpg.benchmarking``'s wrappers of the same Rust controllers), and its share of the 0.5 s
 control period.
 
 Outputs under ``--out`` (default ``results/benchmark``): ``benchmark.json`` (everything the
@@ -48,7 +48,6 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
 CONTROLLERS = ("pgm", "ppo", "sac", "tripod", "oracle")
-TERRAINS = ("flat", "nonflat")
 METRICS = {
     "mean_cross_track_m": ("mean cross-track error (m), mean over runs", "{:.3f}"),
     "successes": ("successes (reached the path's end) / runs", "{}"),
@@ -120,7 +119,7 @@ def run_rust_controllers(names: list[str], args, specs, out: Path) -> tuple[dict
            "--terrains", ",".join(args.terrains), "--runs", str(args.runs), "--seed", str(args.seed),
            "--robot", args.robot, "--threads", str(args.threads), "--json", "--out", str(out)]
     # The files themselves (not the build's embedded copies), so that Rust and the Python side
-    # (oracle twin, cost table) read the same ones.
+    # (oracle wrapper, cost table) read the same ones.
     model = args.pgm_model or (str(DEFAULT_MODEL) if DEFAULT_MODEL.is_file() else None)
     dataset = args.dataset or (str(DEFAULT_DATASET) if DEFAULT_DATASET.is_file() else None)
     if model and "pgm" in names:
@@ -159,7 +158,7 @@ def _children_cpu() -> float:
 
 
 def make_policy(name: str, args):
-    """A Python policy for ``ppo``/``sac`` (the models) and the Python twins of the Rust
+    """A Python policy for ``ppo``/``sac`` (the models) and the Python wrappers of the Rust
     controllers (used for their online latency)."""
     from hexcpg.benchmarking import load_policy
 
@@ -407,8 +406,10 @@ def run(args) -> dict:
         rows_of[name] = rows
         result.setdefault("python_eval_wall_s", {})[name] = time.perf_counter() - t0
     bar.close()
-    obs0 = np.zeros(29, dtype=np.float32)
-    obs0[2], obs0[4] = 1.0, 1.0  # the standard robot's M: leg scale 1, no degraded leg, strength 1
+    from hexcpg import _core
+
+    # One observation to time the policies on: the first protocol episode's at its reset.
+    obs0 = _core.EpisodeHandle(specs[0].episode_seed, specs[0].config_json).observe()
     for name in args.controllers:
         rows = rows_of[name]
         result["episodes"][name] = rows
@@ -421,10 +422,10 @@ def run(args) -> dict:
         else:
             pol = policies.get(name) or make_policy(name, args)
             if pol is None:
-                ms, src = float("nan"), "n/a (no dataset file for the Python twin)"
+                ms, src = float("nan"), "n/a (no dataset file for the Python wrapper)"
             else:
                 ms = policy_latency_ms(pol, obs0, repeats=50 if args.smoke else 300)
-                src = "predict on one observation (Python)" + (" twin of the Rust controller" if name in rust else "")
+                src = "predict on one observation (Python)" + (" wrapper of the Rust controller" if name in rust else "")
         cost.update(online_ms=ms, online_source=src, control_period_s=0.5)
         result["cost"][name] = cost
     result["wall_seconds"] = time.perf_counter() - t_start
@@ -467,11 +468,17 @@ def main(argv=None):
         args.paths = _int_list("--paths", args.paths, 1, 3)
     except ValueError as e:
         ap.error(str(e))
-    args.terrains = [t.strip() for t in args.terrains.split(",") if t.strip()]
-    if not args.terrains or any(t not in TERRAINS for t in args.terrains):
-        ap.error(f"--terrains: each must be one of {','.join(TERRAINS)}, got {args.terrains}")
-    if args.robot not in ("standard", "weak-leg"):
-        ap.error(f"--robot must be standard or weak-leg, got {args.robot!r}")
+    from hexcpg import _core
+
+    terrains = [t.strip() for t in args.terrains.split(",") if t.strip()]
+    try:  # the evaluation's terrains, by their canonical names
+        args.terrains = [e["terrain"] for e in _core.evaluation_episodes(0, [1], terrains, 1)] if terrains else []
+    except ValueError as e:
+        ap.error(f"--{e}")
+    if not args.terrains:
+        ap.error("--terrains: give at least one terrain")
+    if args.robot not in _core.ROBOT_PRESETS:
+        ap.error(f"--robot must be one of {', '.join(_core.ROBOT_PRESETS)}, got {args.robot!r}")
     if args.runs < 1 or args.runs > 1000:
         ap.error(f"--runs must be in [1, 1000], got {args.runs}")
     if args.smoke:

@@ -57,19 +57,26 @@ def write_atomic(path: str, text: str) -> None:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    from hexcpg import _core
+
+    # The defaults are the Rust sweep's (`SweepConfig::default()`, the paper's budget), as in `hexcpg ga`.
+    d = json.loads(_core.default_sweep_config_json())
+    join = lambda xs: ",".join(str(x) for x in xs)  # noqa: E731
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--heights", default="0,0.01,0.025,0.035,0.05,0.1")
-    p.add_argument("--curvatures", default="0,0.2,0.286,0.4,1.0")
-    p.add_argument("--robots", default="standard")
-    p.add_argument("--population", type=int, default=100)
-    p.add_argument("--generations", type=int, default=200)
-    p.add_argument("--fields", type=int, default=10)
-    p.add_argument("--seconds", type=float, default=10.0)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--keep", type=int, default=None)
-    p.add_argument("--elite", type=int, default=2)
-    p.add_argument("--density", type=float, default=2.0)
-    p.add_argument("--fall-penalty", type=float, default=4.0, help="m subtracted per fall (0 = the paper's fitness)")
+    p.add_argument("--heights", default=join(d["heights"]))
+    p.add_argument("--curvatures", default=join(d["curvatures"]))
+    p.add_argument("--robots", default=join(d["robots"]))
+    p.add_argument("--population", type=int, default=d["ga"]["population"])
+    p.add_argument("--generations", type=int, default=d["ga"]["generations"])
+    p.add_argument("--fields", type=int, default=d["fields"])
+    p.add_argument("--seconds", type=float, default=d["seconds"])
+    p.add_argument("--seed", type=int, default=d["seed"])
+    p.add_argument("--keep", type=int, default=None, help=f"default: {d['keep']}, or the population when smaller")
+    p.set_defaults(default_keep=d["keep"])
+    p.add_argument("--elite", type=int, default=d["ga"]["elite"])
+    p.add_argument("--density", type=float, default=d["density"])
+    p.add_argument("--fall-penalty", type=float, default=d["fall_penalty"],
+                   help="m subtracted per fall (0 = the paper's fitness)")
     p.add_argument("--out", required=True)
     p.add_argument("--checkpoint", default=None, help="folder of ga-checkpoint.json (default: the dataset's folder)")
     p.add_argument("--resume", action="store_true")
@@ -99,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         "density": args.density,
         "fall_penalty": args.fall_penalty,
         "seed": args.seed,
-        "keep": args.keep if args.keep is not None else min(9, args.population),
+        "keep": args.keep if args.keep is not None else min(args.default_keep, args.population),
     }
     try:
         config = _core.sweep_config(json.dumps(overrides))

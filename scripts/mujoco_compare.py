@@ -1,19 +1,20 @@
 #!/usr/bin/env python3
 """MuJoCo reference benchmark for the hexcpg hexapod.
 
-Builds the same hexapod as the rapier simulator (mirrors the geometry in
-env/src/robot.rs: 0.50 x 0.30 x 0.08 m, 8 kg body; six 3-DoF legs with
-coxa 0.08 m / femur 0.20 m / tibia 0.28 m, spherical feet of radius 0.02;
-position servos kp 300, kv 3, +-30 N m; armature 0.03; 1/240 s timestep)
-as an in-memory MJCF model, walks it with an open-loop tripod gait and
+Builds the same hexapod as the rapier simulator as an in-memory MJCF model: the geometry,
+masses, motor gains and time step are the simulator's defaults, read from the Rust
+``EpisodeConfig`` (``hexcpg._core.default_config_json()``: body 0.50 x 0.30 x 0.08 m, 8 kg; six
+3-DoF legs with coxa 0.08 m / femur 0.20 m / tibia 0.28 m, spherical feet of radius 0.02;
+position servos kp 300, kv 3, +-30 N m; armature 0.03; 1/240 s timestep). It walks the model
+with an open-loop tripod gait of the Rust tripod's step (``_core.gait_params("tripod")``) and
 measures single-threaded physics throughput.
 
 The timed loop covers the gait/IK target computation plus mj_step, so the
-numbers are comparable with a rapier run that does the same work per step.
+numbers are comparable with a rapier run that does the same work per step. The gait and leg IK
+here are MuJoCo's own (its joint frames), not the simulator's CPG.
 
 Usage:
-    pip install mujoco numpy
-    python scripts/mujoco_compare.py [--seconds 20] [--json]
+    .venv/bin/python scripts/mujoco_compare.py [--seconds 20] [--json]
 """
 
 import argparse
@@ -24,29 +25,33 @@ import time
 import mujoco
 import numpy as np
 
-# ---- geometry (m, kg) -------------------------------------------------------
-BODY_SIZE = (0.50, 0.30, 0.08)
-BODY_MASS = 8.0
+from hexcpg import _core
+
+# ---- geometry (m, kg): the simulator's defaults -------------------------------
+_CFG = json.loads(_core.default_config_json())
+_GEO = _CFG["geometry"]
+BODY_SIZE = tuple(_GEO["body_size"])
+BODY_MASS = _GEO["body_mass"]
 SPAWN_Z = 0.22
-COXA, FEMUR, TIBIA = 0.08, 0.20, 0.28
-FOOT_R = 0.02
-LINK_MASS = 0.3
-ARMATURE = 0.03
-KP, KV, FMAX = 300.0, 3.0, 30.0
-DT = 1.0 / 240.0
+COXA, FEMUR, TIBIA = (_GEO["leg"][k] for k in ("coxa", "femur", "tibia"))
+FOOT_R = _GEO["foot_radius"]
+LINK_MASS = _GEO["link_mass"]
+ARMATURE = _GEO["link_inertia"]
+KP, KV, FMAX = _GEO["kp"], _GEO["kd"], _GEO["max_torque"]
+DT = 1.0 / _CFG["physics"]["rate_hz"]
 
-STANCE_OUT = 0.16   # foot distance from the hip (coxa axis), horizontally
-STANCE_DOWN = 0.20  # foot centre below the hip plane
+STANCE_OUT = _GEO["neutral_reach"]  # foot distance from the hip (coxa axis), horizontally
+STANCE_DOWN = _GEO["stand_height"]  # foot centre below the hip plane
 
-# name, hip x, hip y; right legs point along -y, left legs along +y
-LEGS = [("RF", 0.20, -0.15), ("RM", 0.0, -0.15), ("RH", -0.20, -0.15),
-        ("LH", -0.20, 0.15), ("LM", 0.0, 0.15), ("LF", 0.20, 0.15)]
+# name, hip x, hip y (leg order); right legs point along -y, left legs along +y
+LEGS = [(name, hx, hy) for name, (hx, hy) in zip(("RF", "RM", "RH", "LH", "LM", "LF"), _GEO["hips"])]
 TRIPOD_A = {"RF", "RH", "LM"}
 
-# ---- gait -------------------------------------------------------------------
-GAIT_HZ = 1.0
-STEP_A = 0.08  # fore/aft semi-axis of the foot ellipse
-STEP_B = 0.06  # step height
+# ---- gait: the tripod's step at the CPG's gait frequency -----------------------
+_TRIPOD = _core.gait_params("tripod")
+GAIT_HZ = _CFG["cpg"]["f_gait"]
+STEP_A = float(_TRIPOD[0])  # fore/aft semi-axis of the foot ellipse
+STEP_B = float(_TRIPOD[6])  # step height
 
 
 def side(y):

@@ -4,8 +4,8 @@
 Environment: ``HexCPG-v0`` with ``task="path"``, a new random path (``path="random"``) and a new
 random terrain (``terrain="random"``: flat, Poisson boxes of a GA height, or the rising course)
 every episode, the standard robot, 200 control periods (100 s) per episode at most, and the
-evaluation episodes' dynamics (``EVAL_DYNAMICS``: the 0.25 s parameter ramp and a random CPG
-start phase of ``hexcpg evaluate``). Observation
+evaluation episodes' dynamics (``hexcpg.benchmarking.evaluation_dynamics()``: the parameter
+ramp and the random CPG start phase of ``hexcpg evaluate``). Observation
 and action spaces are the env's own: the 29 observations (curvature command, roughness E, robot
 model M, attitude, velocities, path errors, look-ahead point, CPG phases) and the 18 CPG
 parameters in ``[-1, 1]``, the same inputs and outputs the PGM controller has. ``--envs`` episodes
@@ -37,20 +37,15 @@ from pathlib import Path
 ALGOS = ("ppo", "sac")
 DEFAULT_STEPS = {"ppo": 50_000, "sac": 12_000}
 ENV_KWARGS = dict(task="path", path="random", terrain="random", robot="standard")
-#: The evaluation episodes' dynamics (``policy/src/evaluate.rs``: parameters blend over 0.25 s,
-#: the CPG starts at a seeded random phase), so the policies train on what they are tested on.
-EVAL_DYNAMICS = {"param_ramp_seconds": 0.25, "random_start_phase": True}
 
 
 def default_env_kwargs() -> dict:
-    """``ENV_KWARGS`` plus the evaluation's dynamics (those keys this build's config has)."""
-    import json
+    """``ENV_KWARGS`` plus the evaluation episodes' dynamics (``policy/src/evaluate.rs``: the
+    parameter ramp, a seeded random CPG start phase), so the policies train on what they are
+    tested on."""
+    from hexcpg.benchmarking import evaluation_dynamics
 
-    from hexcpg import _core
-
-    have = json.loads(_core.default_config_json())
-    cfg = {k: v for k, v in EVAL_DYNAMICS.items() if k in have}
-    return dict(ENV_KWARGS, config=cfg) if cfg else dict(ENV_KWARGS)
+    return dict(ENV_KWARGS, config=evaluation_dynamics())
 
 HYPER = {
     "ppo": dict(n_steps=256, batch_size=64, n_epochs=10, learning_rate=3e-4, gamma=0.99, gae_lambda=0.95,
