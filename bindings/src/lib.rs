@@ -27,11 +27,9 @@ fn value_error(e: ConfigError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
+/// Parses a JSON `EpisodeConfig`; the reset that receives it validates it.
 fn parse_config(json: &str) -> PyResult<EpisodeConfig> {
-    let cfg: EpisodeConfig =
-        serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
-    cfg.validate().map_err(value_error)?;
-    Ok(cfg)
+    serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("config: {e}")))
 }
 
 fn obs_array<'py>(py: Python<'py>, o: &Observation) -> Bound<'py, PyArray1<f32>> {
@@ -388,7 +386,7 @@ fn default_config_json() -> String {
 /// Validates a JSON `EpisodeConfig`; raises `ValueError` naming the bad field.
 #[pyfunction]
 fn validate_config(config_json: &str) -> PyResult<()> {
-    parse_config(config_json).map(|_| ())
+    parse_config(config_json)?.validate().map_err(value_error)
 }
 
 #[pymodule]

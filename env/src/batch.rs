@@ -10,6 +10,7 @@ use crate::config::EpisodeConfig;
 use crate::episode::{Episode, Observation, StepResult};
 use crate::error::ConfigError;
 use crate::params::CpgParams;
+use crate::path::Polyline;
 
 /// A batch of episodes with its own thread pool.
 pub struct BatchEpisodes {
@@ -118,17 +119,16 @@ impl BatchEpisodes {
         }
         let buckets: Vec<std::sync::Mutex<Vec<(usize, &mut Episode, &CpgParams)>>> =
             buckets.into_iter().map(std::sync::Mutex::new).collect();
-        let per_thread: Vec<Result<Vec<(usize, StepResult)>, ConfigError>> =
-            self.pool.broadcast(|ctx| {
-                let mut bucket = buckets[ctx.index()].lock().expect("bucket lock");
-                bucket
-                    .iter_mut()
-                    .map(|(i, ep, p)| ep.step(p).map(|r| (*i, r)))
-                    .collect()
-            });
+        let per_thread: Vec<Vec<(usize, StepResult)>> = self.pool.broadcast(|ctx| {
+            let mut bucket = buckets[ctx.index()].lock().expect("bucket lock");
+            bucket
+                .iter_mut()
+                .map(|(i, ep, p)| (*i, ep.advance(p)))
+                .collect()
+        });
         let mut out: Vec<(usize, StepResult)> = Vec::with_capacity(indices.len());
         for r in per_thread {
-            out.extend(r?);
+            out.extend(r);
         }
         // Return in the order of `indices`.
         let order: std::collections::HashMap<usize, usize> =
@@ -169,6 +169,7 @@ impl BatchEpisodes {
                 "indices, seeds and configs must have the same length",
             ));
         }
+        let mut paths = Vec::with_capacity(configs.len());
         for (&i, c) in indices.iter().zip(configs) {
             if i >= self.episodes.len() {
                 return Err(ConfigError::invalid(
@@ -176,17 +177,11 @@ impl BatchEpisodes {
                     format!("{i} is out of range 0..{}", self.episodes.len()),
                 ));
             }
-            c.validate()?;
+            paths.push(c.validated_path()?);
         }
-        let fresh: Result<Vec<(Episode, Observation)>, ConfigError> = self.pool.install(|| {
-            seeds
-                .par_iter()
-                .zip(configs.par_iter())
-                .map(|(&s, c)| Episode::reset(s, c))
-                .collect()
-        });
+        let fresh = self.pool.install(|| start_all(seeds, configs, paths));
         let mut out = Vec::with_capacity(indices.len());
-        for (&i, (ep, obs)) in indices.iter().zip(fresh?) {
+        for (&i, (ep, obs)) in indices.iter().zip(fresh) {
             self.episodes[i] = ep;
             out.push(obs);
         }
@@ -205,18 +200,15 @@ impl BatchEpisodes {
                 "need at least 1 episode, and one config per seed",
             ));
         }
-        for c in configs {
-            c.validate()?;
-        }
+        let paths = configs
+            .iter()
+            .map(EpisodeConfig::validated_path)
+            .collect::<Result<Vec<_>, _>>()?;
         let pool = thread_pool(threads)?;
-        let results: Result<Vec<(Episode, Observation)>, ConfigError> = pool.install(|| {
-            seeds
-                .par_iter()
-                .zip(configs.par_iter())
-                .map(|(&s, c)| Episode::reset(s, c))
-                .collect()
-        });
-        let (episodes, obs) = results?.into_iter().unzip();
+        let (episodes, obs) = pool
+            .install(|| start_all(seeds, configs, paths))
+            .into_iter()
+            .unzip();
         Ok((BatchEpisodes { episodes, pool }, obs))
     }
 
@@ -226,4 +218,19 @@ impl BatchEpisodes {
         self.pool
             .install(|| episodes.par_iter_mut().map(f).collect())
     }
+}
+
+/// Starts one episode per seed, configuration and the path its validation returned, in
+/// parallel on the current pool.
+fn start_all(
+    seeds: &[u64],
+    configs: &[EpisodeConfig],
+    paths: Vec<Polyline>,
+) -> Vec<(Episode, Observation)> {
+    seeds
+        .par_iter()
+        .zip(configs.par_iter())
+        .zip(paths.into_par_iter())
+        .map(|((&s, c), path)| Episode::start(s, c, path))
+        .collect()
 }

@@ -125,6 +125,13 @@ impl Default for EpisodeConfig {
 impl EpisodeConfig {
     /// Validates every field; the error names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validated_path().map(|_| ())
+    }
+
+    /// [`EpisodeConfig::validate`], returning the task's path (the polyline through the
+    /// waypoints, or the 60 m arc of curvature `c`): a reset validates through this, so that
+    /// the waypoints are checked and joined once.
+    pub(crate) fn validated_path(&self) -> Result<Polyline, ConfigError> {
         ConfigError::check_range("physics.rate_hz", self.physics.rate_hz, 60.0, 2000.0)?;
         ConfigError::check_range(
             "physics.solver_iterations",
@@ -142,25 +149,27 @@ impl EpisodeConfig {
         self.geometry.validate()?;
         self.robot.validate()?;
         self.terrain.validate()?;
-        match &self.task {
-            TaskConfig::Curvature { c } => ConfigError::check_range("task.c", *c, -2.0, 2.0)?,
-            TaskConfig::Path { waypoints } => {
-                Polyline::new(waypoints).map_err(|e| match e {
-                    ConfigError::Invalid { field, message } => ConfigError::Invalid {
-                        field: format!("task.{field}"),
-                        message,
-                    },
-                    other => other,
-                })?;
+        let path = match &self.task {
+            TaskConfig::Curvature { c } => {
+                ConfigError::check_range("task.c", *c, -2.0, 2.0)?;
+                Polyline::arc(*c, 60.0, 0.05)
             }
-        }
+            TaskConfig::Path { waypoints } => Polyline::new(waypoints).map_err(|e| match e {
+                ConfigError::Invalid { field, message } => ConfigError::Invalid {
+                    field: format!("task.{field}"),
+                    message,
+                },
+                other => other,
+            })?,
+        };
         ConfigError::check_range("k_e", self.k_e, 0.0, 100.0)?;
         ConfigError::check_range("lookahead", self.lookahead, 0.05, 10.0)?;
         ConfigError::check_range("goal_radius", self.goal_radius, 0.01, 10.0)?;
         ConfigError::check_range("fall_tilt_deg", self.fall_tilt_deg, 5.0, 180.0)?;
         ConfigError::check_range("settle_seconds", self.settle_seconds, 0.0, 10.0)?;
         ConfigError::check_range("param_ramp_seconds", self.param_ramp_seconds, 0.0, 10.0)?;
-        self.heightmap.validate()
+        self.heightmap.validate()?;
+        Ok(path)
     }
 
     /// Physics steps per control period (at least 1).

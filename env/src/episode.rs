@@ -300,22 +300,29 @@ impl Episode {
     /// the robot standing at the origin heading `+x`, lets it settle, and returns the first
     /// observation.
     pub fn reset(seed: u64, config: &EpisodeConfig) -> Result<(Episode, Observation), ConfigError> {
-        config.validate()?;
+        let path = config.validated_path()?;
+        Ok(Episode::start(seed, config, path))
+    }
+
+    /// [`Episode::reset`] of a configuration already validated, given the task's path that
+    /// [`EpisodeConfig::validated_path`] returned for it.
+    pub(crate) fn start(
+        seed: u64,
+        config: &EpisodeConfig,
+        path: Polyline,
+    ) -> (Episode, Observation) {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         let ip = &mut world.integration_parameters;
         ip.dt = (1.0 / config.physics.rate_hz) as Real;
         ip.num_solver_iterations = config.physics.solver_iterations;
         ip.warmstart_joints = config.physics.warmstart_joints;
-        let (path, field) = match &config.task {
-            TaskConfig::Curvature { c } => (
-                Polyline::arc(*c, 60.0, 0.05),
-                Some(CurvatureField {
-                    c: *c,
-                    k_e: config.k_e,
-                }),
-            ),
-            TaskConfig::Path { waypoints } => (Polyline::new(waypoints)?, None),
+        let field = match &config.task {
+            TaskConfig::Curvature { c } => Some(CurvatureField {
+                c: *c,
+                k_e: config.k_e,
+            }),
+            TaskConfig::Path { .. } => None,
         };
         let terrain = Terrain::generate(&config.terrain, seed, &path);
         terrain.insert(&mut world.bodies, &mut world.colliders);
@@ -387,7 +394,7 @@ impl Episode {
         ep.prev_yaw = pose.yaw;
         ep.trajectory.push([0.0, pose.x, pose.y, pose.yaw]);
         let obs = ep.observe();
-        Ok((ep, obs))
+        (ep, obs)
     }
 
     /// The configuration.
@@ -460,6 +467,11 @@ impl Episode {
                 "the episode has terminated; reset it first",
             ));
         }
+        Ok(self.advance(params))
+    }
+
+    /// [`Episode::step`] with parameters already validated, on an episode not terminated.
+    pub(crate) fn advance(&mut self, params: &CpgParams) -> StepResult {
         let ramp = self.config.param_ramp_seconds > 0.0;
         if self.periods == 0 && !ramp {
             // Start the oscillators phase-locked on the first parameters' cycles (the feet jump
@@ -521,12 +533,12 @@ impl Episode {
             physics_steps: self.settle_steps + self.physics_steps,
             max_joint_error: self.max_joint_error,
         };
-        Ok(StepResult {
+        StepResult {
             observation,
             reward,
             terminated: self.is_terminated(),
             info,
-        })
+        }
     }
 
     /// Leg IK of the CPG's current foot targets; sends the 18 joint targets to the motors.
@@ -703,8 +715,7 @@ pub fn rollout(
     let (mut ep, _) = Episode::reset(seed, config)?;
     let periods = (seconds / config.control_period).round() as usize;
     for _ in 0..periods {
-        let r = ep.step(params)?;
-        if r.terminated {
+        if ep.advance(params).terminated {
             break;
         }
     }
