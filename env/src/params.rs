@@ -188,26 +188,27 @@ impl CpgParams {
 
     /// The vector form, order `a0..a5, b0..b5, k1..k5, h`.
     pub fn to_vec(&self) -> Vec<f64> {
-        let mut v = Vec::with_capacity(NUM_CPG_PARAMS);
-        v.extend_from_slice(&self.a);
-        v.extend_from_slice(&self.b);
-        v.extend_from_slice(&self.k);
-        v.push(self.h);
+        self.to_array().to_vec()
+    }
+
+    /// The vector form as an array (no allocation), order `a0..a5, b0..b5, k1..k5, h`.
+    pub fn to_array(&self) -> [f64; NUM_CPG_PARAMS] {
+        let mut v = [0.0; NUM_CPG_PARAMS];
+        v[0..6].copy_from_slice(&self.a);
+        v[6..12].copy_from_slice(&self.b);
+        v[12..17].copy_from_slice(&self.k);
+        v[17] = self.h;
         v
     }
 
-    /// Checks every parameter against its range; the error names the field (`cpg.a[3]`, ...).
+    /// Checks every parameter against its range, in vector order; the error names the
+    /// parameter as in [`CPG_PARAM_NAMES`] (`a3 = 0.2 is out of range: ...`).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        for i in 0..NUM_LEGS {
-            check_named(&format!("a{i}"), self.a[i], A_RANGE)?;
+        let values = self.to_array();
+        for ((name, v), r) in CPG_PARAM_NAMES.iter().zip(values).zip(cpg_bounds()) {
+            check_named(name, v, r)?;
         }
-        for i in 0..NUM_LEGS {
-            check_named(&format!("b{i}"), self.b[i], B_RANGE)?;
-        }
-        for i in 0..5 {
-            check_named(&format!("k{}", i + 1), self.k[i], K_RANGE)?;
-        }
-        check_named("h", self.h, H_RANGE)
+        Ok(())
     }
 
     /// Absolute desired phase of each leg relative to leg 0: `Phi_0 = 0`,
@@ -243,19 +244,23 @@ impl PgmParams {
 
     /// The vector form, order `a1, a2, b, h, k1..k5`.
     pub fn to_vec(&self) -> Vec<f64> {
-        let mut v = vec![self.a1, self.a2, self.b, self.h];
-        v.extend_from_slice(&self.k);
-        v
+        self.to_array().to_vec()
     }
 
-    /// Checks every parameter against its range; the error names the field.
+    /// The vector form as an array (no allocation), order `a1, a2, b, h, k1..k5`.
+    pub fn to_array(&self) -> [f64; NUM_PGM_PARAMS] {
+        let k = self.k;
+        [
+            self.a1, self.a2, self.b, self.h, k[0], k[1], k[2], k[3], k[4],
+        ]
+    }
+
+    /// Checks every parameter against its range, in vector order; the error names the
+    /// parameter as in [`PGM_PARAM_NAMES`] (`b = 0.5 is out of range: ...`).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_named("a1", self.a1, A_RANGE)?;
-        check_named("a2", self.a2, A_RANGE)?;
-        check_named("b", self.b, B_RANGE)?;
-        check_named("h", self.h, H_RANGE)?;
-        for i in 0..5 {
-            check_named(&format!("k{}", i + 1), self.k[i], K_RANGE)?;
+        let values = self.to_array();
+        for ((name, v), r) in PGM_PARAM_NAMES.iter().zip(values).zip(pgm_bounds()) {
+            check_named(name, v, r)?;
         }
         Ok(())
     }
@@ -406,7 +411,7 @@ pub fn action_to_cpg(action: &[f64]) -> Result<CpgParams, ConfigError> {
 /// The inverse of [`action_to_cpg`]: physical parameters to an action in `[-1, 1]^18`.
 pub fn cpg_to_action(p: &CpgParams) -> [f64; NUM_CPG_PARAMS] {
     let bounds = cpg_bounds();
-    let v = p.to_vec();
+    let v = p.to_array();
     std::array::from_fn(|i| {
         let (lo, hi) = bounds[i];
         (2.0 * (v[i] - lo) / (hi - lo) - 1.0).clamp(-1.0, 1.0)
