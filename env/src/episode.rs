@@ -573,12 +573,7 @@ impl Episode {
         let dir = match &self.field {
             Some(f) => f.direction(self.prev_xy),
             None => {
-                let proj = self.path.project_window(
-                    self.prev_xy,
-                    self.tracker.s - PathTracker::BACK,
-                    self.tracker.s + PathTracker::AHEAD,
-                );
-                self.tracker.s = self.tracker.s.max(proj.s);
+                let proj = self.tracker.update(&self.path, self.prev_xy);
                 self.path.direction(&proj, self.config.k_e)
             }
         };
@@ -632,11 +627,7 @@ impl Episode {
         let xy = V2::new(pose.x, pose.y);
         let hm = self.height_map();
         let roughness = hm.roughness([pose.x, pose.y], self.config.heightmap.roughness_radius);
-        let proj = self.path.project_window(
-            xy,
-            self.tracker.s - PathTracker::BACK,
-            self.tracker.s + PathTracker::AHEAD,
-        );
+        let proj = self.tracker.project(&self.path, xy);
         let pp = self
             .path
             .pure_pursuit(xy, pose.yaw, proj.s, self.config.lookahead);

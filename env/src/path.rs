@@ -271,9 +271,15 @@ impl PathTracker {
     /// How far ahead (m) the closest-point search may go.
     pub const AHEAD: f64 = 2.0;
 
+    /// The closest point of `path` to `p` within the search window around the progress,
+    /// leaving the progress as it is.
+    pub fn project(&self, path: &Polyline, p: V2) -> Projection {
+        path.project_window(p, self.s - Self::BACK, self.s + Self::AHEAD)
+    }
+
     /// Updates the progress from the robot position and returns the projection.
     pub fn update(&mut self, path: &Polyline, p: V2) -> Projection {
-        let proj = path.project_window(p, self.s - Self::BACK, self.s + Self::AHEAD);
+        let proj = self.project(path, p);
         self.s = self.s.max(proj.s);
         proj
     }
