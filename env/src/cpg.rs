@@ -332,6 +332,11 @@ impl Cpg {
     pub fn foot_offset(&self, params: &CpgParams, i: usize) -> [f64; 2] {
         [self.z[i][0], self.z[i][1].max(-params.h)]
     }
+
+    /// [`Cpg::foot_offset`] of every leg, in leg order: the targets the robot's IK follows.
+    pub fn foot_offsets(&self, params: &CpgParams) -> [[f64; 2]; NUM_LEGS] {
+        std::array::from_fn(|i| self.foot_offset(params, i))
+    }
 }
 
 /// Wraps an angle into `(-pi, pi]`.

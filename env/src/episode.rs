@@ -1,11 +1,11 @@
 //! The episode API: `reset(seed, config)` and `step(params)`.
 //!
 //! One [`Episode::step`] holds the 18 CPG parameters for one control period (default 0.5 s):
-//! at every physics step the CPG advances, leg IK turns the foot targets into 18 joint targets,
-//! the motors receive them and rapier steps. The reward is the increment of the paper's line
-//! integral through the task's guiding field over the period. The episode terminates when the
-//! robot falls (body tilt beyond `fall_tilt_deg`, or the body touching the terrain) or, on a
-//! path task, when it reaches the path's end.
+//! at every physics step the CPG advances, the robot turns its foot targets into 18 joint
+//! targets (leg IK) for the motors, and rapier steps. The reward is the increment of the
+//! paper's line integral through the task's guiding field over the period. The episode
+//! terminates when the robot falls (body tilt beyond `fall_tilt_deg`, or the body touching the
+//! terrain) or, on a path task, when it reaches the path's end.
 
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -541,20 +541,10 @@ impl Episode {
         }
     }
 
-    /// Leg IK of the CPG's current foot targets; sends the 18 joint targets to the motors.
+    /// Hands the CPG's current foot targets to the robot (IK and motors).
     fn command_joints(&mut self) {
-        let mut q = [[0.0; 3]; NUM_LEGS];
-        for (i, leg) in self.robot.legs.iter().enumerate() {
-            let off = self.cpg.foot_offset(&self.params, i);
-            let target = [leg.neutral[0] + off[0], leg.neutral[1], off[1]];
-            let sol = leg.lengths.solve(target, leg.yaw);
-            if sol.clamped {
-                self.ik_clamps += 1;
-            }
-            q[i] = sol.q;
-        }
-        self.robot.set_joint_targets(
-            &q,
+        self.ik_clamps += self.robot.apply_foot_targets(
+            &self.cpg.foot_offsets(&self.params),
             &mut self.world.impulse_joints,
             &mut self.world.multibody_joints,
         );

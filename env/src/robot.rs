@@ -1,4 +1,5 @@
-//! The hexapod in rapier3d: geometry, robot model `M`, construction, motors and state.
+//! The hexapod in rapier3d: geometry, robot model `M`, construction, foot targets to motor
+//! targets (leg IK), and state.
 //!
 //! Frames: world `z` up; the robot starts at the origin heading `+x` (`y` to its left).
 //! Leg order `0 RF, 1 RM, 2 RH, 3 LH, 4 LM, 5 LF`. Every link is built at the standing pose with
@@ -460,6 +461,32 @@ impl Hexapod {
             joints,
             joint_kind,
         }
+    }
+
+    /// Turns foot targets into motor targets: `offsets[i]` is leg `i`'s foot in its sagittal
+    /// plane (forward of the neutral foot, height relative to the hip plane; the CPG's
+    /// [`crate::cpg::Cpg::foot_offsets`]), solved by leg IK and sent to the motors through
+    /// [`Hexapod::set_joint_targets`]. Returns how many legs' targets IK clamped onto the
+    /// workspace.
+    pub fn apply_foot_targets(
+        &self,
+        offsets: &[[f64; 2]; NUM_LEGS],
+        impulse_joints: &mut ImpulseJointSet,
+        multibody_joints: &mut MultibodyJointSet,
+    ) -> u64 {
+        let mut clamps = 0;
+        let mut q = [[0.0; 3]; NUM_LEGS];
+        for (i, leg) in self.legs.iter().enumerate() {
+            let off = offsets[i];
+            let target = [leg.neutral[0] + off[0], leg.neutral[1], off[1]];
+            let sol = leg.lengths.solve(target, leg.yaw);
+            if sol.clamped {
+                clamps += 1;
+            }
+            q[i] = sol.q;
+        }
+        self.set_joint_targets(&q, impulse_joints, multibody_joints);
+        clamps
     }
 
     /// Sets the 18 motor targets: `q[i]` are leg `i`'s IK angles; the motors receive
