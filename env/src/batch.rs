@@ -101,10 +101,10 @@ impl BatchEpisodes {
                 ));
             }
         }
-        // Episode `i` always runs on pool thread `i % threads` (rayon `broadcast`): with
-        // `par_iter_mut` an episode could hop between cores from one control period to the
-        // next, which cost 2-episode batches about 10 % (measured with
-        // `cargo run --release -p hexcpg-env --example batch_sync`).
+        // Episode `i` always runs on pool thread `i % threads` (rayon `broadcast`), so it keeps
+        // its core from one control period to the next; with `par_iter_mut` it could hop
+        // between cores, which is slower (`cargo run --release -p hexcpg-env --example
+        // batch_sync` compares the two).
         let threads = self.pool.current_num_threads().max(1);
         let mut buckets: Vec<Vec<(usize, &mut Episode, &CpgParams)>> =
             (0..threads).map(|_| Vec::new()).collect();

@@ -399,9 +399,21 @@ mod tests {
                 let p2 = c.inverse_phase_map(pq);
                 assert!((p2[0] - p[0]).abs() < 1e-12 && (p2[1] - p[1]).abs() < 1e-12);
             }
-            // Off the cycle, f maps onto the unit circle along the same ray.
-            let pq = c.phase_map([0.02, -0.25]);
-            assert!(((pq[0] * pq[0] + pq[1] * pq[1]).sqrt() - 1.0).abs() < 1e-9 || d != 2.0);
+            // Off the cycle, f maps onto the unit circle, to the image of the cycle's point on
+            // the ray from the centre through the state.
+            let z = [0.02, -0.25];
+            let pq = c.phase_map(z);
+            assert!(
+                ((pq[0] * pq[0] + pq[1] * pq[1]).sqrt() - 1.0).abs() < 1e-9,
+                "d={d}"
+            );
+            let r = c.h_value(z).powf(1.0 / d);
+            let on_cycle = [c.cx + (z[0] - c.cx) / r, c.cy + (z[1] - c.cy) / r];
+            let pq_on = c.phase_map(on_cycle);
+            assert!(
+                (pq_on[0] - pq[0]).abs() < 1e-12 && (pq_on[1] - pq[1]).abs() < 1e-12,
+                "d={d}: {pq:?} vs {pq_on:?}"
+            );
         }
     }
 

@@ -684,7 +684,7 @@ impl Episode {
 }
 
 /// Runs one episode with fixed parameters for `seconds` of simulated time (or until it
-/// terminates) and returns its summary.
+/// terminates) and returns the episode (its [`Episode::summary`] holds the figures).
 pub fn rollout(
     seed: u64,
     config: &EpisodeConfig,

@@ -11,7 +11,7 @@ pub enum ConfigError {
     /// A numeric value outside its documented range.
     #[error("{field} = {value} is out of range: allowed {allowed}")]
     OutOfRange {
-        /// Dotted name of the field, e.g. `params.a[2]` or `terrain.density`.
+        /// Dotted name of the field, e.g. `a2` (a CPG parameter) or `terrain.density`.
         field: String,
         /// The value that was given.
         value: f64,

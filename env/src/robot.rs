@@ -227,7 +227,8 @@ impl RobotModel {
 pub enum JointKind {
     /// Impulse joints (maximal coordinates): fast, small anchor drift. The default.
     Impulse,
-    /// One reduced-coordinate multibody: exact joints, about 14x slower.
+    /// One reduced-coordinate multibody: exact joints, about 5x slower (physics steps per
+    /// second of `hexcpg bench --seconds 5`).
     Multibody,
 }
 
@@ -368,8 +369,6 @@ impl Hexapod {
         let mut joints = Vec::with_capacity(18);
         let mut links = [[body; 3]; NUM_LEGS];
         let mut feet = [body_collider; NUM_LEGS];
-        let mut mb_parent: Option<RigidBodyHandle> = None;
-        let _ = &mut mb_parent;
         for (i, leg) in legs.iter().enumerate() {
             let (so, co) = leg.yaw.sin_cos();
             let o = [co, so, 0.0];
