@@ -175,6 +175,39 @@ fn batched_episodes_equal_single_ones() {
 }
 
 #[test]
+fn batch_resets_check_every_config_before_starting_any_episode() {
+    let path = EpisodeConfig {
+        task: TaskConfig::Path {
+            waypoints: vec![[0.0, 0.0], [3.0, 0.0], [3.0, 3.0]],
+        },
+        ..Default::default()
+    };
+    let mut bad = path.clone();
+    bad.task = TaskConfig::Path {
+        waypoints: vec![[0.0, 0.0], [f64::NAN, 1.0]],
+    };
+    let e = BatchEpisodes::from_seeds(&[1, 2], &[path.clone(), bad.clone()], 1)
+        .err()
+        .unwrap();
+    assert!(e.to_string().starts_with("task.waypoints[1]"), "{e}");
+    let (mut batch, obs) =
+        BatchEpisodes::from_seeds(&[1, 2], &[path.clone(), EpisodeConfig::default()], 1).unwrap();
+    let (_, single) = Episode::reset(1, &path).unwrap();
+    assert_eq!(obs[0], single);
+    let before = batch.episodes()[1].summary();
+    let e = batch
+        .reset_each(&[0, 1], &[3, 4], &[path.clone(), bad])
+        .unwrap_err();
+    assert!(e.to_string().starts_with("task.waypoints[1]"), "{e}");
+    assert_eq!(batch.episodes()[0].seed(), 1, "an error changes no episode");
+    assert_eq!(batch.episodes()[1].summary(), before);
+    let obs = batch
+        .reset_each(&[1], &[5], std::slice::from_ref(&path))
+        .unwrap();
+    assert_eq!(obs[0], Episode::reset(5, &path).unwrap().1);
+}
+
+#[test]
 fn bad_configuration_and_input_are_errors_not_panics() {
     let mut cfg = EpisodeConfig::default();
     cfg.control_period = 0.0;
@@ -346,7 +379,7 @@ fn a_fall_reports_its_cause() {
     assert!(s.fell);
     assert_eq!(s.fall_cause, Some(hexcpg_env::FallCause::Tilt));
 
-    // A high-stepping tripod grounds its body on 0.10 m boxes (measured: at 7.9 s).
+    // A high-stepping tripod grounds its body on 0.10 m boxes within 25 s.
     let high = PgmParams {
         b: 0.09,
         ..Gait::Tripod.default_params()

@@ -11,7 +11,7 @@ fn both_options_are_off_by_default() {
     let c = EpisodeConfig::default();
     assert_eq!(c.param_ramp_seconds, 0.0);
     assert!(!c.random_start_phase);
-    // A config JSON without the new keys still parses (serde defaults).
+    // A config JSON without these keys still parses (serde defaults).
     let old: EpisodeConfig = serde_json::from_str(r#"{"control_period": 0.5}"#).unwrap();
     assert_eq!(old, c);
     let mut bad = c.clone();
