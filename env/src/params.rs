@@ -150,8 +150,17 @@ impl Gait {
     }
 }
 
-fn check_named(name: &str, v: f64, r: (f64, f64)) -> Result<(), ConfigError> {
-    ConfigError::check_range(name, v, r.0, r.1)
+/// Checks `values[i]` against `bounds[i]` in order; the first one out of range is an error
+/// named `names[i]`. Allocates only on that error, so that a step's check costs no allocation.
+fn check_all<const N: usize>(
+    names: &[&str; N],
+    values: [f64; N],
+    bounds: [(f64, f64); N],
+) -> Result<(), ConfigError> {
+    for ((name, v), (lo, hi)) in names.iter().zip(values).zip(bounds) {
+        ConfigError::check_range(name, v, lo, hi)?;
+    }
+    Ok(())
 }
 
 /// Wraps an angle into `[0, 2 pi)`.
@@ -204,11 +213,7 @@ impl CpgParams {
     /// Checks every parameter against its range, in vector order; the error names the
     /// parameter as in [`CPG_PARAM_NAMES`] (`a3 = 0.2 is out of range: ...`).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let values = self.to_array();
-        for ((name, v), r) in CPG_PARAM_NAMES.iter().zip(values).zip(cpg_bounds()) {
-            check_named(name, v, r)?;
-        }
-        Ok(())
+        check_all(&CPG_PARAM_NAMES, self.to_array(), cpg_bounds())
     }
 
     /// Absolute desired phase of each leg relative to leg 0: `Phi_0 = 0`,
@@ -258,11 +263,7 @@ impl PgmParams {
     /// Checks every parameter against its range, in vector order; the error names the
     /// parameter as in [`PGM_PARAM_NAMES`] (`b = 0.5 is out of range: ...`).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let values = self.to_array();
-        for ((name, v), r) in PGM_PARAM_NAMES.iter().zip(values).zip(pgm_bounds()) {
-            check_named(name, v, r)?;
-        }
-        Ok(())
+        check_all(&PGM_PARAM_NAMES, self.to_array(), pgm_bounds())
     }
 
     /// The expansion 9 -> 18: right legs (0 RF, 1 RM, 2 RH) get `a1`, left legs (3 LH, 4 LM,
