@@ -35,14 +35,12 @@ fn verr(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
+/// Parses a JSON `EpisodeConfig`; the reset that receives it validates it.
 fn parse_config(json: &str) -> PyResult<EpisodeConfig> {
-    let cfg: EpisodeConfig =
-        serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
-    cfg.validate().map_err(verr)?;
-    Ok(cfg)
+    serde_json::from_str(json).map_err(|e| PyValueError::new_err(format!("config: {e}")))
 }
 
-/// Parses and validates JSON `EpisodeConfig`s.
+/// Parses JSON `EpisodeConfig`s; the resets that receive them validate them.
 fn parse_configs(jsons: &[String]) -> PyResult<Vec<EpisodeConfig>> {
     jsons.iter().map(|c| parse_config(c)).collect()
 }
@@ -451,7 +449,7 @@ fn default_config_json() -> String {
 /// Validates a JSON `EpisodeConfig`; raises `ValueError` naming the bad field.
 #[pyfunction]
 fn validate_config(config_json: &str) -> PyResult<()> {
-    parse_config(config_json).map(|_| ())
+    parse_config(config_json)?.validate().map_err(verr)
 }
 
 #[pymodule]

@@ -1,11 +1,11 @@
 //! The episode API: `reset(seed, config)` and `step(params)`.
 //!
 //! One [`Episode::step`] holds the 18 CPG parameters for one control period (default 0.5 s):
-//! at every physics step the CPG advances, leg IK turns the foot targets into 18 joint targets,
-//! the motors receive them and rapier steps. The reward is the increment of the paper's line
-//! integral through the task's guiding field over the period. The episode terminates when the
-//! robot falls (body tilt beyond `fall_tilt_deg`, or the body touching the terrain) or, on a
-//! path task, when it reaches the path's end.
+//! at every physics step the CPG advances, the robot turns its foot targets into 18 joint
+//! targets (leg IK) for the motors, and rapier steps. The reward is the increment of the
+//! paper's line integral through the task's guiding field over the period. The episode
+//! terminates when the robot falls (body tilt beyond `fall_tilt_deg`, or the body touching the
+//! terrain) or, on a path task, when it reaches the path's end.
 
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -300,22 +300,29 @@ impl Episode {
     /// the robot standing at the origin heading `+x`, lets it settle, and returns the first
     /// observation.
     pub fn reset(seed: u64, config: &EpisodeConfig) -> Result<(Episode, Observation), ConfigError> {
-        config.validate()?;
+        let path = config.validated_path()?;
+        Ok(Episode::start(seed, config, path))
+    }
+
+    /// [`Episode::reset`] of a configuration already validated, given the task's path that
+    /// [`EpisodeConfig::validated_path`] returned for it.
+    pub(crate) fn start(
+        seed: u64,
+        config: &EpisodeConfig,
+        path: Polyline,
+    ) -> (Episode, Observation) {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         let ip = &mut world.integration_parameters;
         ip.dt = (1.0 / config.physics.rate_hz) as Real;
         ip.num_solver_iterations = config.physics.solver_iterations;
         ip.warmstart_joints = config.physics.warmstart_joints;
-        let (path, field) = match &config.task {
-            TaskConfig::Curvature { c } => (
-                Polyline::arc(*c, 60.0, 0.05),
-                Some(CurvatureField {
-                    c: *c,
-                    k_e: config.k_e,
-                }),
-            ),
-            TaskConfig::Path { waypoints } => (Polyline::new(waypoints)?, None),
+        let field = match &config.task {
+            TaskConfig::Curvature { c } => Some(CurvatureField {
+                c: *c,
+                k_e: config.k_e,
+            }),
+            TaskConfig::Path { .. } => None,
         };
         let terrain = Terrain::generate(&config.terrain, seed, &path);
         terrain.insert(&mut world.bodies, &mut world.colliders);
@@ -387,7 +394,7 @@ impl Episode {
         ep.prev_yaw = pose.yaw;
         ep.trajectory.push([0.0, pose.x, pose.y, pose.yaw]);
         let obs = ep.observe();
-        Ok((ep, obs))
+        (ep, obs)
     }
 
     /// The configuration.
@@ -460,6 +467,11 @@ impl Episode {
                 "the episode has terminated; reset it first",
             ));
         }
+        Ok(self.advance(params))
+    }
+
+    /// [`Episode::step`] with parameters already validated, on an episode not terminated.
+    pub(crate) fn advance(&mut self, params: &CpgParams) -> StepResult {
         let ramp = self.config.param_ramp_seconds > 0.0;
         if self.periods == 0 && !ramp {
             // Start the oscillators phase-locked on the first parameters' cycles (the feet jump
@@ -521,28 +533,18 @@ impl Episode {
             physics_steps: self.settle_steps + self.physics_steps,
             max_joint_error: self.max_joint_error,
         };
-        Ok(StepResult {
+        StepResult {
             observation,
             reward,
             terminated: self.is_terminated(),
             info,
-        })
+        }
     }
 
-    /// Leg IK of the CPG's current foot targets; sends the 18 joint targets to the motors.
+    /// Hands the CPG's current foot targets to the robot (IK and motors).
     fn command_joints(&mut self) {
-        let mut q = [[0.0; 3]; NUM_LEGS];
-        for (i, leg) in self.robot.legs.iter().enumerate() {
-            let off = self.cpg.foot_offset(&self.params, i);
-            let target = [leg.neutral[0] + off[0], leg.neutral[1], off[1]];
-            let sol = leg.lengths.solve(target, leg.yaw);
-            if sol.clamped {
-                self.ik_clamps += 1;
-            }
-            q[i] = sol.q;
-        }
-        self.robot.set_joint_targets(
-            &q,
+        self.ik_clamps += self.robot.apply_foot_targets(
+            &self.cpg.foot_offsets(&self.params),
             &mut self.world.impulse_joints,
             &mut self.world.multibody_joints,
         );
@@ -561,12 +563,7 @@ impl Episode {
         let dir = match &self.field {
             Some(f) => f.direction(self.prev_xy),
             None => {
-                let proj = self.path.project_window(
-                    self.prev_xy,
-                    self.tracker.s - PathTracker::BACK,
-                    self.tracker.s + PathTracker::AHEAD,
-                );
-                self.tracker.s = self.tracker.s.max(proj.s);
+                let proj = self.tracker.update(&self.path, self.prev_xy);
                 self.path.direction(&proj, self.config.k_e)
             }
         };
@@ -620,11 +617,7 @@ impl Episode {
         let xy = V2::new(pose.x, pose.y);
         let hm = self.height_map();
         let roughness = hm.roughness([pose.x, pose.y], self.config.heightmap.roughness_radius);
-        let proj = self.path.project_window(
-            xy,
-            self.tracker.s - PathTracker::BACK,
-            self.tracker.s + PathTracker::AHEAD,
-        );
+        let proj = self.tracker.project(&self.path, xy);
         let pp = self
             .path
             .pure_pursuit(xy, pose.yaw, proj.s, self.config.lookahead);
@@ -691,7 +684,7 @@ impl Episode {
 }
 
 /// Runs one episode with fixed parameters for `seconds` of simulated time (or until it
-/// terminates) and returns its summary.
+/// terminates) and returns the episode (its [`Episode::summary`] holds the figures).
 pub fn rollout(
     seed: u64,
     config: &EpisodeConfig,
@@ -703,8 +696,7 @@ pub fn rollout(
     let (mut ep, _) = Episode::reset(seed, config)?;
     let periods = (seconds / config.control_period).round() as usize;
     for _ in 0..periods {
-        let r = ep.step(params)?;
-        if r.terminated {
+        if ep.advance(params).terminated {
             break;
         }
     }
