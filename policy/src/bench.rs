@@ -1,12 +1,19 @@
-//! Physics throughput benchmark (`hexcpg bench`): one episode on one thread, then N episodes on
-//! N threads.
+//! Benchmarks: physics throughput (`hexcpg bench`: one episode on one thread, then N episodes
+//! on N threads) and the PGM's cost per control period (`hexcpg bench --pgm`).
 
 use std::time::Instant;
 
 use hexcpg_env::batch::BatchEpisodes;
 use hexcpg_env::params::Gait;
+use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{ConfigError, Episode, EpisodeConfig};
 use serde::Serialize;
+
+use crate::controller::{observation_context, Controller, PgmController, DEFAULT_SWITCH_MARGIN};
+use crate::evaluate::{
+    evaluation_config, EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
+};
+use crate::pgm::{Context, PgmModel};
 
 /// Figures of the batched part.
 #[derive(Debug, Clone, Serialize)]
@@ -113,5 +120,96 @@ pub fn run(
             physics_steps_per_s: batched_sps,
             scaling: batched_sps / single_sps,
         },
+    })
+}
+
+/// The PGM benchmark's report (`hexcpg bench --pgm --json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct PgmBench {
+    /// Mean wall time of one beam search with K = 10 (ms).
+    pub beam_search_ms: f64,
+    /// Beam searches timed.
+    pub beam_searches: usize,
+    /// Mean wall time of the PGM controller per control period (beam search, hysteresis,
+    /// expansion to 18 parameters) over a closed-loop episode (ms).
+    pub controller_ms_per_period: f64,
+    /// `controller_ms_per_period` over the control period.
+    pub controller_fraction_of_period: f64,
+    /// Mean wall time of the observation per period: height-map ray casts, roughness E,
+    /// Pure Pursuit (ms).
+    pub sensing_ms_per_period: f64,
+    /// Control period (s).
+    pub control_period_s: f64,
+    /// Periods of the closed-loop episode.
+    pub periods: usize,
+    /// Beam width.
+    pub beam_width: usize,
+}
+
+/// Times the PGM: `beam_search_ms` over a grid of contexts, and the controller in a
+/// closed-loop episode on evaluation path 3 over the course.
+pub fn pgm(model: &PgmModel) -> Result<PgmBench, String> {
+    let k = 10;
+    let mut ctxs = Vec::new();
+    for i in 0..20 {
+        for j in 0..25 {
+            ctxs.push(Context {
+                roughness: 0.0005 * i as f64,
+                curvature: -1.2 + 0.1 * j as f64,
+                model: [1.0, 0.0, 1.0, 0.0],
+            });
+        }
+    }
+    // Warm-up, then the fastest of 3 passes.
+    let mut sink = 0.0;
+    for c in ctxs.iter().take(50) {
+        sink += model.beam_search(c, k)[0].log_prob;
+    }
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        for c in &ctxs {
+            sink += model.beam_search(c, k)[0].log_prob;
+        }
+        best = best.min(t0.elapsed().as_secs_f64() * 1e3 / ctxs.len() as f64);
+    }
+    let path = PathSpec::evaluation(3).map_err(|e| e.to_string())?;
+    let cfg: EpisodeConfig = evaluation_config(
+        EvalTerrain::Nonflat,
+        &path.waypoints,
+        &RobotModel::standard(),
+        DEFAULT_PARAM_RAMP,
+        DEFAULT_ROUGHNESS_RADIUS,
+    )
+    .map_err(|e| e.to_string())?;
+    let (mut ep, mut obs) = Episode::reset(1, &cfg).map_err(|e| e.to_string())?;
+    let mut c = PgmController::new(model, k, DEFAULT_SWITCH_MARGIN);
+    let (mut t_ctrl, mut t_obs, mut n) = (0.0, 0.0, 0usize);
+    for _ in 0..120 {
+        let t0 = Instant::now();
+        let p = c.act(&obs);
+        t_ctrl += t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let o2 = ep.observe();
+        t_obs += t1.elapsed().as_secs_f64();
+        sink += observation_context(&o2).roughness;
+        let r = ep.step(&p).map_err(|e| e.to_string())?;
+        n += 1;
+        obs = r.observation;
+        if r.terminated {
+            break;
+        }
+    }
+    std::hint::black_box(sink);
+    let ctrl_ms = t_ctrl * 1e3 / n as f64;
+    Ok(PgmBench {
+        beam_search_ms: best,
+        beam_searches: ctxs.len(),
+        controller_ms_per_period: ctrl_ms,
+        controller_fraction_of_period: ctrl_ms / (cfg.control_period * 1e3),
+        sensing_ms_per_period: t_obs * 1e3 / n as f64,
+        control_period_s: cfg.control_period,
+        periods: n,
+        beam_width: k,
     })
 }

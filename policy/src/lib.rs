@@ -5,7 +5,6 @@
 //! closed-loop controllers, the paper's evaluation.
 
 pub mod bench;
-pub mod cli_pgm;
 pub mod controller;
 pub mod dataset;
 pub mod defaults;

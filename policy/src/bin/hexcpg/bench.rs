@@ -1,0 +1,85 @@
+//! `hexcpg bench`: physics throughput, and with `--pgm` the PGM's cost per control period.
+
+use std::path::PathBuf;
+
+use hexcpg_env::robot::JointKind;
+use hexcpg_env::EpisodeConfig;
+use hexcpg_policy::bench;
+
+use crate::flags::{load_model, JointsFlag, JsonFlag};
+use crate::output::emit;
+
+/// `hexcpg bench`'s flags.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Simulated seconds per episode.
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f64,
+    /// Threads of the batched part.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// Episodes of the batched part (default: one per thread).
+    #[arg(long)]
+    envs: Option<usize>,
+    #[command(flatten)]
+    joints: JointsFlag,
+    /// Repeats of each part; the fastest is reported.
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    #[command(flatten)]
+    json: JsonFlag,
+    /// Time the PGM instead: one beam search (K = 10) and the controller per control period.
+    #[arg(long)]
+    pgm: bool,
+    /// PGM model for --pgm (default: the embedded shipped model).
+    #[arg(long)]
+    model: Option<PathBuf>,
+}
+
+/// `hexcpg bench` and `hexcpg bench --pgm`.
+pub fn run(a: &BenchArgs) -> Result<(), String> {
+    if a.pgm {
+        run_pgm(a)
+    } else {
+        run_physics(a)
+    }
+}
+
+/// Physics throughput: one episode on one thread, then N episodes on N threads.
+fn run_physics(a: &BenchArgs) -> Result<(), String> {
+    let mut cfg = EpisodeConfig::default();
+    cfg.physics.joints = JointKind::parse(&a.joints.joints).map_err(|e| e.to_string())?;
+    let r = bench::run(
+        &cfg,
+        a.seconds,
+        a.threads,
+        a.envs.unwrap_or(a.threads),
+        a.repeats,
+    )
+    .map_err(|e| e.to_string())?;
+    emit(a.json.json, &r, || {
+        format!(
+            "one thread: {:.0} physics steps/s ({:.0}x real time, {} joints at {} Hz), worst joint error {:.2} mm\n\
+             {} envs on {} threads: {:.0} steps/s, {:.2}x the single figure\n",
+            r.physics_steps_per_s, r.real_time_factor, r.joints, r.rate_hz, r.max_joint_error_mm,
+            r.batched.envs, r.batched.threads, r.batched.physics_steps_per_s, r.batched.scaling
+        )
+    })
+}
+
+/// The PGM: one beam search and the controller per control period.
+fn run_pgm(a: &BenchArgs) -> Result<(), String> {
+    let model = load_model(&a.model)?;
+    let r = bench::pgm(&model)?;
+    emit(a.json.json, &r, || {
+        format!(
+            "beam search (K = {}): {:.3} ms; PGM controller: {:.3} ms per {:.1} s period ({:.3} % of it); sensing (height map, E, Pure Pursuit): {:.3} ms per period\n",
+            r.beam_width,
+            r.beam_search_ms,
+            r.controller_ms_per_period,
+            r.control_period_s,
+            100.0 * r.controller_fraction_of_period,
+            r.sensing_ms_per_period
+        )
+    })
+}

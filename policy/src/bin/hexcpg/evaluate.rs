@@ -1,0 +1,271 @@
+//! `hexcpg evaluate`: the paper's evaluation, its tables, and with `--out` results.json and
+//! the plots.
+
+use std::path::{Path, PathBuf};
+
+use hexcpg_env::robot::RobotModel;
+use hexcpg_env::{Episode, TaskConfig};
+use hexcpg_policy::controller::{DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
+use hexcpg_policy::dataset::{probe_writable, write_atomic};
+use hexcpg_policy::evaluate::{
+    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings,
+    EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS, ROUGHNESS_RADIUS_RANGE,
+};
+use serde_json::json;
+
+use crate::flags::{load_dataset, load_model, parse_list, JsonFlag, RobotFlag, ThreadsFlag};
+use crate::output::{emit, to_value};
+
+/// `hexcpg evaluate`'s flags.
+#[derive(clap::Args)]
+pub struct EvaluateArgs {
+    /// PGM model (JSON, `hexcpg train --out`); default: the embedded shipped model.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// GA dataset for the oracle; default: the embedded shipped dataset.
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Evaluation paths, comma-separated, each in 1..=3 (ignored with --path).
+    #[arg(long, default_value = "1,2,3")]
+    paths: String,
+    /// A path file {"waypoints": [[x, y], ...]} (at least 2 finite points) instead of --paths.
+    #[arg(long)]
+    path: Option<PathBuf>,
+    /// Terrains, comma-separated: flat, nonflat.
+    #[arg(long, default_value = "flat,nonflat")]
+    terrains: String,
+    /// Runs per (terrain, path), in [1, 1000].
+    #[arg(long, default_value_t = 10)]
+    runs: usize,
+    /// Seed of the episode seeds.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Controllers, comma-separated: pgm, tripod, oracle.
+    #[arg(long, default_value = "pgm,tripod,oracle")]
+    controllers: String,
+    /// Beam width K of the PGM controller, in [1, 1000].
+    #[arg(long, default_value_t = DEFAULT_BEAM_WIDTH)]
+    beam_width: usize,
+    /// Phase-pattern hysteresis (nats), in [0, 1000]; 0 = the paper's plain controller.
+    #[arg(long, default_value_t = DEFAULT_SWITCH_MARGIN, allow_hyphen_values = true)]
+    switch_margin: f64,
+    /// Seconds over which each period's parameters blend in, in [0, 10].
+    #[arg(long, default_value_t = DEFAULT_PARAM_RAMP, allow_hyphen_values = true)]
+    param_ramp: f64,
+    /// Radius (m) of the roughness estimate E around the robot, in [0.05, 5] (the environment's default is 0.5).
+    #[arg(long, default_value_t = DEFAULT_ROUGHNESS_RADIUS, allow_hyphen_values = true)]
+    roughness_radius: f64,
+    #[command(flatten)]
+    robot: RobotFlag,
+    #[command(flatten)]
+    threads: ThreadsFlag,
+    #[command(flatten)]
+    json: JsonFlag,
+    /// Write results.json (per-episode 1 Hz trajectories) and the plots here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// `hexcpg evaluate`.
+pub fn run(a: &EvaluateArgs) -> Result<(), String> {
+    let controllers = parse_list("--controllers", &a.controllers, |s| {
+        ControllerKind::parse(s).map_err(|e| e.to_string())
+    })?;
+    let terrains = parse_list("--terrains", &a.terrains, |s| {
+        EvalTerrain::parse(s).map_err(|e| e.to_string())
+    })?;
+    let paths: Vec<PathSpec> = match &a.path {
+        Some(p) => vec![PathSpec::load(p)?],
+        None => parse_list("--paths", &a.paths, |s| {
+            let n: usize = s
+                .parse()
+                .map_err(|_| format!("{s:?} is not a path number (1..=3)"))?;
+            PathSpec::evaluation(n).map_err(|e| e.to_string())
+        })?,
+    };
+    let check = |name: &str, v: f64, lo: f64, hi: f64| -> Result<(), String> {
+        if v.is_finite() && v >= lo && v <= hi {
+            Ok(())
+        } else {
+            Err(format!("{name} = {v} is out of range [{lo}, {hi}]"))
+        }
+    };
+    check("--runs", a.runs as f64, 1.0, 1000.0)?;
+    check("--beam-width", a.beam_width as f64, 1.0, 1000.0)?;
+    check("--switch-margin", a.switch_margin, 0.0, 1000.0)?;
+    check("--param-ramp", a.param_ramp, 0.0, 10.0)?;
+    let (lo, hi) = ROUGHNESS_RADIUS_RANGE;
+    check("--roughness-radius", a.roughness_radius, lo, hi)?;
+    check("--threads", a.threads.threads as f64, 0.0, 1024.0)?;
+    let robot = RobotModel::preset(&a.robot.robot).map_err(|e| format!("--robot: {e}"))?;
+    let model = if controllers.contains(&ControllerKind::Pgm) {
+        Some(load_model(&a.model)?)
+    } else {
+        None
+    };
+    let dataset = if controllers.contains(&ControllerKind::Oracle) {
+        Some(load_dataset(&a.dataset)?)
+    } else {
+        None
+    };
+    if let Some(out) = &a.out {
+        std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
+        probe_writable(&out.join("results.json"))?;
+    }
+    let specs = evaluation_episodes(
+        a.seed,
+        &paths,
+        &terrains,
+        a.runs,
+        &robot,
+        a.param_ramp,
+        a.roughness_radius,
+    )
+    .map_err(|e| e.to_string())?;
+    let settings = EvalSettings {
+        seed: a.seed,
+        runs: a.runs,
+        controllers,
+        beam_width: a.beam_width,
+        switch_margin: a.switch_margin,
+        param_ramp: a.param_ramp,
+        roughness_radius: a.roughness_radius,
+        robot: a.robot.robot.clone(),
+    };
+    let report = evaluate(
+        &specs,
+        &settings,
+        model.as_ref(),
+        dataset.as_ref(),
+        a.threads.threads,
+        true,
+    )?;
+    emit(a.json.json, &report.summary_json(), || {
+        format!(
+            "hexcpg evaluate: {} paths x {} terrains x {} runs, controllers {}, seed {}, beam width {}, switch margin {} nats, parameter ramp {} s\n{}",
+            paths.len(),
+            terrains.len(),
+            a.runs,
+            a.controllers,
+            a.seed,
+            a.beam_width,
+            a.switch_margin,
+            a.param_ramp,
+            report.tables()
+        )
+    })?;
+    if let Some(out) = &a.out {
+        write_results(out, &report, &specs)?;
+    }
+    Ok(())
+}
+
+/// Writes `results.json` (the report, and the scene of each (terrain, path)'s run 0 for the
+/// plots) into `out`, then runs the plot script on it.
+fn write_results(out: &Path, report: &EvalReport, specs: &[EpisodeSpec]) -> Result<(), String> {
+    let mut v = to_value(report)?;
+    v["scenes"] = json!(scenes(specs)?);
+    let file = out.join("results.json");
+    write_atomic(
+        &file,
+        &serde_json::to_string(&v).map_err(|e| e.to_string())?,
+    )?;
+    let py = python();
+    let status = std::process::Command::new(&py)
+        .arg(plot_script())
+        .arg(&file)
+        .arg("--out")
+        .arg(out)
+        // The script's messages go to stderr, so `--json` stays one object on stdout.
+        .stdout(std::process::Stdio::from(std::io::stderr()))
+        .status();
+    match status {
+        Ok(s) if s.success() => {
+            eprintln!(
+                "wrote {} and the plots in {}",
+                file.display(),
+                out.display()
+            )
+        }
+        Ok(s) => eprintln!(
+            "warning: the plot script exited with {s}; {} is written",
+            file.display()
+        ),
+        Err(e) => eprintln!(
+            "warning: cannot run {} for the plots ({e}); {} is written",
+            py.display(),
+            file.display()
+        ),
+    }
+    Ok(())
+}
+
+/// The desired path and the obstacles of each (terrain, path)'s run 0, for the plots.
+fn scenes(specs: &[EpisodeSpec]) -> Result<Vec<serde_json::Value>, String> {
+    let mut scenes = Vec::new();
+    for s in specs.iter().filter(|s| s.run == 0) {
+        let (ep, _) = Episode::reset(s.episode_seed, &s.config).map_err(|e| e.to_string())?;
+        let r3 = |x: f64| (x * 1000.0).round() / 1000.0;
+        let obstacles: Vec<[f64; 6]> = ep
+            .terrain()
+            .obstacles
+            .iter()
+            .map(|o| {
+                [
+                    r3(o.center[0]),
+                    r3(o.center[1]),
+                    r3(o.half[0]),
+                    r3(o.half[1]),
+                    r3(o.yaw),
+                    r3(o.height),
+                ]
+            })
+            .collect();
+        let wps = match &s.config.task {
+            TaskConfig::Path { waypoints } => waypoints
+                .iter()
+                .step_by(2)
+                .map(|p| [r3(p[0]), r3(p[1])])
+                .collect::<Vec<_>>(),
+            _ => vec![],
+        };
+        scenes.push(json!({
+            "terrain": s.terrain, "path": s.path, "path_name": s.path_name,
+            "episode_seed": s.episode_seed, "waypoints": wps,
+            "obstacles": obstacles, "obstacle_fields": ["cx", "cy", "half_x", "half_y", "yaw", "height"],
+        }));
+    }
+    Ok(scenes)
+}
+
+/// Finds the Python that runs the plot script: `$HEXCPG_PYTHON`, else `.venv/bin/python`
+/// (from the current folder or the repository this program was built in), else `python3`.
+fn python() -> PathBuf {
+    if let Ok(p) = std::env::var("HEXCPG_PYTHON") {
+        return PathBuf::from(p);
+    }
+    for base in [
+        PathBuf::from("."),
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/..")),
+    ] {
+        let p = base.join(".venv/bin/python");
+        if p.exists() {
+            return p;
+        }
+    }
+    PathBuf::from("python3")
+}
+
+/// The plot script: `scripts/plot_eval.py` of the current folder, else of the repository this
+/// program was built in.
+fn plot_script() -> PathBuf {
+    let local = Path::new("scripts/plot_eval.py");
+    if local.exists() {
+        local.to_path_buf()
+    } else {
+        PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scripts/plot_eval.py"
+        ))
+    }
+}

@@ -1,0 +1,110 @@
+//! `hexcpg ga`: the GA sweep that makes the dataset.
+
+use std::path::PathBuf;
+
+use hexcpg_policy::ga::GaConfig;
+use hexcpg_policy::ga_driver;
+use hexcpg_policy::sweep::{SweepConfig, DEFAULT_FALL_PENALTY};
+
+use crate::flags::{parse_names, parse_numbers, PoolFlags};
+use crate::output::{emit, flag_error};
+
+/// `hexcpg ga`'s flags.
+#[derive(clap::Args)]
+pub struct GaArgs {
+    /// Obstacle heights (m), comma-separated, each in [0, 0.15]; 0 = flat ground.
+    #[arg(
+        long,
+        default_value = "0,0.01,0.025,0.035,0.05,0.1",
+        allow_hyphen_values = true
+    )]
+    heights: String,
+    /// Commanded curvatures (1/m), comma-separated, each in [-2, 2].
+    #[arg(
+        long,
+        default_value = "0,0.2,0.286,0.4,1.0",
+        allow_hyphen_values = true
+    )]
+    curvatures: String,
+    /// Robot models, comma-separated: standard, weak-leg.
+    #[arg(long, default_value = "standard")]
+    robots: String,
+    /// Individuals per generation, at least 2.
+    #[arg(long, default_value_t = 100)]
+    population: usize,
+    /// Generations, at least 1.
+    #[arg(long, default_value_t = 200)]
+    generations: usize,
+    /// Obstacle fields per fitness evaluation, in [1, 1000].
+    #[arg(long, default_value_t = 10)]
+    fields: usize,
+    /// Simulated seconds per rollout, in [0.5, 600].
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
+    seconds: f64,
+    /// Master seed (GA runs and obstacle fields).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Distinct individuals kept per run, in [1, population] (default: 9, or the population
+    /// when smaller).
+    #[arg(long)]
+    keep: Option<usize>,
+    /// Elite individuals copied unchanged, below the population.
+    #[arg(long, default_value_t = 2)]
+    elite: usize,
+    /// Obstacle density (obstacles per m^2), in [0, 20].
+    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
+    density: f64,
+    /// Subtracted from a rollout's line integral when the robot fell (m), in [0, 100];
+    /// 0 = the paper's fitness.
+    #[arg(long, default_value_t = DEFAULT_FALL_PENALTY, allow_hyphen_values = true)]
+    fall_penalty: f64,
+    /// The dataset file to write (JSON).
+    #[arg(long)]
+    out: PathBuf,
+    /// Folder of the checkpoint file ga-checkpoint.json (default: the dataset's folder).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Continue from the checkpoint; it must come from the same flags.
+    #[arg(long)]
+    resume: bool,
+    #[command(flatten)]
+    pool: PoolFlags,
+}
+
+/// `hexcpg ga`.
+pub fn run(a: &GaArgs) -> Result<(), String> {
+    let config = SweepConfig {
+        heights: parse_numbers("--heights", &a.heights)?,
+        curvatures: parse_numbers("--curvatures", &a.curvatures)?,
+        robots: parse_names("--robots", &a.robots)?,
+        ga: GaConfig {
+            population: a.population,
+            generations: a.generations,
+            elite: a.elite,
+            ..GaConfig::default()
+        },
+        fields: a.fields,
+        seconds: a.seconds,
+        density: a.density,
+        seed: a.seed,
+        keep: a.keep.unwrap_or(a.population.min(9)),
+        fall_penalty: a.fall_penalty,
+    };
+    config.validate().map_err(flag_error)?;
+    a.pool.threads.check()?;
+    let opts = ga_driver::DriverOptions {
+        out: a.out.clone(),
+        checkpoint_dir: a.checkpoint.clone(),
+        resume: a.resume,
+        threads: a.pool.threads.threads,
+        progress: a.pool.progress(),
+    };
+    let r = ga_driver::run(config, &opts)?;
+    emit(a.pool.json.json, &r, || {
+        format!(
+            "{} GA runs, {} records -> {}; {} rollouts ({:.1}/s, {:.0} physics steps/s) on {} threads in {:.1} s\n",
+            r.runs, r.records, r.out, r.rollouts, r.rollouts_per_s, r.physics_steps_per_s,
+            r.threads, r.wall_seconds
+        )
+    })
+}

@@ -1,0 +1,75 @@
+//! `hexcpg`: the command-line program of the hexcpg project.
+//!
+//! Subcommands: `rollout` (one episode with fixed CPG parameters), `bench` (physics
+//! throughput), the GA pipeline (`ga`, `validate`, `merge`) and the PGM's (`train`,
+//! `evaluate`). Errors print one line naming the bad field and exit with status 2.
+//!
+//! One file a subcommand, with its flags and its `run`; `flags` holds the flags several
+//! subcommands share, `output` the JSON-or-text printing and the flag-error wording.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod bench;
+mod evaluate;
+mod flags;
+mod ga;
+mod merge;
+mod output;
+mod rollout;
+mod train;
+mod validate;
+
+#[derive(Parser)]
+#[command(
+    name = "hexcpg",
+    version,
+    about = "Hexapod CPG simulator and controllers"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train the PGM on a GA dataset (one candle-nn network per factor) and write the model.
+    Train(train::TrainArgs),
+    /// The paper's evaluation: paths x terrains x runs for the PGM and the baselines,
+    /// Tables I-III, results.json and plots with --out.
+    Evaluate(evaluate::EvaluateArgs),
+    /// Run one episode with fixed CPG parameters.
+    Rollout(rollout::RolloutArgs),
+    /// The GA sweep (docs/design.md section 6): one genetic algorithm per (robot, obstacle
+    /// height, curvature), rollouts on a thread pool, a checkpoint after every generation, the
+    /// dataset written atomically at the end. Defaults are the paper's budget.
+    Ga(ga::GaArgs),
+    /// Re-scores every record of a GA dataset on obstacle fields the GA never saw, and writes
+    /// the dataset with each record's `validation` (train's --max-fell-fraction uses it).
+    Validate(validate::ValidateArgs),
+    /// Concatenates GA datasets (same obstacle density, no GA run twice) into one: runs in
+    /// order, record provenance re-indexed, each part's config kept under config.merged.
+    Merge(merge::MergeArgs),
+    /// Physics throughput: one episode on one thread, then N episodes on N threads.
+    Bench(bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let result = match Cli::parse().command {
+        Command::Train(a) => train::run(&a),
+        Command::Evaluate(a) => evaluate::run(&a),
+        Command::Rollout(a) => rollout::run(&a),
+        Command::Ga(a) => ga::run(&a),
+        Command::Validate(a) => validate::run(&a),
+        Command::Merge(a) => merge::run(&a),
+        Command::Bench(a) => bench::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,112 @@
+//! `hexcpg train`: trains the PGM on a GA dataset and writes the model.
+
+use std::fmt::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use hexcpg_policy::dataset::{probe_writable, write_atomic};
+use hexcpg_policy::pgm::{train, Behaviour, RoughnessLabel, TrainConfig};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use crate::flags::{load_dataset, JsonFlag};
+use crate::output::{emit, flag_error, to_value};
+
+/// `hexcpg train`'s flags.
+#[derive(clap::Args)]
+pub struct TrainArgs {
+    /// GA dataset (JSON, `hexcpg ga --out`); default: the embedded shipped dataset.
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// The model file to write (JSON).
+    #[arg(long)]
+    out: PathBuf,
+    /// Full-batch AdamW steps per factor, in [1, 1e6].
+    #[arg(long, default_value_t = TrainConfig::default().epochs)]
+    epochs: usize,
+    /// Fraction of the records held out (early stopping and the report), in [0, 0.9].
+    #[arg(long, default_value_t = TrainConfig::default().holdout, allow_hyphen_values = true)]
+    holdout: f64,
+    /// Seed of the split and the initial weights.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Which curvature labels a record's behaviour B: realized (the curvature the record's parameters walked) or commanded (the GA's, the paper's label).
+    #[arg(long, default_value = "realized")]
+    behaviour: String,
+    /// Which roughness labels a record's terrain E: height-mean (the mean measured E of the dataset's records with its obstacle height) or measured (the record's own, the paper's label).
+    #[arg(long, default_value = "height-mean")]
+    roughness_label: String,
+    /// Leave out records that fell on more than this fraction of their fields (the validation's when the record has one, else the GA's), in [0, 1].
+    #[arg(long, default_value_t = TrainConfig::default().max_fell_fraction, allow_hyphen_values = true)]
+    max_fell_fraction: f64,
+    #[command(flatten)]
+    json: JsonFlag,
+}
+
+/// `hexcpg train`.
+pub fn run(a: &TrainArgs) -> Result<(), String> {
+    let cfg = TrainConfig {
+        epochs: a.epochs,
+        holdout: a.holdout,
+        seed: a.seed,
+        behaviour: Behaviour::parse(&a.behaviour).map_err(|e| format!("--behaviour: {e}"))?,
+        roughness_label: RoughnessLabel::parse(&a.roughness_label)
+            .map_err(|e| format!("--roughness-label: {e}"))?,
+        max_fell_fraction: a.max_fell_fraction,
+        ..Default::default()
+    };
+    cfg.validate().map_err(flag_error)?;
+    let ds = load_dataset(&a.dataset)?;
+    probe_writable(&a.out)?;
+    let pb = ProgressBar::new(9);
+    pb.set_style(
+        ProgressStyle::with_template("train [{elapsed_precise}] {bar:30} {pos}/{len} factors")
+            .expect("valid template"),
+    );
+    let t0 = Instant::now();
+    let model = train(&ds, &cfg, |_| pb.inc(1))?;
+    pb.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    write_atomic(&a.out, &model.to_json())?;
+    let r = &model.report;
+    let mut v = to_value(r)?;
+    v["out"] = json!(a.out.display().to_string());
+    v["wall_seconds"] = json!(wall);
+    emit(a.json.json, &v, || {
+        let mut text = format!(
+            "trained on {} records ({} train, {} held out), {} epochs, seed {}, {:.1} s -> {}\n",
+            r.records,
+            r.train_records,
+            r.heldout_records,
+            cfg.epochs,
+            cfg.seed,
+            wall,
+            a.out.display()
+        );
+        let _ = writeln!(
+            text,
+            "{:<4} {:<22} {:>4} {:>10} {:>12} {:>10} {:>9} {:>6}",
+            "var", "parents", "bins", "train CE", "held CE init", "held CE", "held acc", "epoch"
+        );
+        for f in &r.factors {
+            let _ = writeln!(
+                text,
+                "{:<4} {:<22} {:>4} {:>10.3} {:>12.3} {:>10.3} {:>9.3} {:>6}",
+                f.variable,
+                f.parents.join(","),
+                f.bins,
+                f.train_loss,
+                f.heldout_loss_initial,
+                f.heldout_loss,
+                f.heldout_accuracy,
+                f.best_epoch
+            );
+        }
+        let _ = writeln!(
+            text,
+            "held-out joint negative log-likelihood {:.3} nats per record",
+            r.heldout_joint_nll
+        );
+        text
+    })
+}

@@ -1,0 +1,70 @@
+//! `hexcpg validate`: re-scores a GA dataset's records on obstacle fields the GA never saw.
+
+use std::fmt::Write;
+use std::path::PathBuf;
+
+use hexcpg_policy::dataset::{self, Dataset};
+use hexcpg_policy::sweep::DEFAULT_FALL_PENALTY;
+use hexcpg_policy::validate::{self, ValidationConfig};
+
+use crate::flags::PoolFlags;
+use crate::output::{emit, flag_error};
+
+/// `hexcpg validate`'s flags.
+#[derive(clap::Args)]
+pub struct ValidateArgs {
+    /// The GA dataset (JSON).
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Where the validated dataset goes (may be the same file; written atomically).
+    #[arg(long)]
+    out: PathBuf,
+    /// Unseen obstacle fields per record, in [1, 1000].
+    #[arg(long, default_value_t = 4)]
+    fields: usize,
+    /// Simulated seconds per rollout, in [0.5, 600].
+    #[arg(long, default_value_t = 25.0, allow_hyphen_values = true)]
+    seconds: f64,
+    /// Master seed of the validation fields.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Subtracted from a rollout's line integral when the robot fell (m), in [0, 100].
+    #[arg(long, default_value_t = DEFAULT_FALL_PENALTY, allow_hyphen_values = true)]
+    fall_penalty: f64,
+    #[command(flatten)]
+    pool: PoolFlags,
+}
+
+/// `hexcpg validate`.
+pub fn run(a: &ValidateArgs) -> Result<(), String> {
+    let config = ValidationConfig {
+        fields: a.fields,
+        seconds: a.seconds,
+        seed: a.seed,
+        fall_penalty: a.fall_penalty,
+    };
+    config.validate().map_err(flag_error)?;
+    a.pool.threads.check()?;
+    let text = std::fs::read_to_string(&a.dataset)
+        .map_err(|e| format!("--dataset {}: {e}", a.dataset.display()))?;
+    let mut d =
+        Dataset::from_json(&text).map_err(|e| format!("--dataset {}: {e}", a.dataset.display()))?;
+    dataset::probe_writable(&a.out).map_err(|e| format!("--out: {e}"))?;
+    let mut r = validate::run(&mut d, &config, a.pool.threads.threads, a.pool.progress())?;
+    dataset::write_atomic(&a.out, &d.to_json())?;
+    r.out = a.out.display().to_string();
+    emit(a.pool.json.json, &r, || {
+        let mut text = format!(
+            "{} records validated on {} unseen fields x {} s ({} rollouts, {:.1} s on {} threads) -> {}; {} fell on at most a quarter of the fields\n",
+            r.records, a.fields, a.seconds, r.rollouts, r.wall_seconds, r.threads, r.out,
+            r.records_fell_at_most_a_quarter
+        );
+        for [h, f] in &r.fell_fraction_by_height {
+            let _ = writeln!(
+                text,
+                "  obstacle height {h:.3} m: mean fell fraction {f:.2}"
+            );
+        }
+        text
+    })
+}
