@@ -40,13 +40,10 @@ pub const MIN_MEAN_SPEED: f64 = 0.1;
 /// Default parameter ramp (s) of the evaluation episodes.
 pub const DEFAULT_PARAM_RAMP: f64 = 0.25;
 /// Default radius (m) of the evaluation's roughness estimate `E` (the episodes' height map
-/// covers it: half width `max(radius, 0.5)`). The environment's default is 0.5 m; on the
-/// course, whose Poisson boxes (2 per m^2) put about 1.6 boxes in a 0.5 m disc, that `E`
-/// swings from 0 to twice the GA fields' mean between neighbouring periods, while a GA record's
-/// `E`, the mean over its fields and periods, is the same for any radius. 1 m (about 6 boxes)
-/// measures the same mean with about half the noise: with the height-mean model over training
-/// seeds 0-3, 104.5 successes of the 150 selection episodes on average against 94.5 for
-/// measured labels at 0.5 m (README, "The PGM controller").
+/// covers it: half width `max(radius, 0.5)`). A GA record's `E` is a mean over its fields and
+/// periods, the same for any radius; on the course (2 boxes per m^2) the environment's 0.5 m
+/// disc holds about 1.6 boxes, so one period's `E` is far noisier than that mean, and 1 m
+/// (about 6 boxes) measures it with about half the noise.
 pub const DEFAULT_ROUGHNESS_RADIUS: f64 = 1.0;
 /// Allowed range (m) of the evaluation's roughness radius.
 pub const ROUGHNESS_RADIUS_RANGE: (f64, f64) = (0.05, 5.0);

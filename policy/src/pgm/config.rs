@@ -3,8 +3,11 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Training settings (`hexcpg train` flags). A missing field reads as its default, so model
-/// files written before a setting existed still load.
+/// Training settings (`hexcpg train` flags); the defaults are the shipped model's. A field
+/// missing from JSON reads as its default, as `{}` reads as [`TrainConfig::default`] (a model
+/// file's stored settings read the labels of older files apart: [`TrainingReport::config`]).
+///
+/// [`TrainingReport::config`]: super::TrainingReport::config
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
@@ -20,25 +23,16 @@ pub struct TrainConfig {
     pub weight_decay: f64,
     /// Held-out loss evaluated every this many epochs (early stopping). Default 10.
     pub eval_every: usize,
-    /// Which curvature of a record is its behaviour `B`. Default [`Behaviour::Realized`]: on
-    /// the shipped dataset it lowered the course's mean cross-track error from 0.24 to 0.15 m
-    /// (seed 0), 0.18 to 0.12 m (seed 1) and 0.28 to 0.17 m (seed 7, 30 runs a path) at about
-    /// the same successes and kept flat terrain at 0.04-0.06 m, each with one training seed
-    /// (the spread between training seeds is larger: README, "The PGM controller");
-    /// [`Behaviour::Commanded`] is the paper's label. A file without the field was written before it existed, with
-    /// commanded labels, and reads so.
-    #[serde(default = "Behaviour::commanded")]
+    /// Which curvature of a record is its behaviour `B`. Default [`Behaviour::Realized`];
+    /// [`Behaviour::Commanded`] is the paper's label.
     pub behaviour: Behaviour,
-    /// Which roughness of a record is its terrain `E`. Default
-    /// [`RoughnessLabel::HeightMean`]. A file without the field was written before it
-    /// existed, with measured labels, and reads so.
-    #[serde(default = "RoughnessLabel::measured")]
+    /// Which roughness of a record is its terrain `E`. Default [`RoughnessLabel::HeightMean`];
+    /// [`RoughnessLabel::Measured`] is the paper's label.
     pub roughness_label: RoughnessLabel,
     /// Records whose fraction of fields with a fall exceeds this are left out, in `[0, 1]`
     /// (1 = keep every record): the fraction of the record's validation on unseen fields
     /// (`hexcpg validate`) when it has one, else the GA's own. Default 0: only gaits that
-    /// never fell, as for the shipped model (chosen with commanded labels on the course,
-    /// selection seed 1: 24 successes of 30, against 20 with 0.25).
+    /// never fell, as for the shipped model.
     pub max_fell_fraction: f64,
 }
 
@@ -54,11 +48,6 @@ pub enum Behaviour {
 }
 
 impl Behaviour {
-    /// [`Behaviour::Commanded`] (the value a file without the field reads as).
-    pub fn commanded() -> Behaviour {
-        Behaviour::Commanded
-    }
-
     /// Parses `commanded` or `realized`.
     pub fn parse(s: &str) -> Result<Behaviour, String> {
         match s {
@@ -80,19 +69,12 @@ pub enum RoughnessLabel {
     Measured,
     /// The mean measured `E` of every record of the dataset with the record's obstacle height:
     /// one label per terrain instead of one per record, so the noise of a record's few fields
-    /// and of its gait's path over them (records of the 0.10 m fields range 0.0060-0.0100)
-    /// does not become a false link between `E` and the parameters (in the shipped dataset
-    /// only the 0.10 m runs with `c = +-1` measured `E` above 0.0086, so a high `E` meant
-    /// "walk a circle").
+    /// and of its gait's path over them does not become a false link between `E` and the
+    /// parameters.
     HeightMean,
 }
 
 impl RoughnessLabel {
-    /// [`RoughnessLabel::Measured`] (the value a file without the field reads as).
-    pub fn measured() -> RoughnessLabel {
-        RoughnessLabel::Measured
-    }
-
     /// Parses `measured` or `height-mean`.
     pub fn parse(s: &str) -> Result<RoughnessLabel, String> {
         match s {
@@ -145,30 +127,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn train_config_defaults_to_realized_labels_but_old_files_read_commanded() {
-        assert_eq!(TrainConfig::default().behaviour, Behaviour::Realized);
-        // A model file written before `behaviour` existed was trained on commanded labels.
-        let old: TrainConfig = serde_json::from_str(r#"{"epochs": 10}"#).unwrap();
-        assert_eq!(old.behaviour, Behaviour::Commanded);
-        assert_eq!(old.epochs, 10);
-        let new: TrainConfig = serde_json::from_str(r#"{"behaviour": "realized"}"#).unwrap();
-        assert_eq!(new.behaviour, Behaviour::Realized);
+    fn train_config_defaults_are_the_shipped_labels_and_what_empty_json_reads() {
+        let d = TrainConfig::default();
+        assert_eq!(d.behaviour, Behaviour::Realized);
+        assert_eq!(d.roughness_label, RoughnessLabel::HeightMean);
+        let empty: TrainConfig = serde_json::from_str("{}").unwrap();
+        assert_eq!(empty, d);
+        let some: TrainConfig = serde_json::from_str(r#"{"epochs": 10}"#).unwrap();
+        assert_eq!(some, TrainConfig { epochs: 10, ..d });
+        let back: TrainConfig = serde_json::from_str(&serde_json::to_string(&d).unwrap()).unwrap();
+        assert_eq!(back, d);
     }
 
     #[test]
-    fn train_config_defaults_to_height_mean_roughness_but_old_files_read_measured() {
-        assert_eq!(
-            TrainConfig::default().roughness_label,
-            RoughnessLabel::HeightMean
-        );
-        let old: TrainConfig = serde_json::from_str(r#"{"epochs": 10}"#).unwrap();
-        assert_eq!(old.roughness_label, RoughnessLabel::Measured);
-        let new: TrainConfig =
-            serde_json::from_str(r#"{"roughness_label": "height-mean"}"#).unwrap();
-        assert_eq!(new.roughness_label, RoughnessLabel::HeightMean);
+    fn labels_parse_their_flag_values() {
+        assert_eq!(Behaviour::parse("realized"), Ok(Behaviour::Realized));
+        assert_eq!(Behaviour::parse("commanded"), Ok(Behaviour::Commanded));
+        let e = Behaviour::parse("wanted").unwrap_err();
+        assert!(e.contains("commanded, realized"), "{e}");
         assert_eq!(
             RoughnessLabel::parse("measured"),
             Ok(RoughnessLabel::Measured)
+        );
+        assert_eq!(
+            RoughnessLabel::parse("height-mean"),
+            Ok(RoughnessLabel::HeightMean)
         );
         let e = RoughnessLabel::parse("mean").unwrap_err();
         assert!(e.contains("measured, height-mean"), "{e}");

@@ -47,7 +47,9 @@ pub struct FactorReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrainingReport {
-    /// Training settings.
+    /// Training settings. A model file written before the labels were settings was trained
+    /// with the paper's (commanded curvature, measured roughness), and its settings read so.
+    #[serde(deserialize_with = "stored_config")]
     pub config: TrainConfig,
     /// Records used (the dataset's, less those over `max_fell_fraction`).
     pub records: usize,
@@ -60,6 +62,17 @@ pub struct TrainingReport {
     /// Sum of the factors' held-out cross-entropies: the joint held-out negative
     /// log-likelihood per record (nats).
     pub heldout_joint_nll: f64,
+}
+
+/// Reads a model file's stored settings: a missing label is the paper's (the labels a file
+/// written before they were settings was trained with); any other missing field is the default.
+fn stored_config<'de, D: serde::Deserializer<'de>>(d: D) -> Result<TrainConfig, D::Error> {
+    let mut map = serde_json::Map::deserialize(d)?;
+    map.entry("behaviour")
+        .or_insert_with(|| serde_json::json!(Behaviour::Commanded));
+    map.entry("roughness_label")
+        .or_insert_with(|| serde_json::json!(RoughnessLabel::Measured));
+    serde_json::from_value(serde_json::Value::Object(map)).map_err(serde::de::Error::custom)
 }
 
 /// Replaces each record's roughness by the mean roughness of the records of `all` with the
@@ -297,6 +310,28 @@ mod tests {
     use crate::pgm::synthetic::{self, shared_model as model};
     use crate::pgm::var;
     use std::f64::consts::PI;
+
+    #[test]
+    fn a_stored_config_without_the_labels_reads_the_papers() {
+        let mut report = serde_json::to_value(&model().report).unwrap();
+        let config = report["config"].as_object_mut().unwrap();
+        assert_eq!(config["behaviour"], "realized");
+        config.remove("behaviour");
+        config.remove("roughness_label");
+        let old: TrainingReport = serde_json::from_value(report.clone()).unwrap();
+        assert_eq!(old.config.behaviour, Behaviour::Commanded);
+        assert_eq!(old.config.roughness_label, RoughnessLabel::Measured);
+        assert_eq!(old.config.epochs, model().report.config.epochs);
+        report["config"]["roughness_label"] = serde_json::json!("height-mean");
+        let newer: TrainingReport = serde_json::from_value(report.clone()).unwrap();
+        assert_eq!(newer.config.behaviour, Behaviour::Commanded);
+        assert_eq!(newer.config.roughness_label, RoughnessLabel::HeightMean);
+        report["config"]["nonsense"] = serde_json::json!(1);
+        assert!(serde_json::from_value::<TrainingReport>(report).is_err());
+        // The shipped model states its settings: the defaults.
+        let shipped = crate::defaults::model().unwrap();
+        assert_eq!(shipped.report.config, TrainConfig::default());
+    }
 
     #[test]
     fn height_mean_labels_average_every_record_of_a_height() {
