@@ -302,8 +302,6 @@ pub fn train(
     Ok(model)
 }
 
-/// Helpers for tests (a synthetic dataset with a known dependence on `E` and `B`).
-
 #[cfg(test)]
 mod tests {
     use super::*;
