@@ -2,7 +2,7 @@
 """GA throughput: rollouts/s and physics steps/s of ``hexcpg ga`` on 1 and 2 threads and of
 ``scripts/ga_ray.py`` with local Ray actors, on one small sweep of 10 s rollouts (the paper's
 rollout length), each measured ``--repeats`` times (fastest kept), plus an estimate of the
-paper's full sweep (DESIGN.md section 6) in core-hours from the 1-thread figure.
+paper's full sweep (docs/design.md section 6) in core-hours from the 1-thread figure.
 
     .venv/bin/python scripts/bench_ga.py --repeats 2
 """

@@ -10,7 +10,7 @@ use crate::sensing::HeightMapConfig;
 use crate::terrain::TerrainConfig;
 
 /// Physics settings. Defaults: 240 Hz, 2 solver iterations, impulse joints with warm-start
-/// (the fast configuration of DESIGN.md section 1a).
+/// (the fast configuration of docs/design.md section 1a).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhysicsConfig {

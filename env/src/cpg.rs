@@ -1,4 +1,4 @@
-//! The task-space central pattern generator (DESIGN.md section 2).
+//! The task-space central pattern generator (docs/design.md section 2).
 //!
 //! One limit-cycle oscillator per leg. Oscillator `i` has a state `z_i = (x_i, y_i)` in the
 //! leg's sagittal plane (`x` forward, `y` up, origin at the hip plane below the neutral foot).

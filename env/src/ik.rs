@@ -1,4 +1,4 @@
-//! Closed-form leg inverse kinematics (DESIGN.md section 3).
+//! Closed-form leg inverse kinematics (docs/design.md section 3).
 //!
 //! A leg is a coxa (yaw about the vertical axis at the hip), a femur and a tibia (pitch joints
 //! about the horizontal axis perpendicular to the leg). Coordinates are in the body frame

@@ -4,7 +4,7 @@
 //! generator (CPG), with leg inverse kinematics, terrains, paths and guiding vector fields,
 //! a simulated height map, and an episode API with a batched, multi-threaded version.
 //!
-//! The equations and numbers follow `DESIGN.md`; module names follow the domain objects.
+//! The equations and numbers follow `docs/design.md`; module names follow the domain objects.
 
 pub mod batch;
 pub mod config;

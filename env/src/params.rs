@@ -1,7 +1,7 @@
 //! CPG parameter vectors: the 18-parameter form (the environment's action) and the paper's
 //! 9-parameter PGM form, with the one expansion 9 -> 18 and the left/right mirror.
 //!
-//! Symbols follow the paper (DESIGN.md section 2): `a` step-length semi-axis, `b` step-height
+//! Symbols follow the paper (docs/design.md section 2): `a` step-length semi-axis, `b` step-height
 //! semi-axis, `k` phase offsets between consecutive legs, `h` body height (the cycle centre lies
 //! `h` below the hip plane). Leg order everywhere: `0 RF, 1 RM, 2 RH, 3 LH, 4 LM, 5 LF`.
 
@@ -108,7 +108,7 @@ pub enum Gait {
     Ripple,
     /// Wave: one leg at a time, back to front, alternating sides (swing order RH, LH, RM, LM,
     /// RF, LF, 60 deg apart): `k = (2pi/3, 2pi/3, 5pi/3, 4pi/3, 4pi/3)`. (The ring pattern
-    /// `k = pi/3` of DESIGN.md puts the three right legs in stance together while the left ones
+    /// `k = pi/3` of docs/design.md puts the three right legs in stance together while the left ones
     /// swing, and the robot falls over: measured, so it is not used.)
     Wave,
 }
@@ -138,7 +138,7 @@ impl Gait {
     }
 
     /// The default straight-walking PGM parameters of this gait: `a = 0.08`, `b = 0.06`,
-    /// `h = 0.20` (the prototype's tripod of DESIGN.md section 1a).
+    /// `h = 0.20` (the prototype's tripod of docs/design.md section 1a).
     pub fn default_params(self) -> PgmParams {
         PgmParams {
             a1: 0.08,

@@ -1,4 +1,4 @@
-//! Paths and scoring (DESIGN.md section 5): the curvature vector field and its line-integral
+//! Paths and scoring (docs/design.md section 5): the curvature vector field and its line-integral
 //! fitness, polyline paths with their guiding field, cross-track error, and Pure Pursuit.
 //!
 //! Planar coordinates `(x, y)` in metres, `y` to the left of the start heading `+x`. A positive
@@ -209,7 +209,7 @@ impl Polyline {
         chi / chi.norm().max(1e-12)
     }
 
-    /// Pure Pursuit (DESIGN.md section 5): the goal point on the path `lookahead` ahead of the
+    /// Pure Pursuit (docs/design.md section 5): the goal point on the path `lookahead` ahead of the
     /// body (the first point beyond arc length `s_from` at that distance from `p`; the end point
     /// when the end is nearer), in the robot frame `(x_l, y_l)`, and the curvature
     /// `2 y_l / d^2` with `d` the goal distance (`d = L` except near the end).

@@ -7,7 +7,7 @@
 //! joints, which re-place links from angle 0); the motors are commanded the IK angle minus the
 //! standing angle.
 //!
-//! Settings that make the fast impulse-joint robot walk well (DESIGN.md section 1a): extra
+//! Settings that make the fast impulse-joint robot walk well (docs/design.md section 1a): extra
 //! rotational inertia on every link (a stand-in for servo armature), colliders only on the feet
 //! and the body, in a group that meets only the terrain, force-based position motors, no
 //! sleeping, solver iterations instead of a smaller time step.
@@ -28,7 +28,7 @@ pub const TERRAIN_GROUP: Group = Group::GROUP_2;
 /// Collision group used by sensor rays (they see only the terrain).
 pub const SENSOR_GROUP: Group = Group::GROUP_3;
 
-/// Physical description of the robot (DESIGN.md section 1). Defaults: body 0.50 x 0.30 x 0.08 m,
+/// Physical description of the robot (docs/design.md section 1). Defaults: body 0.50 x 0.30 x 0.08 m,
 /// 8 kg; coxa 0.08, femur 0.20, tibia 0.28 m; 0.3 kg per link plus 0.03 kg m^2 of rotor inertia;
 /// foot sphere r = 0.02 m, friction 1.0; position motors kp 300 N m/rad, kd 3, max 30 N m.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -124,7 +124,7 @@ impl RobotGeometry {
     }
 }
 
-/// The robot model `M` that the PGM conditions on (DESIGN.md section 1): a leg-length scale and
+/// The robot model `M` that the PGM conditions on (docs/design.md section 1): a leg-length scale and
 /// optionally one degraded leg whose motors are weak (a fraction of stiffness and torque) or
 /// locked at the standing pose.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -230,8 +230,8 @@ impl RobotModel {
 pub enum JointKind {
     /// Impulse joints (maximal coordinates): fast, small anchor drift. The default.
     Impulse,
-    /// One reduced-coordinate multibody: exact joints, about 5x slower (physics steps per
-    /// second of `hexcpg bench --seconds 5`).
+    /// One reduced-coordinate multibody: exact joints, several times slower (the measured
+    /// ratio and its commands are in docs/design.md section 1a).
     Multibody,
 }
 

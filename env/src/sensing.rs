@@ -1,4 +1,4 @@
-//! Simulated sensing (DESIGN.md section 4): a 2.5D height map from downward ray casts (a stand-in
+//! Simulated sensing (docs/design.md section 4): a 2.5D height map from downward ray casts (a stand-in
 //! for the on-board depth camera) and the paper's terrain-roughness estimate `E`.
 
 use rapier3d::prelude::*;

@@ -1,4 +1,4 @@
-//! Terrains (DESIGN.md section 4): flat ground, or seeded Poisson fields of box obstacles.
+//! Terrains (docs/design.md section 4): flat ground, or seeded Poisson fields of box obstacles.
 //!
 //! An obstacle field places box centres by a homogeneous Poisson point process of intensity
 //! `density` (obstacles per m^2) over the arena; each box has a square-ish footprint with sides

@@ -1,4 +1,4 @@
-//! Closed-loop controllers (DESIGN.md section 8): each control period they map the robot's
+//! Closed-loop controllers (docs/design.md section 8): each control period they map the robot's
 //! observation — terrain roughness `E` from the height map, Pure Pursuit's curvature `B`
 //! (1 m look-ahead) and the robot model `M` — to the 18 CPG parameters.
 //!

@@ -1,6 +1,6 @@
 //! The GA dataset: the library of near-optimal CPG parameters that the PGM learns from.
 //!
-//! One [`Record`] per kept individual of each GA run (DESIGN.md section 6): environment
+//! One [`Record`] per kept individual of each GA run (docs/design.md section 6): environment
 //! (obstacle height and measured roughness `E`), behaviour (commanded curvature `B` and the
 //! realized one), robot model `M`, the 9 PGM and 18 CPG parameters, fitness and provenance.
 //! Records with `c > 0` on a left/right-symmetric robot get a mirrored twin with `-c`
@@ -41,7 +41,7 @@ pub struct Record {
     /// Obstacle height of the fields it was scored on (m; 0 = flat).
     pub obstacle_height: f64,
     /// Measured terrain roughness `E`: the mean over fields and control periods of the
-    /// height-map estimate (DESIGN.md section 4).
+    /// height-map estimate (docs/design.md section 4).
     pub roughness: f64,
     /// Commanded curvature `B` (1/m, positive = left).
     pub curvature: f64,

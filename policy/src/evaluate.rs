@@ -1,4 +1,4 @@
-//! The paper's evaluation (DESIGN.md section 9): 3 paths x 2 terrains (flat and the non-flat
+//! The paper's evaluation (docs/design.md section 9): 3 paths x 2 terrains (flat and the non-flat
 //! course whose obstacle heights rise along the path to 0.10 m) x 10 runs, for each controller
 //! (PGM, tripod baseline, oracle), episodes in parallel.
 //!

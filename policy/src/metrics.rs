@@ -1,4 +1,4 @@
-//! The evaluation's per-episode measures (DESIGN.md section 9), accumulated period by period.
+//! The evaluation's per-episode measures (docs/design.md section 9), accumulated period by period.
 //! One definition serves `hexcpg evaluate` ([`crate::evaluate::run_episode`]) and the Python
 //! benchmark's batch runner ([`MeteredBatch`], `hexcpg._core.MeteredBatch`).
 //!

@@ -1,9 +1,9 @@
-//! The paper's GA sweep (DESIGN.md section 6): one [`Ga`] per (robot model, obstacle height,
+//! The paper's GA sweep (docs/design.md section 6): one [`Ga`] per (robot model, obstacle height,
 //! commanded curvature) triple, all advanced together, itself an ask/tell object over
 //! rollout [`Job`]s so that any evaluator (a rayon pool, Ray actors) can run the rollouts.
 //!
 //! - **Fitness** of an individual = mean over `fields` obstacle fields of the line integral of
-//!   the body's path through the commanded curvature's guiding field (DESIGN.md section 5),
+//!   the body's path through the commanded curvature's guiding field (docs/design.md section 5),
 //!   each rollout `seconds` long (shorter if the robot falls: a fall ends the rollout, so it
 //!   scores only the distance walked before it), minus [`SweepConfig::fall_penalty`] for each
 //!   rollout that ended in a fall. `fall_penalty = 0` is the paper's fitness. The penalty is

@@ -145,7 +145,7 @@ class HexCPGEnv(gym.Env):
     | ``density`` | ``2.0`` | obstacles per m^2, in [0, 20] |
     | ``robot`` | ``"standard"`` | ``"standard"``, ``"weak-leg"`` or a dict of the Rust ``RobotModel`` |
     | ``control_period`` | ``0.5`` | seconds per step |
-    | ``joints`` | ``"impulse"`` | ``"impulse"`` (fast) or ``"multibody"`` (exact, ~10x slower) |
+    | ``joints`` | ``"impulse"`` | ``"impulse"`` (fast) or ``"multibody"`` (exact, several times slower: docs/design.md section 1a) |
     | ``config`` | ``None`` | dict of overrides of the full Rust ``EpisodeConfig`` (see ``hexcpg._core.default_config_json()``) |
     | ``render_mode`` | ``None`` | ``"rgb_array"``: a top-down picture of terrain, path, robot and trail |
 
