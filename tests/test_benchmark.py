@@ -59,8 +59,6 @@ def test_shipped_results_match_their_printed_tables(name):
     import benchmark
 
     shipped = ROOT / "docs" / name
-    if not shipped.exists():
-        pytest.skip(f"no shipped {name}")
     res = json.loads(shipped.read_text())
     # The tables are a pure function of the stored aggregates and costs...
     assert benchmark.render_tables(res) == res["tables"]

@@ -69,8 +69,6 @@ def test_tripod_policy_on_the_rust_runners_own_observations_gives_its_decisions(
 
 
 def test_oracle_policy_decides_as_the_rust_oracle():
-    if not DATASET.is_file():
-        pytest.skip("no shipped GA dataset")
     trace = TRIPOD.run_episode(EPISODES[3])
     obs = trace["observations"]
     acts, _ = load_policy(f"oracle:{DATASET}").predict(obs)

@@ -64,10 +64,7 @@ def test_policy_drives_the_path_task(policy):
 def test_default_policy_decides_as_the_rust_controller_through_the_gym_env():
     """PGMPolicy drives ``HexCPG-v0`` on an evaluation episode; its actions are the decisions of
     the evaluation's PGM controller (beam search, hysteresis) given the same observations."""
-    try:
-        policy = hexcpg.PGMPolicy.default()
-    except ValueError:
-        pytest.skip("this build embeds no PGM model")
+    policy = hexcpg.PGMPolicy.default()
     ep = hexcpg._core.evaluation_episodes(0, [2], ["nonflat"], 1)[0]
     env = gymnasium.make("HexCPG-v0", task="path")
     obs, _ = env.reset(options={"episode_seed": ep["episode_seed"], "config_json": ep["config_json"]})
@@ -138,12 +135,9 @@ def test_bad_input_is_value_or_type_error(policy, tmp_path):
         hexcpg.PGMPolicy(3.5)
 
 
-def test_default_policy_loads_the_embedded_model_or_says_so():
-    try:
-        p = hexcpg.PGMPolicy.default()
-    except ValueError as e:
-        assert "embeds no PGM model" in str(e)
-        return
+def test_default_policy_loads_the_embedded_model():
+    # The build always embeds the shipped model (policy/src/defaults.rs).
+    p = hexcpg.PGMPolicy.default()
     report = p.training_report
     assert len(report["factors"]) == 9
     action, state = p.predict(np.zeros(29, np.float32))
