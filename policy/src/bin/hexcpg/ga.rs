@@ -108,3 +108,31 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
         )
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        ga: GaArgs,
+    }
+
+    /// The flags' defaults are the library's sweep defaults (the paper's budget), so the two
+    /// cannot drift apart.
+    #[test]
+    fn flag_defaults_are_the_sweeps_defaults() {
+        let a = Wrapper::parse_from(["hexcpg", "--out", "d.json"]).ga;
+        let d = SweepConfig::default();
+        assert_eq!(parse_numbers("--heights", &a.heights).unwrap(), d.heights);
+        assert_eq!(parse_numbers("--curvatures", &a.curvatures).unwrap(), d.curvatures);
+        assert_eq!(parse_names("--robots", &a.robots).unwrap(), d.robots);
+        assert_eq!(a.population, d.ga.population);
+        assert_eq!(a.generations, d.ga.generations);
+        assert_eq!(a.elite, d.ga.elite);
+        assert_eq!((a.fields, a.seconds, a.density), (d.fields, d.seconds, d.density));
+        assert_eq!((a.seed, a.fall_penalty), (d.seed, d.fall_penalty));
+    }
+}
