@@ -155,6 +155,21 @@ def paper_cells_met(ev: dict) -> list[tuple[str, int, bool, bool, int]]:
     return out
 
 
+def eval_grid(ev: dict, cell) -> list[tuple[str, list[str], int, int]]:
+    """One row per (terrain, controller): its label, ``cell(row, terrain, path, controller)``
+    for each path ("-" where the evaluation has no row), and its falls and time-outs."""
+    rows, terrains, paths, ctrls = eval_index(ev)
+    out = []
+    for t in terrains:
+        for c in ctrls:
+            have = [(p, rows.get((t, p, c))) for p in paths]
+            cells = ["-" if r is None else cell(r, t, p, c) for p, r in have]
+            falls = sum(r["falls"] for _, r in have if r is not None)
+            touts = sum(r["timeouts"] for _, r in have if r is not None)
+            out.append((f"{TERRAIN[t]}, {CONTROLLER.get(c, c)}", cells, falls, touts))
+    return out
+
+
 def evaluation_section(ev: dict) -> list[str]:
     rows, terrains, paths, ctrls = eval_index(ev)
     s = ev["settings"]
@@ -173,18 +188,10 @@ def evaluation_section(ev: dict) -> list[str]:
     for kind, title, key in [("all", "Table I: average cross-track error (m), all runs", "mean_cross_track_m"),
                              ("worst_removed", "Table II: worst run removed", "mean_cross_track_worst_removed_m"),
                              ("success", "Table III: successful runs only (successes)", "mean_cross_track_success_m")]:
-        body = []
-        for t in terrains:
-            for c in ctrls:
-                cells = []
-                for p in paths:
-                    r = rows.get((t, p, c))
-                    if r is None:
-                        cells.append("-")
-                        continue
-                    own = f2(r[key]) + (f" ({r['successes']})" if kind == "success" else "")
-                    cells.append(own + (paper_cell(kind, t, p) if c == "pgm" else ""))
-                body.append([f"{TERRAIN[t]}, {CONTROLLER.get(c, c)}", *cells])
+        def cell(r, t, p, c, kind=kind, key=key):
+            own = f2(r[key]) + (f" ({r['successes']})" if kind == "success" else "")
+            return own + (paper_cell(kind, t, p) if c == "pgm" else "")
+        body = [[label, *cells] for label, cells, _, _ in eval_grid(ev, cell)]
         out += [f"**{title}**", ""] + table(["terrain, controller", *header[1:]], body)
     out += [src, ""]
     body = []
@@ -232,22 +239,12 @@ def headline(ev: dict) -> list[str]:
     """The README's one table: cross-track error and successes per (terrain, controller, path)."""
     rows, terrains, paths, ctrls = eval_index(ev)
     s = ev["settings"]
-    body = []
-    for t in terrains:
-        for c in ctrls:
-            cells = []
-            for p in paths:
-                r = rows.get((t, p, c))
-                if r is None:
-                    cells.append("-")
-                    continue
-                cell = f"{f2(r['mean_cross_track_m'])} ({r['successes']}/{r['runs']})"
-                if c == "pgm" and 1 <= p <= 3:
-                    cell += f" [{f2(PAPER['all'][t][p - 1])} ({PAPER['success'][t][p - 1][1]}/10)]"
-                cells.append(cell)
-            falls = sum(rows[(t, p, c)]["falls"] for p in paths if (t, p, c) in rows)
-            touts = sum(rows[(t, p, c)]["timeouts"] for p in paths if (t, p, c) in rows)
-            body.append([f"{TERRAIN[t]}, {CONTROLLER.get(c, c)}", *cells, f"{falls} / {touts}"])
+    def cell(r, t, p, c):
+        text = f"{f2(r['mean_cross_track_m'])} ({r['successes']}/{r['runs']})"
+        if c == "pgm" and 1 <= p <= 3:
+            text += f" [{f2(PAPER['all'][t][p - 1])} ({PAPER['success'][t][p - 1][1]}/10)]"
+        return text
+    body = [[label, *cells, f"{falls} / {touts}"] for label, cells, falls, touts in eval_grid(ev, cell)]
     out = [f"`bash scripts/evaluate.sh` (seed {s['seed']}, {s['runs']} runs per path and terrain): "
            "average cross-track error in m over all runs (successes / runs), the paper's PGM in "
            "brackets.", ""]

@@ -127,12 +127,18 @@ mod tests {
         let a = Wrapper::parse_from(["hexcpg", "--out", "d.json"]).ga;
         let d = SweepConfig::default();
         assert_eq!(parse_numbers("--heights", &a.heights).unwrap(), d.heights);
-        assert_eq!(parse_numbers("--curvatures", &a.curvatures).unwrap(), d.curvatures);
+        assert_eq!(
+            parse_numbers("--curvatures", &a.curvatures).unwrap(),
+            d.curvatures
+        );
         assert_eq!(parse_names("--robots", &a.robots).unwrap(), d.robots);
         assert_eq!(a.population, d.ga.population);
         assert_eq!(a.generations, d.ga.generations);
         assert_eq!(a.elite, d.ga.elite);
-        assert_eq!((a.fields, a.seconds, a.density), (d.fields, d.seconds, d.density));
+        assert_eq!(
+            (a.fields, a.seconds, a.density),
+            (d.fields, d.seconds, d.density)
+        );
         assert_eq!((a.seed, a.fall_penalty), (d.seed, d.fall_penalty));
     }
 }
