@@ -14,5 +14,6 @@ pub mod ga_driver;
 pub mod metrics;
 pub mod params_file;
 pub mod pgm;
+pub mod stats;
 pub mod sweep;
 pub mod validate;
