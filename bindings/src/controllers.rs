@@ -1,5 +1,6 @@
-//! The evaluation's controllers and measures in `hexcpg._core`: the tripod baseline and the
-//! oracle over batches of observations (wrapped by `hexcpg.benchmarking`), the evaluation's
+//! The evaluation's controllers and measures in `hexcpg._core`: the tripod baselines (`tripod`,
+//! `tuned-tripod`) and the oracle over batches of observations (wrapped by
+//! `hexcpg.benchmarking`), the tuned tripod's file, the evaluation's
 //! controllers with its runner on one episode and their decisions along given observations
 //! ([`EvalController`]), and the batch runner with the evaluation's measures
 //! ([`MeteredBatch`]). Only conversion and error mapping live here; the logic is in
@@ -10,12 +11,13 @@ use std::sync::Mutex;
 use hexcpg_env::params::{CpgParams, PgmParams};
 use hexcpg_env::{EpisodeConfig, OBS_DIM};
 use hexcpg_policy::controller::{
-    self, decide_sequence, Controller, OracleController, TripodController,
+    self, decide_sequence, Controller, OracleController, TripodController, TripodGait,
 };
 use hexcpg_policy::dataset::Dataset;
 use hexcpg_policy::evaluate::{self, ControllerKind, EpisodeSpec, EvalTerrain};
 use hexcpg_policy::metrics::MeteredBatch as Batch;
 use hexcpg_policy::pgm::PgmModel;
+use hexcpg_policy::tune::TuneFile;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -32,10 +34,91 @@ pub fn tripod_actions<'py>(
     py: Python<'py>,
     observations: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let obs = observations_of(&observations, "observations")?;
-    let mut tripod = TripodController::default();
+    tripod_batch(py, TripodController::default(), &observations)
+}
+
+fn tripod_batch<'py>(
+    py: Python<'py>,
+    mut tripod: TripodController,
+    observations: &PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let obs = observations_of(observations, "observations")?;
     let params: Vec<CpgParams> = obs.iter().map(|o| tripod.act(o)).collect();
     action_matrix(py, &params)
+}
+
+/// The tuned tripod's file (`hexcpg tune-tripod --out`) from JSON text; `None`: the one
+/// embedded in this build.
+fn load_tuned(text: Option<&str>) -> PyResult<TuneFile> {
+    match text {
+        Some(t) => TuneFile::from_json(t).map_err(verr),
+        None => hexcpg_policy::defaults::tuned_tripod().map_err(verr),
+    }
+}
+
+/// The tuned-tripod file as a dict (JSON text; `None`: the embedded
+/// `policy/data/tuned_tripod.json`): `winner` (`a0`, `b`, `h`), the grid, the selection and
+/// every point's outcome.
+#[pyfunction]
+#[pyo3(signature = (tuned_tripod_json=None))]
+pub fn tuned_tripod<'py>(
+    py: Python<'py>,
+    tuned_tripod_json: Option<&str>,
+) -> PyResult<Bound<'py, PyAny>> {
+    to_python(py, &load_tuned(tuned_tripod_json)?)
+}
+
+/// A tripod baseline of the evaluation, `tripod` or `tuned-tripod` (the base gait of a
+/// tuned-tripod file's JSON text; `None`: the embedded one), over batches of observations.
+#[pyclass(module = "hexcpg._core")]
+pub struct TripodCore {
+    tripod: TripodController,
+}
+
+#[pymethods]
+impl TripodCore {
+    #[new]
+    #[pyo3(signature = (controller="tripod", tuned_tripod_json=None))]
+    fn new(controller: &str, tuned_tripod_json: Option<&str>) -> PyResult<Self> {
+        let tripod = match ControllerKind::parse(controller).map_err(verr)? {
+            ControllerKind::Tripod if tuned_tripod_json.is_none() => TripodController::default(),
+            ControllerKind::Tripod => {
+                return Err(verr(
+                    "tuned_tripod_json: only the tuned-tripod controller reads a file",
+                ))
+            }
+            ControllerKind::TunedTripod => {
+                TripodController::tuned(load_tuned(tuned_tripod_json)?.winner)
+            }
+            _ => {
+                return Err(verr(format!(
+                    "controller: {controller:?} is not a tripod; allowed: tripod, tuned-tripod"
+                )))
+            }
+        };
+        Ok(TripodCore { tripod })
+    }
+
+    /// The actions for a batch of observations `(n, OBS_DIM)`: `(n, 18)` float32 in `[-1, 1]`.
+    fn act<'py>(
+        &self,
+        py: Python<'py>,
+        observations: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        tripod_batch(py, self.tripod, &observations)
+    }
+
+    /// The base gait: a dict with `a0`, `b`, `h` (m).
+    #[getter]
+    fn gait<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_python(py, &self.tripod.gait)
+    }
+
+    /// `tripod` or `tuned-tripod`.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.tripod.name()
+    }
 }
 
 /// The oracle over a GA dataset (`None`: the dataset embedded in this build).
@@ -100,7 +183,12 @@ fn spec_of(episode: &Bound<'_, PyDict>) -> PyResult<EpisodeSpec> {
     let terrain: String = get("terrain")?.extract()?;
     let path: usize = get("path")?.extract()?;
     let config: EpisodeConfig = parse_config(&get("config_json")?.extract::<String>()?)?;
+    let seed: u64 = match episode.get_item("seed")? {
+        Some(s) => s.extract()?,
+        None => 0,
+    };
     Ok(EpisodeSpec {
+        seed,
         terrain: EvalTerrain::parse(&terrain).map_err(verr)?,
         path,
         path_name: path.to_string(),
@@ -125,14 +213,16 @@ pub(crate) fn check_beam(beam_width: usize, switch_margin: f64) -> PyResult<()> 
     Ok(())
 }
 
-/// A controller of the evaluation (`pgm`, `tripod` or `oracle`) as `hexcpg evaluate` builds
-/// it: the PGM controller of a model (JSON text; `None`: the embedded one) with a beam width and
-/// switch margin, the tripod, or the oracle of a GA dataset (`None`: the embedded one).
+/// A controller of the evaluation (`pgm`, `tripod`, `tuned-tripod` or `oracle`) as
+/// `hexcpg evaluate` builds it: the PGM controller of a model (JSON text; `None`: the embedded
+/// one) with a beam width and switch margin, the tripod, the tuned tripod of a tuned-tripod
+/// file (`None`: the embedded one), or the oracle of a GA dataset (`None`: the embedded one).
 #[pyclass(module = "hexcpg._core")]
 pub struct EvalController {
     kind: ControllerKind,
     model: Option<PgmModel>,
     dataset: Option<Dataset>,
+    tuned: Option<TripodGait>,
     beam_width: usize,
     switch_margin: f64,
 }
@@ -151,6 +241,7 @@ impl EvalController {
             .controller(
                 self.model.as_ref(),
                 oracle.as_ref(),
+                self.tuned.as_ref(),
                 self.beam_width,
                 self.switch_margin,
             )
@@ -162,13 +253,14 @@ impl EvalController {
 #[pymethods]
 impl EvalController {
     #[new]
-    #[pyo3(signature = (controller, model_json=None, dataset_json=None, beam_width=controller::DEFAULT_BEAM_WIDTH, switch_margin=controller::DEFAULT_SWITCH_MARGIN))]
+    #[pyo3(signature = (controller, model_json=None, dataset_json=None, beam_width=controller::DEFAULT_BEAM_WIDTH, switch_margin=controller::DEFAULT_SWITCH_MARGIN, tuned_tripod_json=None))]
     fn new(
         controller: &str,
         model_json: Option<&str>,
         dataset_json: Option<&str>,
         beam_width: usize,
         switch_margin: f64,
+        tuned_tripod_json: Option<&str>,
     ) -> PyResult<Self> {
         check_beam(beam_width, switch_margin)?;
         let kind = ControllerKind::parse(controller).map_err(verr)?;
@@ -179,6 +271,9 @@ impl EvalController {
                 .transpose()?,
             dataset: (kind == ControllerKind::Oracle)
                 .then(|| load_dataset(dataset_json))
+                .transpose()?,
+            tuned: (kind == ControllerKind::TunedTripod)
+                .then(|| load_tuned(tuned_tripod_json).map(|f| f.winner))
                 .transpose()?,
             beam_width,
             switch_margin,
@@ -315,6 +410,8 @@ impl MeteredBatch {
 /// Registers this module's items in `hexcpg._core`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tripod_actions, m)?)?;
+    m.add_function(wrap_pyfunction!(tuned_tripod, m)?)?;
+    m.add_class::<TripodCore>()?;
     m.add_class::<OracleCore>()?;
     m.add_class::<EvalController>()?;
     m.add_class::<MeteredBatch>()?;

@@ -135,7 +135,7 @@ impl PgmCore {
 }
 
 /// The episodes of `hexcpg evaluate` (terrains outer, paths, runs inner): a list of dicts
-/// with `terrain`, `path`, `run`, `episode_seed`, `config_json` (the exact `EpisodeConfig`)
+/// with `seed`, `terrain`, `path`, `run`, `episode_seed`, `config_json` (the exact `EpisodeConfig`)
 /// and `max_steps` (the time limit in control periods).
 #[pyfunction]
 #[pyo3(signature = (seed, paths, terrains, runs, robot="standard", param_ramp=evaluate::DEFAULT_PARAM_RAMP, roughness_radius=evaluate::DEFAULT_ROUGHNESS_RADIUS))]
@@ -158,13 +158,21 @@ pub fn evaluation_episodes<'py>(
         .map(|t| EvalTerrain::parse(t).map_err(verr))
         .collect::<PyResult<_>>()?;
     let robot = RobotModel::preset(robot).map_err(verr)?;
-    let specs =
-        evaluate::evaluation_episodes(seed, &ps, &ts, runs, &robot, param_ramp, roughness_radius)
-            .map_err(verr)?;
+    let specs = evaluate::evaluation_episodes(
+        &[seed],
+        &ps,
+        &ts,
+        runs,
+        &robot,
+        param_ramp,
+        roughness_radius,
+    )
+    .map_err(verr)?;
     specs
         .iter()
         .map(|s| {
             let d = PyDict::new(py);
+            d.set_item("seed", s.seed)?;
             d.set_item("terrain", s.terrain.name())?;
             d.set_item("path", s.path)?;
             d.set_item("run", s.run)?;

@@ -10,12 +10,15 @@
 //!   plain controller.
 //! - [`TripodController`]: the baseline, a fixed tripod gait steered by Pure Pursuit through
 //!   `a1 = a0 (1 + g B)`, `a2 = a0 (1 - g B)` (clamped to the range of `a`), `a0 = 0.08 m`,
-//!   `b = 0.06 m`, `h = 0.20 m`, `g` = [`TRIPOD_STEERING_GAIN`].
+//!   `b = 0.06 m`, `h = 0.20 m`, `g` = [`TRIPOD_STEERING_GAIN`]. The `tuned-tripod` baseline
+//!   is the same law with the base gait `(a0, b, h)` that `hexcpg tune-tripod` chose
+//!   ([`TripodController::tuned`], `policy/data/tuned_tripod.json`).
 //! - [`OracleController`]: the GA dataset's record nearest to `(E, B)` for the robot's `M`
 //!   (a lookup instead of inference).
 
-use hexcpg_env::params::{CpgParams, Gait, PgmParams, A_RANGE, NUM_PGM_PARAMS};
-use hexcpg_env::Observation;
+use hexcpg_env::params::{CpgParams, Gait, PgmParams, A_RANGE, B_RANGE, H_RANGE, NUM_PGM_PARAMS};
+use hexcpg_env::{ConfigError, Observation};
+use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, Record};
 use crate::pgm::{var, Context, Evidence, PgmModel};
@@ -184,37 +187,84 @@ impl Controller for PgmController<'_> {
     }
 }
 
-/// The fixed-tripod baseline steered by Pure Pursuit (module doc).
+/// The base gait of a fixed tripod: the straight-walking step length `a0`, the step height `b`
+/// and the body height `h` (m); Pure Pursuit's steering law turns `a0` into `a1`, `a2`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TripodGait {
+    /// Straight-walking step length (m), in the range of `a`.
+    pub a0: f64,
+    /// Step height (m), in the range of `b`.
+    pub b: f64,
+    /// Body height (m), in the range of `h`.
+    pub h: f64,
+}
+
+impl TripodGait {
+    /// The shipped tripod's: `a0 = 0.08 m` and the tripod gait's `b`, `h` (0.06, 0.20 m).
+    pub fn shipped() -> TripodGait {
+        let p = Gait::Tripod.default_params();
+        TripodGait {
+            a0: 0.08,
+            b: p.b,
+            h: p.h,
+        }
+    }
+
+    /// Each value finite and within its parameter's range; the error names the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::check_range("a0", self.a0, A_RANGE.0, A_RANGE.1)?;
+        ConfigError::check_range("b", self.b, B_RANGE.0, B_RANGE.1)?;
+        ConfigError::check_range("h", self.h, H_RANGE.0, H_RANGE.1)
+    }
+}
+
+/// The fixed-tripod baseline steered by Pure Pursuit (module doc): `tripod` with the shipped
+/// base gait, `tuned-tripod` with a chosen one; the same law either way.
 #[derive(Debug, Clone, Copy)]
 pub struct TripodController {
-    /// Straight-walking step length `a0` (m).
-    pub a0: f64,
+    /// The base gait.
+    pub gait: TripodGait,
     /// Steering gain `g` (m).
     pub gain: f64,
+    name: &'static str,
 }
 
 impl Default for TripodController {
     fn default() -> Self {
         TripodController {
-            a0: 0.08,
+            gait: TripodGait::shipped(),
             gain: TRIPOD_STEERING_GAIN,
+            name: "tripod",
         }
     }
 }
 
 impl TripodController {
+    /// The `tuned-tripod` baseline: the tripod's law with the base gait `gait`.
+    pub fn tuned(gait: TripodGait) -> Self {
+        TripodController {
+            gait,
+            name: "tuned-tripod",
+            ..TripodController::default()
+        }
+    }
+
     /// The tripod parameters for a desired curvature `B`.
     pub fn params_for(&self, curvature: f64) -> PgmParams {
         let mut p = Gait::Tripod.default_params();
-        p.a1 = (self.a0 * (1.0 + self.gain * curvature)).clamp(A_RANGE.0, A_RANGE.1);
-        p.a2 = (self.a0 * (1.0 - self.gain * curvature)).clamp(A_RANGE.0, A_RANGE.1);
+        let a0 = self.gait.a0;
+        p.a1 = (a0 * (1.0 + self.gain * curvature)).clamp(A_RANGE.0, A_RANGE.1);
+        p.a2 = (a0 * (1.0 - self.gain * curvature)).clamp(A_RANGE.0, A_RANGE.1);
+        p.b = self.gait.b;
+        p.h = self.gait.h;
         p
     }
 }
 
 impl Controller for TripodController {
     fn name(&self) -> &'static str {
-        "tripod"
+        self.name
     }
 
     fn reset(&mut self) {}
@@ -325,6 +375,47 @@ mod tests {
         let big = t.params_for(100.0);
         assert_eq!((big.a1, big.a2), (A_RANGE.1, A_RANGE.0));
         big.validate().unwrap();
+    }
+
+    #[test]
+    fn tuned_tripod_is_the_tripods_law_with_other_base_params() {
+        let shipped = TripodController::default();
+        assert_eq!(shipped.name(), "tripod");
+        assert_eq!(shipped.gait, TripodGait::shipped());
+        // The shipped gait is the tripod gait's own b and h: the baseline is unchanged.
+        let p0 = Gait::Tripod.default_params();
+        assert_eq!((shipped.gait.b, shipped.gait.h), (p0.b, p0.h));
+        let gait = TripodGait {
+            a0: 0.07,
+            b: 0.04,
+            h: 0.22,
+        };
+        let tuned = TripodController::tuned(gait);
+        assert_eq!(tuned.name(), "tuned-tripod");
+        assert_eq!(tuned.gain, shipped.gain);
+        for c in [-3.0, -0.7, 0.0, 0.25, 1.9] {
+            let (p, q) = (shipped.params_for(c), tuned.params_for(c));
+            // Only the base gait differs: the steering law scales a0 the same way, and the
+            // phases are the tripod's.
+            assert_eq!(q.k, p.k);
+            assert_eq!((q.b, q.h), (0.04, 0.22));
+            let law = |a0: f64, s: f64| (a0 * (1.0 + s * 0.32 * c)).clamp(A_RANGE.0, A_RANGE.1);
+            assert_eq!((q.a1, q.a2), (law(0.07, 1.0), law(0.07, -1.0)));
+            assert_eq!((p.a1, p.a2), (law(0.08, 1.0), law(0.08, -1.0)));
+            q.validate().unwrap();
+        }
+        // The same gait as the shipped one: the same decisions.
+        let same = TripodController::tuned(TripodGait::shipped());
+        assert_eq!(same.params_for(0.4), shipped.params_for(0.4));
+        gait.validate().unwrap();
+        let e = TripodGait { b: 0.5, ..gait }.validate().unwrap_err();
+        assert!(e.to_string().contains('b'), "{e}");
+        assert!(TripodGait {
+            a0: f64::NAN,
+            ..gait
+        }
+        .validate()
+        .is_err());
     }
 
     #[test]

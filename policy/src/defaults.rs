@@ -1,5 +1,6 @@
-//! The shipped GA dataset and PGM model, embedded in the program as defaults for
-//! `hexcpg train`, `hexcpg evaluate`, the oracle and `hexcpg.PGMPolicy.default()`.
+//! The shipped GA dataset, PGM model and tuned tripod, embedded in the program as defaults for
+//! `hexcpg train`, `hexcpg evaluate`, the oracle, the `tuned-tripod` baseline and
+//! `hexcpg.PGMPolicy.default()`.
 
 /// The shipped GA dataset (`policy/data/ga_dataset.json`), when the build has one.
 pub const DATASET_JSON: Option<&str> = Some(include_str!("../data/ga_dataset.json"));
@@ -18,4 +19,13 @@ pub fn dataset() -> Result<crate::dataset::Dataset, String> {
 pub fn model() -> Result<crate::pgm::PgmModel, String> {
     let text = MODEL_JSON.ok_or("this build embeds no PGM model: give --model FILE.json")?;
     crate::pgm::PgmModel::from_json(text).map_err(|e| format!("embedded model: {e}"))
+}
+
+/// The shipped tuned tripod (`policy/data/tuned_tripod.json`, written by `hexcpg tune-tripod`).
+pub const TUNED_TRIPOD_JSON: &str = include_str!("../data/tuned_tripod.json");
+
+/// The embedded tuned-tripod file, parsed.
+pub fn tuned_tripod() -> Result<crate::tune::TuneFile, String> {
+    crate::tune::TuneFile::from_json(TUNED_TRIPOD_JSON)
+        .map_err(|e| format!("embedded tuned tripod: {e}"))
 }

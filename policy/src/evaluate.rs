@@ -1,6 +1,7 @@
 //! The paper's evaluation (docs/design.md section 9): 3 paths x 2 terrains (flat and the non-flat
 //! course whose obstacle heights rise along the path to 0.10 m) x 10 runs, for each controller
-//! (PGM, tripod baseline, oracle), episodes in parallel.
+//! (PGM, tripod baseline, tuned tripod, oracle), episodes in parallel; with several seeds, the
+//! episodes of each (the protocol's selection and held-out sets, docs/protocol.md).
 //!
 //! - **Episodes.** [`evaluation_config`] is the exact episode configuration (a path task, Pure
 //!   Pursuit with 1 m look-ahead, the parameter ramp, a random CPG start phase so that flat
@@ -15,6 +16,9 @@
 //!   1 Hz of simulated time; a run's error is the mean of its samples (a run that ends before
 //!   its first sample uses its final distance). Tables: mean over all runs, over all runs but
 //!   the one with the largest error, and over the successful runs only.
+//! - **Comparisons** (docs/protocol.md section 4): per terrain, the first controller against
+//!   each other one on the same episodes: McNemar's exact test, Wilson intervals, paired
+//!   cross-track intervals ([`report`]).
 //! - **Same seed, same report**: the episodes are independent and collected in order, so the
 //!   report does not depend on the thread count.
 
@@ -29,7 +33,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Controller, OracleController, PgmController, TripodController};
+use crate::controller::{
+    Controller, OracleController, PgmController, TripodController, TripodGait,
+};
 use crate::dataset::Dataset;
 use crate::metrics::{periods_per_sample, EpisodeMeter};
 use crate::pgm::PgmModel;
@@ -51,7 +57,7 @@ pub const ROUGHNESS_RADIUS_RANGE: (f64, f64) = (0.05, 5.0);
 /// Obstacle density of the non-flat course (obstacles per m^2).
 pub const COURSE_DENSITY: f64 = 2.0;
 
-pub use report::{PAPER_ALL, PAPER_SUCCESS, PAPER_WORST_REMOVED};
+pub use report::{Comparison, Total, PAPER_ALL, PAPER_SUCCESS, PAPER_WORST_REMOVED};
 
 /// The evaluation's two terrains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -220,6 +226,9 @@ pub fn time_limit_s(length: f64) -> f64 {
 /// One evaluation episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeSpec {
+    /// The evaluation seed it belongs to (`--seed`, or one of `--seeds`).
+    #[serde(default)]
+    pub seed: u64,
     /// Terrain.
     pub terrain: EvalTerrain,
     /// Path id (1..=3, 0 for a user path).
@@ -236,9 +245,10 @@ pub struct EpisodeSpec {
     pub max_steps: usize,
 }
 
-/// The evaluation's episodes: terrains (outer) x paths x runs (inner).
+/// The evaluation's episodes: seeds (outer) x terrains x paths x runs (inner); one seed is the
+/// paper's experiment, several the protocol's sets (docs/protocol.md section 1).
 pub fn evaluation_episodes(
-    seed: u64,
+    seeds: &[u64],
     paths: &[PathSpec],
     terrains: &[EvalTerrain],
     runs: usize,
@@ -246,26 +256,37 @@ pub fn evaluation_episodes(
     param_ramp_seconds: f64,
     roughness_radius: f64,
 ) -> Result<Vec<EpisodeSpec>, ConfigError> {
+    if seeds.is_empty() {
+        return Err(ConfigError::invalid("seeds", "give at least one seed"));
+    }
     ConfigError::check_range("runs", runs as f64, 1.0, 1000.0)?;
     ConfigError::check_range("param_ramp", param_ramp_seconds, 0.0, 10.0)?;
     let (lo, hi) = ROUGHNESS_RADIUS_RANGE;
     ConfigError::check_range("roughness_radius", roughness_radius, lo, hi)?;
     let mut out = Vec::new();
-    for &t in terrains {
-        for p in paths {
-            let config =
-                evaluation_config(t, &p.waypoints, robot, param_ramp_seconds, roughness_radius)?;
-            let max_steps = (time_limit_s(p.length()) / config.control_period).ceil() as usize;
-            for run in 0..runs {
-                out.push(EpisodeSpec {
-                    terrain: t,
-                    path: p.id,
-                    path_name: p.name.clone(),
-                    run,
-                    episode_seed: episode_seed(seed, t, p.id, run),
-                    config: config.clone(),
-                    max_steps,
-                });
+    for &seed in seeds {
+        for &t in terrains {
+            for p in paths {
+                let config = evaluation_config(
+                    t,
+                    &p.waypoints,
+                    robot,
+                    param_ramp_seconds,
+                    roughness_radius,
+                )?;
+                let max_steps = (time_limit_s(p.length()) / config.control_period).ceil() as usize;
+                for run in 0..runs {
+                    out.push(EpisodeSpec {
+                        seed,
+                        terrain: t,
+                        path: p.id,
+                        path_name: p.name.clone(),
+                        run,
+                        episode_seed: episode_seed(seed, t, p.id, run),
+                        config: config.clone(),
+                        max_steps,
+                    });
+                }
             }
         }
     }
@@ -281,6 +302,9 @@ pub struct EpisodeResult {
     pub path: usize,
     /// Controller name.
     pub controller: String,
+    /// The evaluation seed of the episode.
+    #[serde(default)]
+    pub seed: u64,
     /// Run index.
     pub run: usize,
     /// Episode seed.
@@ -359,6 +383,7 @@ pub fn run_episode_with(
         terrain: spec.terrain,
         path: spec.path,
         controller: controller.name().to_string(),
+        seed: spec.seed,
         run: spec.run,
         episode_seed: spec.episode_seed,
         success: m.success,
@@ -396,39 +421,54 @@ pub enum ControllerKind {
     Pgm,
     /// The fixed-tripod baseline.
     Tripod,
+    /// The fixed tripod with the base gait `hexcpg tune-tripod` chose.
+    #[serde(rename = "tuned-tripod")]
+    TunedTripod,
     /// The GA-dataset lookup.
     Oracle,
 }
 
 impl ControllerKind {
-    /// Parses `pgm`, `tripod` or `oracle`.
+    /// Every kind, in the default table order.
+    pub const ALL: [ControllerKind; 4] = [
+        ControllerKind::Pgm,
+        ControllerKind::Tripod,
+        ControllerKind::TunedTripod,
+        ControllerKind::Oracle,
+    ];
+
+    /// Parses `pgm`, `tripod`, `tuned-tripod` or `oracle`.
     pub fn parse(s: &str) -> Result<ControllerKind, ConfigError> {
-        match s.trim() {
-            "pgm" => Ok(ControllerKind::Pgm),
-            "tripod" => Ok(ControllerKind::Tripod),
-            "oracle" => Ok(ControllerKind::Oracle),
-            other => Err(ConfigError::invalid(
-                "controllers",
-                format!("unknown controller {other:?}; allowed: pgm, tripod, oracle"),
-            )),
-        }
+        let s = s.trim();
+        ControllerKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                ConfigError::invalid(
+                    "controllers",
+                    format!("unknown controller {s:?}; allowed: pgm, tripod, tuned-tripod, oracle"),
+                )
+            })
     }
 
-    /// `pgm`, `tripod` or `oracle`.
+    /// `pgm`, `tripod`, `tuned-tripod` or `oracle`.
     pub fn name(self) -> &'static str {
         match self {
             ControllerKind::Pgm => "pgm",
             ControllerKind::Tripod => "tripod",
+            ControllerKind::TunedTripod => "tuned-tripod",
             ControllerKind::Oracle => "oracle",
         }
     }
 
     /// The controller the evaluation runs for this kind: the PGM controller of `model` (beam
-    /// width `beam_width`, switch margin `switch_margin`), the tripod, or a copy of `oracle`.
+    /// width `beam_width`, switch margin `switch_margin`), the tripod, the tripod with the
+    /// base gait `tuned_tripod`, or a copy of `oracle`.
     pub fn controller<'a>(
         self,
         model: Option<&'a PgmModel>,
         oracle: Option<&OracleController<'a>>,
+        tuned_tripod: Option<&TripodGait>,
         beam_width: usize,
         switch_margin: f64,
     ) -> Result<Box<dyn Controller + 'a>, String> {
@@ -439,6 +479,10 @@ impl ControllerKind {
                 switch_margin,
             )),
             ControllerKind::Tripod => Box::new(TripodController::default()),
+            ControllerKind::TunedTripod => Box::new(TripodController::tuned(
+                *tuned_tripod
+                    .ok_or("the tuned-tripod controller needs its gait (--tuned-tripod)")?,
+            )),
             ControllerKind::Oracle => Box::new(
                 oracle
                     .ok_or("the oracle controller needs a GA dataset (--dataset)")?
@@ -451,8 +495,11 @@ impl ControllerKind {
 /// Evaluation settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EvalSettings {
-    /// Seed of [`episode_seed`].
+    /// Seed of [`episode_seed`] (the first of `seeds`).
     pub seed: u64,
+    /// Every seed whose episodes the evaluation ran, in order (`[seed]` for one).
+    #[serde(default)]
+    pub seeds: Vec<u64>,
     /// Runs per (terrain, path).
     pub runs: usize,
     /// Controllers, in table order.
@@ -467,6 +514,9 @@ pub struct EvalSettings {
     pub roughness_radius: f64,
     /// Robot model preset name.
     pub robot: String,
+    /// The tuned tripod's base gait (when `controllers` has `tuned-tripod`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tuned_tripod: Option<TripodGait>,
 }
 
 /// One row of the report: a controller on a (terrain, path).
@@ -558,6 +608,51 @@ pub fn aggregate(eps: &[&EpisodeResult], path_name: &str) -> Row {
     }
 }
 
+/// A rayon pool of `threads` threads (0 = rayon's default: one per core).
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if threads > 0 {
+        builder = builder.num_threads(threads);
+    }
+    builder.build().map_err(|e| format!("thread pool: {e}"))
+}
+
+/// An indicatif bar on stderr counting `len` episodes, labelled `label` (hidden unless `show`).
+pub fn progress_bar(label: &str, len: usize, show: bool) -> ProgressBar {
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(len as u64);
+    pb.set_style(
+        ProgressStyle::with_template(&format!(
+            "{label} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} episodes (eta {{eta}})"
+        ))
+        .expect("valid template"),
+    );
+    pb
+}
+
+/// Runs each job `(episode index into specs, what make turns into a controller)` on `pool`,
+/// ticking `pb` once per episode; the results in job order (the same for any thread count).
+pub fn run_jobs<'a, J: Sync>(
+    specs: &[EpisodeSpec],
+    jobs: &[(usize, J)],
+    make: impl Fn(&J) -> Box<dyn Controller + 'a> + Sync,
+    pool: &rayon::ThreadPool,
+    pb: &ProgressBar,
+) -> Result<Vec<EpisodeResult>, String> {
+    pool.install(|| {
+        jobs.par_iter()
+            .map(|(i, j)| {
+                let mut c = make(j);
+                let r = run_episode(&specs[*i], c.as_mut());
+                pb.inc(1);
+                r.map_err(|e| e.to_string())
+            })
+            .collect()
+    })
+}
+
 /// Runs the evaluation on a pool of `threads` threads (0 = rayon's default), with an indicatif
 /// progress bar on stderr when `progress` is true.
 pub fn evaluate(
@@ -576,6 +671,7 @@ pub fn evaluate(
         kind.controller(
             model,
             oracle.as_ref(),
+            settings.tuned_tripod.as_ref(),
             settings.beam_width,
             settings.switch_margin,
         )
@@ -588,33 +684,14 @@ pub fn evaluate(
         .enumerate()
         .flat_map(|(i, _)| settings.controllers.iter().map(move |&c| (i, c)))
         .collect();
-    let pb = if progress {
-        let pb = ProgressBar::new(jobs.len() as u64);
-        pb.set_style(
-            ProgressStyle::with_template(
-                "evaluate [{elapsed_precise}] {bar:40} {pos}/{len} episodes (eta {eta})",
-            )
-            .expect("valid template"),
-        );
-        pb
-    } else {
-        ProgressBar::hidden()
-    };
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if threads > 0 {
-        builder = builder.num_threads(threads);
-    }
-    let pool = builder.build().map_err(|e| format!("thread pool: {e}"))?;
-    let results: Result<Vec<EpisodeResult>, String> = pool.install(|| {
-        jobs.par_iter()
-            .map(|&(i, kind)| {
-                let mut c = controller(kind).expect("checked");
-                let r = run_episode(&specs[i], c.as_mut());
-                pb.inc(1);
-                r.map_err(|e| e.to_string())
-            })
-            .collect()
-    });
+    let pb = progress_bar("evaluate", jobs.len(), progress);
+    let results = run_jobs(
+        specs,
+        &jobs,
+        |&kind| controller(kind).expect("checked"),
+        &thread_pool(threads)?,
+        &pb,
+    );
     pb.finish_and_clear();
     let episodes = results?;
     let mut rows = Vec::new();
@@ -700,7 +777,7 @@ mod tests {
                     .unwrap(),
             ];
         let specs = evaluation_episodes(
-            3,
+            &[3],
             &paths,
             &[EvalTerrain::Flat, EvalTerrain::Nonflat],
             2,
@@ -711,6 +788,7 @@ mod tests {
         .unwrap();
         let settings = EvalSettings {
             seed: 3,
+            seeds: vec![3],
             runs: 2,
             controllers: vec![ControllerKind::Tripod],
             beam_width: 10,
@@ -718,6 +796,7 @@ mod tests {
             param_ramp: DEFAULT_PARAM_RAMP,
             roughness_radius: DEFAULT_ROUGHNESS_RADIUS,
             robot: "standard".into(),
+            tuned_tripod: None,
         };
         let a = evaluate(&specs, &settings, None, None, 1, false).unwrap();
         let b = evaluate(&specs, &settings, None, None, 2, false).unwrap();

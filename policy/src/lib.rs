@@ -2,7 +2,8 @@
 //!
 //! Controllers around the simulator and the `hexcpg` command-line program's building blocks:
 //! the GA dataset format, the genetic algorithm and its sweep, the PGM, Pure Pursuit and the
-//! closed-loop controllers, the paper's evaluation.
+//! closed-loop controllers, the paper's evaluation, the comparison protocol's seeds and
+//! statistics, and the tuned tripod's grid search.
 
 pub mod bench;
 pub mod controller;
@@ -14,6 +15,8 @@ pub mod ga_driver;
 pub mod metrics;
 pub mod params_file;
 pub mod pgm;
+pub mod protocol;
 pub mod stats;
 pub mod sweep;
+pub mod tune;
 pub mod validate;

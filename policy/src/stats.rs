@@ -274,12 +274,12 @@ mod tests {
     fn student_t_quantiles_match_reference_values() {
         for (df, q) in [
             (1.0, 12.706204736174705),
-            (2.0, 4.3026527297494639),
+            (2.0, 4.302_652_729_749_464),
             (5.0, 2.5705818356363155),
             (9.0, 2.2621571627982055),
             (29.0, 2.0452296421327043),
             (100.0, 1.9839715185235523),
-            (719.0, 1.9632688548707088),
+            (719.0, 1.963_268_854_870_709),
         ] {
             close(student_t_quantile(0.975, df), q, 1e-10);
         }
@@ -294,11 +294,11 @@ mod tests {
         let b = [0.12, 0.15, 0.35, 0.30, 0.2];
         let d = paired_mean_difference(&a, &b);
         close(d.value, 0.026, 1e-12);
-        close(d.ci95[0], -0.048809611872408145, 1e-10);
+        close(d.ci95[0], -0.048_809_611_872_408_14, 1e-10);
         close(d.ci95[1], 0.10080961187240817, 1e-10);
         let r = paired_ratio_of_means(&a, &b);
         close(r.value, 1.1160714285714286, 1e-12);
-        close(r.ci95[0], 0.77221980910994156, 1e-10);
+        close(r.ci95[0], 0.772_219_809_109_941_6, 1e-10);
         close(r.ci95[1], 1.4599230480329157, 1e-10);
         // Equal samples: a zero-width interval at 0 (difference) and 1 (ratio).
         let e = paired_mean_difference(&a, &a);

@@ -1,8 +1,12 @@
 //! The evaluation report as text: the paper's Tables I-III beside this run's figures, the
-//! falls and time-outs per row, and the comparisons with the paper and with the tripod; and
-//! the `--json` summary.
+//! falls and time-outs per row, the comparisons with the paper and with the tripod, and the
+//! protocol's per-terrain totals and paired comparisons (docs/protocol.md section 4); and the
+//! `--json` summary.
 
-use super::{EvalReport, EvalTerrain, Row};
+use serde::{Deserialize, Serialize};
+
+use super::{EpisodeResult, EvalReport, EvalTerrain, Row};
+use crate::stats::{self, Estimate};
 
 /// Paper's Table I (average cross-track error, all runs, m): flat, then non-flat, paths 1-3.
 pub const PAPER_ALL: [[f64; 3]; 2] = [[0.35, 0.45, 0.49], [0.81, 0.66, 0.58]];
@@ -14,14 +18,146 @@ pub const PAPER_SUCCESS: [[(Option<f64>, usize); 3]; 2] = [
     [(Some(0.59), 5), (Some(0.37), 1), (None, 0)],
 ];
 
+/// One controller on one terrain, over every path and run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Total {
+    /// Terrain.
+    pub terrain: EvalTerrain,
+    /// Controller name.
+    pub controller: String,
+    /// Episodes.
+    pub episodes: usize,
+    /// Episodes that reached the goal.
+    pub successes: usize,
+    /// Wilson 95 % interval of the success proportion.
+    pub success_ci95: [f64; 2],
+    /// Episodes that fell.
+    pub falls: usize,
+    /// Episodes the time limit ended.
+    pub timeouts: usize,
+    /// Mean of the episodes' cross-track errors (m).
+    pub mean_cross_track_m: f64,
+}
+
+/// Two controllers on the same episodes of one terrain (docs/protocol.md section 4); each
+/// pair `[first, second]` of values in that order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// Terrain.
+    pub terrain: EvalTerrain,
+    /// The first controller (the PGM when present).
+    pub first: String,
+    /// The second.
+    pub second: String,
+    /// Episodes both ran (paired by episode seed).
+    pub episodes: usize,
+    /// Successes of each.
+    pub successes: [usize; 2],
+    /// Wilson 95 % interval of each success proportion.
+    pub success_ci95: [[f64; 2]; 2],
+    /// Falls of each.
+    pub falls: [usize; 2],
+    /// Time-outs of each.
+    pub timeouts: [usize; 2],
+    /// `b`: episodes only the first reached the goal in.
+    pub first_only: usize,
+    /// `c`: episodes only the second reached the goal in.
+    pub second_only: usize,
+    /// McNemar's exact two-sided p on `b`, `c` (the protocol's decision).
+    pub mcnemar_p: f64,
+    /// Its mid-p (reported, decides nothing).
+    pub mcnemar_mid_p: f64,
+    /// Mean cross-track error of each (m).
+    pub mean_cross_track_m: [f64; 2],
+    /// Mean of the per-episode differences first - second (m), paired 95 % t interval.
+    pub cross_track_difference_m: Estimate,
+    /// Ratio of the means first / second, 95 % delta-method interval.
+    pub cross_track_ratio: Estimate,
+}
+
 impl EvalReport {
-    /// The `--json` object: settings, time limits and the rows (no per-episode data).
+    /// The `--json` object: settings, time limits, the rows, the per-terrain totals and the
+    /// paired comparisons (no per-episode data).
     pub fn summary_json(&self) -> serde_json::Value {
         serde_json::json!({
             "settings": self.settings,
             "time_limits_s": self.time_limits_s,
             "results": self.results,
+            "totals": self.totals(),
+            "comparisons": self.comparisons(),
         })
+    }
+
+    fn terrains(&self) -> Vec<EvalTerrain> {
+        let mut out = Vec::new();
+        for e in &self.episodes {
+            if !out.contains(&e.terrain) {
+                out.push(e.terrain);
+            }
+        }
+        out
+    }
+
+    fn episodes_of(&self, t: EvalTerrain, c: &str) -> Vec<&EpisodeResult> {
+        self.episodes
+            .iter()
+            .filter(|e| e.terrain == t && e.controller == c)
+            .collect()
+    }
+
+    /// Per terrain and controller (table order), over every path and run.
+    pub fn totals(&self) -> Vec<Total> {
+        let mut out = Vec::new();
+        for t in self.terrains() {
+            for c in &self.settings.controllers {
+                let eps = self.episodes_of(t, c.name());
+                if eps.is_empty() {
+                    continue;
+                }
+                let successes = eps.iter().filter(|e| e.success).count();
+                out.push(Total {
+                    terrain: t,
+                    controller: c.name().to_string(),
+                    episodes: eps.len(),
+                    successes,
+                    success_ci95: stats::wilson(successes, eps.len(), stats::Z95),
+                    falls: eps.iter().filter(|e| e.fell).count(),
+                    timeouts: eps.iter().filter(|e| e.timed_out).count(),
+                    mean_cross_track_m: eps.iter().map(|e| e.mean_cross_track_m).sum::<f64>()
+                        / eps.len() as f64,
+                });
+            }
+        }
+        out
+    }
+
+    /// Per terrain, the first controller (the PGM when present, else the first listed)
+    /// against each other one, on the episodes both ran.
+    pub fn comparisons(&self) -> Vec<Comparison> {
+        let names: Vec<&str> = self.settings.controllers.iter().map(|c| c.name()).collect();
+        let Some(&first) = names.iter().find(|&&c| c == "pgm").or(names.first()) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for t in self.terrains() {
+            let a = self.episodes_of(t, first);
+            for &second in names.iter().filter(|&&c| c != first) {
+                let b = self.episodes_of(t, second);
+                let pairs: Vec<(&EpisodeResult, &EpisodeResult)> = a
+                    .iter()
+                    .filter_map(|x| {
+                        b.iter()
+                            .find(|y| y.path == x.path && y.episode_seed == x.episode_seed)
+                            .map(|y| (*x, *y))
+                    })
+                    .collect();
+                if pairs.is_empty() {
+                    continue;
+                }
+                out.push(compare(t, first, second, &pairs));
+            }
+        }
+        out
     }
 
     fn row(&self, t: EvalTerrain, p: usize, c: &str) -> Option<&Row> {
@@ -73,7 +209,11 @@ impl EvalReport {
             header(&mut out, title);
             for &t in &terrains {
                 for c in &ctrls {
-                    let _ = write!(out, "{:<10}{:<9}", tname(t), c);
+                    let label = format!("{:<10}{:<9}", tname(t), c);
+                    // A name longer than the column (tuned-tripod) borrows from the first
+                    // cell, so the columns stay aligned.
+                    let mut width = 24 - (label.len() - 19);
+                    out.push_str(&label);
                     for (p, _) in &paths {
                         let cell = match self.row(t, *p, c) {
                             None => "-".to_string(),
@@ -103,7 +243,8 @@ impl EvalReport {
                                 format!("{own}{paper}")
                             }
                         };
-                        let _ = write!(out, "{cell:>24}");
+                        let _ = write!(out, "{cell:>width$}");
+                        width = 24;
                     }
                     let _ = writeln!(out);
                 }
@@ -205,6 +346,123 @@ impl EvalReport {
                 );
             }
         }
+        out.push_str(&self.protocol_text());
         out
+    }
+
+    /// The per-terrain totals and the paired comparisons as text.
+    fn protocol_text(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let tname = |t: EvalTerrain| {
+            if t == EvalTerrain::Flat {
+                "flat"
+            } else {
+                "non-flat"
+            }
+        };
+        let pct = |x: f64| format!("{:.1} %", 100.0 * x);
+        let _ = writeln!(
+            out,
+            "\nPer terrain, every path and run (success rate with its Wilson 95 % interval):"
+        );
+        for r in self.totals() {
+            let _ = writeln!(
+                out,
+                "  {:<8} {:<12} {:>4}/{} successes ({}, Wilson {}-{}), {} falls, {} time-outs, cross-track {:.3} m",
+                tname(r.terrain),
+                r.controller,
+                r.successes,
+                r.episodes,
+                pct(r.successes as f64 / r.episodes as f64),
+                pct(r.success_ci95[0]),
+                pct(r.success_ci95[1]),
+                r.falls,
+                r.timeouts,
+                r.mean_cross_track_m
+            );
+        }
+        let cmp = self.comparisons();
+        if cmp.is_empty() {
+            return out;
+        }
+        let _ = writeln!(
+            out,
+            "\nPaired on the same episodes (docs/protocol.md): b = only the first reached the goal, c = only the second; McNemar exact two-sided p (mid-p); cross-track first - second with its 95 % t interval, and first / second:"
+        );
+        for c in &cmp {
+            let d = &c.cross_track_difference_m;
+            let r = &c.cross_track_ratio;
+            let _ = writeln!(
+                out,
+                "  {:<8} {} vs {}: successes {} vs {} of {} ({:+}), b {} c {}, p {:.4} (mid-p {:.4}); cross-track {:.3} vs {:.3} m, {:+.3} m [{:+.3}, {:+.3}], ratio {:.2} [{:.2}, {:.2}]",
+                tname(c.terrain),
+                c.first,
+                c.second,
+                c.successes[0],
+                c.successes[1],
+                c.episodes,
+                c.successes[0] as i64 - c.successes[1] as i64,
+                c.first_only,
+                c.second_only,
+                c.mcnemar_p,
+                c.mcnemar_mid_p,
+                c.mean_cross_track_m[0],
+                c.mean_cross_track_m[1],
+                d.value,
+                d.ci95[0],
+                d.ci95[1],
+                r.value,
+                r.ci95[0],
+                r.ci95[1]
+            );
+        }
+        out
+    }
+}
+
+/// The comparison of two controllers' paired episodes `(first's, second's)` on terrain `t`.
+fn compare(
+    t: EvalTerrain,
+    first: &str,
+    second: &str,
+    pairs: &[(&EpisodeResult, &EpisodeResult)],
+) -> Comparison {
+    let n = pairs.len();
+    let count = |f: &dyn Fn(&EpisodeResult) -> bool| {
+        [
+            pairs.iter().filter(|(a, _)| f(a)).count(),
+            pairs.iter().filter(|(_, b)| f(b)).count(),
+        ]
+    };
+    let successes = count(&|e| e.success);
+    let first_only = pairs
+        .iter()
+        .filter(|(a, b)| a.success && !b.success)
+        .count();
+    let second_only = pairs
+        .iter()
+        .filter(|(a, b)| !a.success && b.success)
+        .count();
+    let m = stats::mcnemar(first_only as u64, second_only as u64);
+    let ea: Vec<f64> = pairs.iter().map(|(a, _)| a.mean_cross_track_m).collect();
+    let eb: Vec<f64> = pairs.iter().map(|(_, b)| b.mean_cross_track_m).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    Comparison {
+        terrain: t,
+        first: first.to_string(),
+        second: second.to_string(),
+        episodes: n,
+        successes,
+        success_ci95: successes.map(|s| stats::wilson(s, n, stats::Z95)),
+        falls: count(&|e| e.fell),
+        timeouts: count(&|e| e.timed_out),
+        first_only,
+        second_only,
+        mcnemar_p: m.p,
+        mcnemar_mid_p: m.mid_p,
+        mean_cross_track_m: [mean(&ea), mean(&eb)],
+        cross_track_difference_m: stats::paired_mean_difference(&ea, &eb),
+        cross_track_ratio: stats::paired_ratio_of_means(&ea, &eb),
     }
 }

@@ -8,12 +8,15 @@ use hexcpg_env::{Episode, TaskConfig};
 use hexcpg_policy::controller::{DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
 use hexcpg_policy::dataset::{probe_writable, write_atomic};
 use hexcpg_policy::evaluate::{
-    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings,
-    EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS, ROUGHNESS_RADIUS_RANGE,
+    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings, PathSpec,
+    DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS, ROUGHNESS_RADIUS_RANGE,
 };
 use serde_json::json;
 
-use crate::flags::{load_dataset, load_model, parse_list, JsonFlag, RobotFlag, ThreadsFlag};
+use crate::flags::{
+    check_flag, load_dataset, load_model, load_tuned_tripod, parse_list, parse_paths, parse_seeds,
+    parse_terrains, seeds_text, JsonFlag, RobotFlag, ThreadsFlag,
+};
 use crate::output::{emit, to_value};
 
 /// `hexcpg evaluate`'s flags.
@@ -40,9 +43,17 @@ pub struct EvaluateArgs {
     /// Seed of the episode seeds.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Controllers, comma-separated: pgm, tripod, oracle.
-    #[arg(long, default_value = "pgm,tripod,oracle")]
+    /// Several seeds instead of --seed, comma-separated, each a number or a range A-B
+    /// (`100-107`): the episodes of every one (docs/protocol.md).
+    #[arg(long, conflicts_with = "seed")]
+    seeds: Option<String>,
+    /// Controllers, comma-separated: pgm, tripod, tuned-tripod, oracle.
+    #[arg(long, default_value = "pgm,tripod,tuned-tripod,oracle")]
     controllers: String,
+    /// The tuned tripod's file (`hexcpg tune-tripod --out`); default: the embedded
+    /// policy/data/tuned_tripod.json.
+    #[arg(long)]
+    tuned_tripod: Option<PathBuf>,
     /// Beam width K of the PGM controller, in [1, 1000].
     #[arg(long, default_value_t = DEFAULT_BEAM_WIDTH)]
     beam_width: usize,
@@ -71,25 +82,16 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     let controllers = parse_list("--controllers", &a.controllers, |s| {
         ControllerKind::parse(s).map_err(|e| e.to_string())
     })?;
-    let terrains = parse_list("--terrains", &a.terrains, |s| {
-        EvalTerrain::parse(s).map_err(|e| e.to_string())
-    })?;
+    let terrains = parse_terrains(&a.terrains)?;
     let paths: Vec<PathSpec> = match &a.path {
         Some(p) => vec![PathSpec::load(p)?],
-        None => parse_list("--paths", &a.paths, |s| {
-            let n: usize = s
-                .parse()
-                .map_err(|_| format!("{s:?} is not a path number (1..=3)"))?;
-            PathSpec::evaluation(n).map_err(|e| e.to_string())
-        })?,
+        None => parse_paths(&a.paths)?,
     };
-    let check = |name: &str, v: f64, lo: f64, hi: f64| -> Result<(), String> {
-        if v.is_finite() && v >= lo && v <= hi {
-            Ok(())
-        } else {
-            Err(format!("{name} = {v} is out of range [{lo}, {hi}]"))
-        }
+    let seeds = match &a.seeds {
+        Some(t) => parse_seeds("--seeds", t)?,
+        None => vec![a.seed],
     };
+    let check = check_flag;
     check("--runs", a.runs as f64, 1.0, 1000.0)?;
     check("--beam-width", a.beam_width as f64, 1.0, 1000.0)?;
     check("--switch-margin", a.switch_margin, 0.0, 1000.0)?;
@@ -108,12 +110,17 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     } else {
         None
     };
+    let tuned = if controllers.contains(&ControllerKind::TunedTripod) {
+        Some(load_tuned_tripod(&a.tuned_tripod)?)
+    } else {
+        None
+    };
     if let Some(out) = &a.out {
         std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
         probe_writable(&out.join("results.json"))?;
     }
     let specs = evaluation_episodes(
-        a.seed,
+        &seeds,
         &paths,
         &terrains,
         a.runs,
@@ -123,7 +130,8 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     )
     .map_err(|e| e.to_string())?;
     let settings = EvalSettings {
-        seed: a.seed,
+        seed: seeds[0],
+        seeds: seeds.clone(),
         runs: a.runs,
         controllers,
         beam_width: a.beam_width,
@@ -131,6 +139,7 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         param_ramp: a.param_ramp,
         roughness_radius: a.roughness_radius,
         robot: a.robot.robot.clone(),
+        tuned_tripod: tuned.as_ref().map(|f| f.winner),
     };
     let report = evaluate(
         &specs,
@@ -141,13 +150,27 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         true,
     )?;
     emit(a.json.json, &report.summary_json(), || {
+        let seed = match seeds.as_slice() {
+            [s] => format!("seed {s}"),
+            many => format!("seeds {} ({} seeds)", seeds_text(many), many.len()),
+        };
+        let tuned = match &tuned {
+            Some(f) => format!(
+                "tuned-tripod from {}: {}\n",
+                a.tuned_tripod
+                    .as_ref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_else(|| "the embedded policy/data/tuned_tripod.json".into()),
+                f.describe()
+            ),
+            None => String::new(),
+        };
         format!(
-            "hexcpg evaluate: {} paths x {} terrains x {} runs, controllers {}, seed {}, beam width {}, switch margin {} nats, parameter ramp {} s\n{}",
+            "hexcpg evaluate: {} paths x {} terrains x {} runs, controllers {}, {seed}, beam width {}, switch margin {} nats, parameter ramp {} s\n{tuned}{}",
             paths.len(),
             terrains.len(),
             a.runs,
             a.controllers,
-            a.seed,
             a.beam_width,
             a.switch_margin,
             a.param_ramp,

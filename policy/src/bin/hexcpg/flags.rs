@@ -1,5 +1,5 @@
-//! The flags several subcommands share (flattened into their arguments), list parsing, and
-//! the embedded defaults of `--model` and `--dataset`.
+//! The flags several subcommands share (flattened into their arguments), list and range
+//! parsing, and the embedded defaults of `--model`, `--dataset` and `--tuned-tripod`.
 
 use std::path::PathBuf;
 
@@ -8,7 +8,9 @@ use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
 use hexcpg_policy::dataset::Dataset;
 use hexcpg_policy::defaults;
+use hexcpg_policy::evaluate::{EvalTerrain, PathSpec};
 use hexcpg_policy::pgm::PgmModel;
+use hexcpg_policy::tune::TuneFile;
 
 /// `--json`.
 #[derive(clap::Args, Clone)]
@@ -143,6 +145,96 @@ pub fn parse_numbers(flag: &str, text: &str) -> Result<Vec<f64>, String> {
         Ok(_) => Err(format!("{t:?} is not a finite number")),
         Err(_) => Err(format!("{t:?} is not a number")),
     })
+}
+
+/// Parses a comma-separated list of seeds, each a number or an inclusive range `A-B`
+/// (`1-4,7` = 1, 2, 3, 4, 7); no seed twice, at most 10,000.
+pub fn parse_seeds(flag: &str, text: &str) -> Result<Vec<u64>, String> {
+    let ranges = parse_list(flag, text, |t| {
+        let num = |x: &str| {
+            x.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("{t:?} is not a seed (a number >= 0, or a range A-B)"))
+        };
+        match t.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (num(a)?, num(b)?);
+                if a > b {
+                    return Err(format!("{t:?}: the range's start is above its end"));
+                }
+                Ok(a..=b)
+            }
+            None => num(t).map(|a| a..=a),
+        }
+    })?;
+    let mut seeds: Vec<u64> = Vec::new();
+    for r in ranges {
+        if seeds.len() as u64 + (r.end() - r.start()) >= 10_000 {
+            return Err(format!("{flag}: more than 10000 seeds"));
+        }
+        for s in r {
+            if seeds.contains(&s) {
+                return Err(format!("{flag}: seed {s} is listed twice"));
+            }
+            seeds.push(s);
+        }
+    }
+    Ok(seeds)
+}
+
+/// Seeds as the shortest text `parse_seeds` reads back (`100-107`, `1,3`).
+pub fn seeds_text(seeds: &[u64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < seeds.len() {
+        let mut j = i;
+        while j + 1 < seeds.len() && seeds[j + 1] == seeds[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j > i + 1 {
+            format!("{}-{}", seeds[i], seeds[j])
+        } else if j == i + 1 {
+            format!("{},{}", seeds[i], seeds[j])
+        } else {
+            seeds[i].to_string()
+        });
+        i = j + 1;
+    }
+    parts.join(",")
+}
+
+/// Parses `--paths`: evaluation path numbers 1..=3.
+pub fn parse_paths(text: &str) -> Result<Vec<PathSpec>, String> {
+    parse_list("--paths", text, |s| {
+        let n: usize = s
+            .parse()
+            .map_err(|_| format!("{s:?} is not a path number (1..=3)"))?;
+        PathSpec::evaluation(n).map_err(|e| e.to_string())
+    })
+}
+
+/// Parses `--terrains`: flat, nonflat.
+pub fn parse_terrains(text: &str) -> Result<Vec<EvalTerrain>, String> {
+    parse_list("--terrains", text, |s| {
+        EvalTerrain::parse(s).map_err(|e| e.to_string())
+    })
+}
+
+/// Checks that a flag's value is finite and in `[lo, hi]`: `--flag = v is out of range [lo, hi]`.
+pub fn check_flag(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), String> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(format!("{name} = {v} is out of range [{lo}, {hi}]"))
+    }
+}
+
+/// The tuned tripod of `--tuned-tripod`, else the embedded shipped one.
+pub fn load_tuned_tripod(path: &Option<PathBuf>) -> Result<TuneFile, String> {
+    match path {
+        Some(p) => TuneFile::load(p).map_err(|e| format!("--tuned-tripod {e}")),
+        None => defaults::tuned_tripod(),
+    }
 }
 
 /// Parses a comma-separated list of names.

@@ -1,8 +1,9 @@
 //! `hexcpg`: the command-line program of the hexcpg project.
 //!
 //! Subcommands: `rollout` (one episode with fixed CPG parameters), `bench` (physics
-//! throughput), the GA pipeline (`ga`, `validate`, `merge`) and the PGM's (`train`,
-//! `evaluate`). Errors print one line naming the bad field and exit with status 2.
+//! throughput), the GA pipeline (`ga`, `validate`, `merge`), the PGM's (`train`,
+//! `evaluate`) and the tuned tripod's grid search (`tune-tripod`). Errors print one line
+//! naming the bad field and exit with status 2.
 //!
 //! One file a subcommand, with its flags and its `run`; `flags` holds the flags several
 //! subcommands share, `output` the JSON-or-text printing and the flag-error wording.
@@ -19,6 +20,7 @@ mod merge;
 mod output;
 mod rollout;
 mod train;
+mod tune_tripod;
 mod validate;
 
 #[derive(Parser)]
@@ -53,6 +55,10 @@ enum Command {
     Merge(merge::MergeArgs),
     /// Physics throughput: one episode on one thread, then N episodes on N threads.
     Bench(bench::BenchArgs),
+    /// The grid search of the tuned-tripod baseline: every (a0, b, h) of a grid on the
+    /// protocol's selection episodes (docs/protocol.md), successive halving, the file
+    /// `hexcpg evaluate --tuned-tripod` reads.
+    TuneTripod(tune_tripod::TuneTripodArgs),
 }
 
 fn main() -> ExitCode {
@@ -64,6 +70,7 @@ fn main() -> ExitCode {
         Command::Validate(a) => validate::run(&a),
         Command::Merge(a) => merge::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::TuneTripod(a) => tune_tripod::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
