@@ -60,7 +60,8 @@ PAPER = {
 }
 
 TERRAIN = {"flat": "flat", "nonflat": "non-flat"}
-CONTROLLER = {"pgm": "PGM", "tripod": "tripod", "oracle": "oracle", "ppo": "PPO", "sac": "SAC"}
+CONTROLLER = {"pgm": "PGM", "tripod": "tripod", "tuned-tripod": "tuned tripod", "oracle": "oracle", "ppo": "PPO",
+              "sac": "SAC"}
 BENCH_CONTROLLER = {"pgm": "PGM", "ppo": "PPO", "sac": "SAC", "tripod": "tripod + Pure Pursuit",
                     "oracle": "GA-lookup oracle"}
 

@@ -68,6 +68,41 @@ def test_tripod_policy_on_the_rust_runners_own_observations_gives_its_decisions(
     assert left.any() and np.all(params[left, 0] > params[left, 5])
 
 
+def test_tuned_tripod_policy_decides_as_the_rust_controller(tmp_path):
+    """``tuned-tripod`` is the Rust ``tuned-tripod`` controller of ``hexcpg evaluate``: the tripod's law
+    with the base gait ``a0, b, h`` of the embedded tuned-tripod file, or of a given one."""
+    obs = TRIPOD.run_episode(EPISODES[4])["observations"]
+    shipped = _core.tuned_tripod()
+    policy = load_policy("tuned-tripod")
+    assert policy.gait == shipped["winner"]
+    acts, _ = policy.predict(obs)
+    rust = _core.EvalController("tuned-tripod").decisions(obs)
+    np.testing.assert_array_equal(acts, actions_of(rust))
+    w = shipped["winner"]
+    assert np.all(rust[:, 6:12] == w["b"]) and np.all(rust[:, 17] == w["h"])
+    np.testing.assert_array_equal(rust[:, 12:17], TRIPOD.decisions(obs)[:, 12:17])  # the tripod's phases
+    # Another file: its winner is the gait.
+    other = dict(shipped, winner={"a0": 0.07, "b": 0.045, "h": 0.23})
+    path = tmp_path / "tuned.json"
+    path.write_text(json.dumps(other))
+    mine = load_policy(f"tuned-tripod:{path}")
+    assert mine.gait == other["winner"]
+    got, _ = mine.predict(obs)
+    want = _core.EvalController("tuned-tripod", tuned_tripod_json=path.read_text()).decisions(obs)
+    np.testing.assert_array_equal(got, actions_of(want))
+    assert np.all(want[:, 6:12] == 0.045) and np.all(want[:, 17] == 0.23)
+    # The shipped gait through the tuned controller: the tripod's decisions.
+    same = dict(shipped, winner={"a0": 0.08, "b": 0.06, "h": 0.20})
+    np.testing.assert_array_equal(_core.TripodCore("tuned-tripod", json.dumps(same)).act(obs),
+                                  load_policy("tripod").predict(obs)[0])
+    with pytest.raises(ValueError, match="winner.b"):
+        _core.TripodCore("tuned-tripod", json.dumps(dict(shipped, winner={"a0": 0.08, "b": 0.5, "h": 0.2})))
+    with pytest.raises(ValueError, match="not a tripod"):
+        _core.TripodCore("pgm")
+    with pytest.raises(ValueError, match="only the tuned-tripod"):
+        _core.TripodCore("tripod", json.dumps(shipped))
+
+
 def test_oracle_policy_decides_as_the_rust_oracle():
     trace = TRIPOD.run_episode(EPISODES[3])
     obs = trace["observations"]
@@ -110,7 +145,8 @@ def test_mblind_shows_the_standard_model_features():
 
 
 @pytest.mark.parametrize("spec, err", [("dqn", ValueError), ("sb3:/no/such.zip", ValueError), ("", TypeError),
-                                       ("oracle:/no/such.json", ValueError), (3, TypeError)])
+                                       ("oracle:/no/such.json", ValueError), (3, TypeError),
+                                       ("tuned-tripod:/no/such.json", ValueError)])
 def test_bad_specs(spec, err):
     with pytest.raises(err):
         load_policy(spec)

@@ -153,7 +153,7 @@ def test_train_writes_a_model_that_evaluates_and_the_json_contract(files):
     ds, model = files
     a = evaluate_json(model, ds, "--terrains", "flat", "--seed", "2")
     rows = a["results"]
-    assert [r["controller"] for r in rows] == ["pgm", "tripod", "oracle"]
+    assert [r["controller"] for r in rows] == ["pgm", "tripod", "tuned-tripod", "oracle"]
     for r in rows:
         assert {"terrain", "path", "controller", "runs", "successes", "mean_cross_track_m",
                 "mean_cross_track_worst_removed_m", "mean_cross_track_success_m"} <= set(r)

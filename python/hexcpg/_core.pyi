@@ -72,6 +72,24 @@ def tripod_actions(observations: npt.NDArray[np.float64]) -> npt.NDArray[np.floa
     """The tripod baseline's actions ``(n, 18)`` for observations ``(n, OBS_DIM)``."""
     ...
 
+def tuned_tripod(tuned_tripod_json: str | None = None) -> dict:
+    """A tuned-tripod file (JSON text of ``hexcpg tune-tripod --out``; ``None``: the embedded
+    ``policy/data/tuned_tripod.json``) as a dict: ``winner`` (``a0``, ``b``, ``h``), ``provisional``,
+    ``command``, ``grid``, ``selection``, ``schedule``, ``points``."""
+    ...
+
+class TripodCore:
+    """A tripod baseline: ``tripod``, or ``tuned-tripod`` with the base gait of a tuned-tripod file
+    (JSON text; ``None``: the embedded one)."""
+    def __init__(self, controller: str = "tripod", tuned_tripod_json: str | None = None) -> None: ...
+    def act(self, observations: npt.NDArray[np.float64]) -> npt.NDArray[np.float32]: ...
+    @property
+    def gait(self) -> dict:
+        """The base gait: ``a0``, ``b``, ``h`` (m)."""
+        ...
+    @property
+    def name(self) -> str: ...
+
 class OracleCore:
     """The oracle over a GA dataset (JSON text; ``None``: the dataset embedded in this build)."""
     def __init__(self, dataset_json: str | None = None) -> None: ...
@@ -79,11 +97,12 @@ class OracleCore:
     def __len__(self) -> int: ...
 
 class EvalController:
-    """A controller of ``hexcpg evaluate`` (``pgm``, ``tripod``, ``oracle``) as it builds it: the PGM
-    of ``model_json`` or the oracle of ``dataset_json`` (``None``: the ones embedded in this build)."""
+    """A controller of ``hexcpg evaluate`` (``pgm``, ``tripod``, ``tuned-tripod``, ``oracle``) as it
+    builds it: the PGM of ``model_json``, the tuned tripod of ``tuned_tripod_json`` or the oracle of
+    ``dataset_json`` (``None``: the ones embedded in this build)."""
     def __init__(
         self, controller: str, model_json: str | None = None, dataset_json: str | None = None,
-        beam_width: int = 10, switch_margin: float = 3.0
+        beam_width: int = 10, switch_margin: float = 3.0, tuned_tripod_json: str | None = None
     ) -> None: ...
     def run_episode(self, episode: dict) -> dict:
         """``hexcpg evaluate``'s runner on one row of ``evaluation_episodes``: ``result`` (the episode's
@@ -109,8 +128,8 @@ def evaluation_episodes(
     seed: int, paths: list[int], terrains: list[str], runs: int, robot: str = "standard", param_ramp: float = 0.25,
     roughness_radius: float = 1.0
 ) -> list[dict]:
-    """The episodes of ``hexcpg evaluate``: dicts with ``terrain``, ``path``, ``run``, ``episode_seed``,
-    ``config_json`` and ``max_steps``."""
+    """The episodes of ``hexcpg evaluate``: dicts with ``seed``, ``terrain``, ``path``, ``run``,
+    ``episode_seed``, ``config_json`` and ``max_steps``."""
     ...
 
 # --- the genetic algorithm (hexcpg_policy::ga, ::sweep) ---

@@ -2,11 +2,13 @@
 
 - ``load_policy(spec)``: ``"pgm"`` (the shipped PGM, ``hexcpg.PGMPolicy.default()``),
   ``"pgm:MODEL.json"``, ``"tripod"`` (the fixed tripod steered by Pure Pursuit),
-  ``"oracle:DATASET.json"`` (the GA-dataset lookup), ``"sb3:MODEL.zip"`` (any stable-baselines3
-  model; the algorithm is read from the file) and ``"mblind:SPEC"`` (policy SPEC shown the
-  standard robot's model features ``M``: the "ignores M" ablation). ``pgm``, ``tripod`` and
-  ``oracle`` are the Rust controllers of ``hexcpg evaluate`` (``policy/src/controller.rs``)
-  behind ``hexcpg._core``. Every policy has stable-baselines3's ``predict(obs, state=None,
+  ``"tuned-tripod"`` (the same law with the base gait of the shipped
+  ``policy/data/tuned_tripod.json``) or ``"tuned-tripod:FILE.json"`` (of a ``hexcpg tune-tripod``
+  file), ``"oracle:DATASET.json"`` (the GA-dataset lookup), ``"sb3:MODEL.zip"`` (any
+  stable-baselines3 model; the algorithm is read from the file) and ``"mblind:SPEC"`` (policy SPEC
+  shown the standard robot's model features ``M``: the "ignores M" ablation). ``pgm``,
+  ``tripod``, ``tuned-tripod`` and ``oracle`` are the Rust controllers of ``hexcpg evaluate``
+  (``policy/src/controller.rs``) behind ``hexcpg._core``. Every policy has stable-baselines3's ``predict(obs, state=None,
   episode_start=None, deterministic=True) -> (actions, state)`` over a batch of observations.
 - ``EpisodeSpec``: one episode (seed, full JSON config, step limit): what ``HexCPGEnv`` builds
   at a reset, or a row of ``hexcpg._core.evaluation_episodes``.
@@ -35,7 +37,8 @@ import numpy as np
 from . import _core
 from .env import observation_batch
 
-POLICY_KINDS = ("pgm", "pgm:MODEL.json", "tripod", "oracle:DATASET.json", "sb3:MODEL.zip")
+POLICY_KINDS = ("pgm", "pgm:MODEL.json", "tripod", "tuned-tripod", "tuned-tripod:FILE.json", "oracle:DATASET.json",
+                "sb3:MODEL.zip")
 
 
 def evaluation_dynamics() -> dict:
@@ -81,11 +84,28 @@ class TripodPurePursuit:
     """The Rust ``TripodController`` (``policy/src/controller.rs``): the fixed tripod gait
     steered by Pure Pursuit's curvature command ``B`` through ``a1 = a0 (1 + g B)``,
     ``a2 = a0 (1 - g B)`` with ``g = _core.TRIPOD_STEERING_GAIN``, computed in Rust
-    (``_core.tripod_actions``) for the whole batch."""
+    (``_core.TripodCore``) for the whole batch. ``controller="tuned-tripod"``: the same law with
+    the base gait ``a0, b, h`` of a ``hexcpg tune-tripod`` file (``tuned_tripod_path``; ``None``:
+    the embedded ``policy/data/tuned_tripod.json``); ``gait`` is the base gait in use."""
+
+    def __init__(self, controller: str = "tripod", tuned_tripod_path: str | None = None):
+        text = None
+        if tuned_tripod_path is not None:
+            try:
+                with open(tuned_tripod_path, encoding="utf-8") as f:
+                    text = f.read()
+            except OSError as e:
+                raise ValueError(f"tuned-tripod:{tuned_tripod_path}: cannot read the file ({e})") from None
+        try:
+            self._core = _core.TripodCore(controller, text)
+        except ValueError as e:
+            where = f"tuned-tripod:{tuned_tripod_path}" if tuned_tripod_path else controller
+            raise ValueError(f"{where}: {e}") from None
+        self.gait = self._core.gait
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs, single = observation_batch(observation)
-        acts = _core.tripod_actions(obs)
+        acts = self._core.act(obs)
         return (acts[0] if single else acts), state
 
 
@@ -170,6 +190,8 @@ def load_policy(spec: str) -> Policy:
     kind, _, arg = spec.partition(":")
     if kind == "tripod" and not arg:
         return TripodPurePursuit()
+    if kind == "tuned-tripod":
+        return TripodPurePursuit("tuned-tripod", arg or None)
     if kind == "pgm":
         try:
             from . import PGMPolicy  # type: ignore[attr-defined]

@@ -466,3 +466,92 @@ fn compare(
         cross_track_ratio: stats::paired_ratio_of_means(&ea, &eb),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::evaluate::{ControllerKind, EvalSettings};
+
+    fn episode(
+        c: &str,
+        t: EvalTerrain,
+        path: usize,
+        seed: u64,
+        success: bool,
+        err: f64,
+    ) -> EpisodeResult {
+        EpisodeResult {
+            terrain: t,
+            path,
+            controller: c.into(),
+            seed: 1,
+            run: 0,
+            episode_seed: seed,
+            success,
+            fell: !success && seed % 2 == 0,
+            timed_out: !success && seed % 2 == 1,
+            time_s: 10.0,
+            mean_cross_track_m: err,
+            max_cross_track_m: err,
+            progress: 1.0,
+            phase_switches: 0,
+            mean_roughness: 0.0,
+            trajectory: vec![],
+        }
+    }
+
+    /// The comparisons pair episodes by seed (not by order), count the discordant ones and
+    /// test them; the PGM goes first whatever the order of `--controllers`.
+    #[test]
+    fn comparisons_pair_by_episode_and_count_the_discordant_ones() {
+        let t = EvalTerrain::Nonflat;
+        // 12 episodes: the PGM alone succeeds in 10, the tripod alone in 2, both fail 0.
+        let mut eps = Vec::new();
+        for s in 0..12u64 {
+            eps.push(episode("pgm", t, 1, s, s < 10, 0.10 + 0.01 * s as f64));
+        }
+        for s in (0..12u64).rev() {
+            eps.push(episode("tripod", t, 1, s, s >= 10, 0.10));
+        }
+        let report = EvalReport {
+            settings: EvalSettings {
+                seed: 1,
+                seeds: vec![1],
+                runs: 12,
+                controllers: vec![ControllerKind::Tripod, ControllerKind::Pgm],
+                beam_width: 10,
+                switch_margin: 3.0,
+                param_ramp: 0.25,
+                roughness_radius: 1.0,
+                robot: "standard".into(),
+                tuned_tripod: None,
+            },
+            time_limits_s: vec![],
+            results: vec![],
+            episodes: eps,
+        };
+        let c = &report.comparisons()[..];
+        assert_eq!(c.len(), 1);
+        let c = &c[0];
+        assert_eq!((c.first.as_str(), c.second.as_str()), ("pgm", "tripod"));
+        assert_eq!((c.episodes, c.successes), (12, [10, 2]));
+        assert_eq!((c.first_only, c.second_only), (10, 2));
+        assert!((c.mcnemar_p - 0.03857421875).abs() < 1e-12);
+        assert_eq!(c.success_ci95[0], stats::wilson(10, 12, stats::Z95));
+        assert_eq!(c.falls[0] + c.timeouts[0], 2);
+        // Paired by seed: on episode s the PGM's error is 0.01 s m above the tripod's.
+        assert!((c.cross_track_difference_m.value - 0.055).abs() < 1e-12);
+        assert!(c.cross_track_ratio.value > 1.0);
+        let totals = report.totals();
+        assert_eq!(totals.len(), 2);
+        assert_eq!(
+            (totals[0].controller.as_str(), totals[0].successes),
+            ("tripod", 2)
+        );
+        let text = report.protocol_text();
+        assert!(
+            text.contains("pgm vs tripod: successes 10 vs 2 of 12 (+8), b 10 c 2, p 0.0386"),
+            "{text}"
+        );
+    }
+}

@@ -1,0 +1,177 @@
+//! `hexcpg tune-tripod` and the protocol's additions to `hexcpg evaluate` (`--seeds`,
+//! `--tuned-tripod`, `totals`, `comparisons`) through the built binary, on a few episodes.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hexcpg"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hexcpg-tune-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+fn assert_exit2(o: &Output, needle: &str) {
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "stderr: {e}");
+    assert!(e.starts_with("error: "), "{e}");
+    assert!(e.contains(needle), "expected {needle:?} in {e}");
+    assert_eq!(e.trim_end().lines().count(), 1, "one line: {e}");
+}
+
+/// A two-point search without screening writes the file; `hexcpg evaluate --tuned-tripod` runs
+/// its winner on the same episodes and measures what the search measured; the comparisons pair
+/// the two tripods.
+#[test]
+fn tune_tripod_writes_a_file_that_evaluate_runs() {
+    let file = dir().join("tuned.json");
+    let f = file.to_str().unwrap();
+    let sel = ["--seeds", "3", "--runs", "2", "--paths", "2"];
+    let mut args = vec![
+        "tune-tripod",
+        "--a0",
+        "0.08",
+        "--b",
+        "0.05,0.06",
+        "--h",
+        "0.2",
+    ];
+    args.extend(sel);
+    args.extend(["--keep", "2", "--threads", "2", "--out", f, "--json"]);
+    let v = json(&run(&args));
+    assert!(v["wall_seconds"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["out"], f);
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    for key in [
+        "format",
+        "version",
+        "winner",
+        "winner_outcome",
+        "provisional",
+        "provisional_reason",
+        "command",
+        "gain",
+        "grid",
+        "selection",
+        "schedule",
+        "points",
+    ] {
+        assert_eq!(saved[key], v[key], "{key}");
+    }
+    assert_eq!(saved["format"], "hexcpg-tuned-tripod");
+    assert_eq!(saved["provisional"], true, "2 episodes < 600");
+    assert_eq!(saved["selection"]["episodes"], 2);
+    assert_eq!(saved["selection"]["seeds"], serde_json::json!([3]));
+    assert_eq!(saved["schedule"]["halving"], false);
+    assert_eq!(saved["points"].as_array().unwrap().len(), 2);
+    assert!(saved["command"]
+        .as_str()
+        .unwrap()
+        .starts_with("hexcpg tune-tripod --a0 0.08 --b 0.05,0.06 --h 0.2 --seeds 3 --runs 2"));
+    let winner = &saved["points"][0];
+    assert_eq!(winner["rank"], 1);
+    assert_eq!(winner["gait"], saved["winner"]);
+
+    let mut args = vec!["evaluate", "--controllers", "tripod,tuned-tripod"];
+    args.extend(["--tuned-tripod", f, "--terrains", "nonflat", "--json"]);
+    args.extend(sel);
+    let e = json(&run(&args));
+    for key in [
+        "settings",
+        "time_limits_s",
+        "results",
+        "totals",
+        "comparisons",
+    ] {
+        assert!(e.get(key).is_some(), "{key}");
+    }
+    assert_eq!(e["settings"]["seeds"], serde_json::json!([3]));
+    assert_eq!(e["settings"]["tuned_tripod"], saved["winner"]);
+    let tuned = e["totals"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["controller"] == "tuned-tripod")
+        .unwrap();
+    let w = &saved["winner_outcome"];
+    assert_eq!(tuned["episodes"], w["episodes"]);
+    assert_eq!(tuned["successes"], w["successes"]);
+    let (x, y) = (
+        tuned["mean_cross_track_m"].as_f64().unwrap(),
+        w["mean_cross_track_m"].as_f64().unwrap(),
+    );
+    assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+    let c = &e["comparisons"][0];
+    assert_eq!(
+        (&c["first"], &c["second"]),
+        (&"tripod".into(), &"tuned-tripod".into())
+    );
+    assert_eq!(c["terrain"], "nonflat");
+    assert_eq!(c["episodes"], 2);
+    let p = c["mcnemar_p"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p) && c["mcnemar_mid_p"].as_f64().unwrap() <= p);
+    for k in [
+        "successes",
+        "success_ci95",
+        "falls",
+        "timeouts",
+        "mean_cross_track_m",
+    ] {
+        assert_eq!(c[k].as_array().unwrap().len(), 2, "{k}");
+    }
+    assert!(c["cross_track_difference_m"]["ci95"].is_array());
+}
+
+#[test]
+fn bad_flags_are_one_error_line_and_exit_2() {
+    let out = dir().join("never.json");
+    let o = out.to_str().unwrap();
+    for (args, needle) in [
+        (
+            vec!["tune-tripod", "--b", "0.04,0.5", "--out", o],
+            "--b = 0.5 is out of range",
+        ),
+        (
+            vec!["tune-tripod", "--seeds", "1-4,100", "--out", o],
+            "--seeds: seed 100 is held out for the final report",
+        ),
+        (
+            vec!["tune-tripod", "--runs", "0", "--out", o],
+            "--runs = 0 is out of range",
+        ),
+        (
+            vec!["tune-tripod", "--terrains", "mars", "--out", o],
+            "--terrains",
+        ),
+        (
+            vec!["evaluate", "--tuned-tripod", "/no/such.json"],
+            "--tuned-tripod cannot read /no/such.json",
+        ),
+        (
+            vec!["evaluate", "--seeds", "3-1"],
+            "--seeds: \"3-1\": the range's start is above its end",
+        ),
+        (
+            vec!["evaluate", "--controllers", "tripod,dqn"],
+            "tuned-tripod",
+        ),
+    ] {
+        assert_exit2(&run(&args), needle);
+    }
+    assert!(!out.exists(), "nothing written on a bad flag");
+    // --seed and --seeds together: clap's usage error, status 2.
+    let both = run(&["evaluate", "--seed", "1", "--seeds", "2"]);
+    assert_eq!(both.status.code(), Some(2));
+}
