@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-COLORS = {"pgm": "tab:blue", "tripod": "tab:orange", "oracle": "tab:green"}
+COLORS = {"pgm": "tab:blue", "tripod": "tab:orange", "tuned-tripod": "tab:purple", "oracle": "tab:green"}
 NAMES = {"flat": ("figure7_flat.png", "Flat terrain (cf. the paper's Fig. 7)"),
          "nonflat": ("figure8_nonflat.png", "Non-flat course, obstacle heights rising to 0.10 m (cf. Fig. 8)")}
 

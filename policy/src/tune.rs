@@ -6,8 +6,11 @@
 //! **Successive halving** fits the budget: when the grid has more points than `keep`, every
 //! point first runs a quarter of the episodes (every fourth of the list, so each seed and path
 //! is in it), and only the best `keep` run the other three quarters; the winner is the best of
-//! those on all the episodes. A point screened out on a quarter may have been as good on all,
-//! so `keep` is kept well above the noise of a quarter's count (issue 17: +-5 in 150).
+//! those on all the episodes. A point screened out on a quarter may have been as good on all:
+//! a count over 150 episodes moves by about +-5 from noise alone (issue 17), so the default
+//! [`DEFAULT_KEEP`] = 16 (a fifth of the default grid) lets through the points within about
+//! that of the screening's leader. The default run: 80 x 150 + 16 x 450 = 19,200 episodes
+//! instead of 48,000 (docs/experiments.md has the timing).
 //!
 //! The result is [`TuneFile`], the file `policy/data/tuned_tripod.json` holds: the grid, the
 //! selection, every point's outcome, the winner and the command. Same flags, same file, for
@@ -31,8 +34,8 @@ pub const FORMAT: &str = "hexcpg-tuned-tripod";
 pub const VERSION: u32 = 1;
 /// Screening runs every `SCREEN_EVERY`-th selection episode (a quarter).
 pub const SCREEN_EVERY: usize = 4;
-/// Default number of points that go on from the screening to all the episodes.
-pub const DEFAULT_KEEP: usize = 8;
+/// Default number of points that go on from the screening to all the episodes (module doc).
+pub const DEFAULT_KEEP: usize = 16;
 
 /// The values tried for each base-gait parameter (m); the grid is their product.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
