@@ -506,14 +506,15 @@ impl Hexapod {
                 };
                 match &self.joints[3 * i + k] {
                     JointRef::Impulse(h) => {
-                        if let Some(j) = impulse_joints.get_mut(*h, false) {
-                            j.data.set_motor_position(
-                                JointAxis::AngX,
-                                target,
-                                kp as Real,
-                                kd as Real,
-                            );
-                        }
+                        // Keeps rapier's cached joint assembly (vendor/rapier3d's patch).
+                        impulse_joints.set_motor_position(
+                            *h,
+                            JointAxis::AngX,
+                            target,
+                            kp as Real,
+                            kd as Real,
+                            false,
+                        );
                     }
                     JointRef::Multibody(h) => {
                         if let Some((mb, link_id)) = multibody_joints.get_mut(*h) {
