@@ -39,8 +39,8 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
             rate_hz: 240.0,
-            solver_iterations: 2,
-            pgs_iterations: 1,
+            solver_iterations: 1,
+            pgs_iterations: 4,
             stabilization_iterations: 1,
             ccd: false,
             joints: JointKind::Impulse,

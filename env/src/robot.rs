@@ -8,9 +8,9 @@
 //! standing angle.
 //!
 //! Settings that make the fast impulse-joint robot walk well (DESIGN.md section 1a): extra
-//! rotational inertia on every link (a stand-in for servo armature), colliders only on the feet
-//! and the body, in a group that meets only the terrain, force-based position motors, no
-//! sleeping, solver iterations instead of a smaller time step.
+//! rotational inertia on every link (a stand-in for servo armature), colliders on the feet, the
+//! body and the tibias, in a group that meets only the terrain (the tibias only its obstacles),
+//! force-based position motors, no sleeping, solver passes instead of a smaller time step.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -115,7 +115,7 @@ impl Default for RobotGeometry {
             kp: 300.0,
             kd: 3.0,
             max_torque: 30.0,
-            leg_colliders: LegColliders::Feet,
+            leg_colliders: LegColliders::Tibias,
             link_radius: 0.015,
         }
     }
