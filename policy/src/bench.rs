@@ -46,9 +46,9 @@ pub struct BenchReport {
     pub profile: BenchProfile,
 }
 
-/// Wall milliseconds per simulated second in each part of an episode's steps, from one more
-/// run of the single-thread episode with [`Episode::enable_profiling`] (a few clock reads per
-/// physics step, so the headline figures come from the unprofiled runs).
+/// Wall milliseconds per simulated second in each part of an episode's steps, from the fastest
+/// of `repeats` more runs of the single-thread episode with [`Episode::enable_profiling`] (a
+/// few clock reads per physics step, so the headline figures come from the unprofiled runs).
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchProfile {
     /// rapier's steps.
@@ -150,7 +150,15 @@ pub fn run(
         }
         batched_sps = batched_sps.max(steps.iter().sum::<u64>() as f64 / wall_b);
     }
-    let profile = profile(config, &params, periods)?;
+    let mut fastest: Option<(f64, BenchProfile)> = None;
+    for _ in 0..repeats {
+        let p = profile(config, &params, periods)?;
+        let total = p.physics_ms + p.cpg_ik_ms + p.sensing_ms + p.other_ms;
+        if fastest.as_ref().is_none_or(|(t, _)| total < *t) {
+            fastest = Some((total, p));
+        }
+    }
+    let (_, profile) = fastest.expect("repeats >= 1");
     Ok(BenchReport {
         physics_steps_per_s: single_sps,
         real_time_factor: single_sps / config.physics.rate_hz,
