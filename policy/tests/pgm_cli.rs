@@ -118,7 +118,7 @@ fn evaluate_json_contract_same_seed_same_json_any_thread_count() {
     assert_eq!(a, b);
     assert_eq!(a["settings"]["roughness_radius"], 1.0);
     let rows = a["results"].as_array().unwrap();
-    assert_eq!(rows.len(), 2 * 3, "2 terrains x 3 controllers");
+    assert_eq!(rows.len(), 2 * 4, "2 terrains x 4 controllers");
     for r in rows {
         for k in [
             "terrain",
@@ -137,7 +137,7 @@ fn evaluate_json_contract_same_seed_same_json_any_thread_count() {
         let s = r["successes"].as_u64().unwrap();
         assert_eq!(r["mean_cross_track_success_m"].is_null(), s == 0);
         assert!(["flat", "nonflat"].contains(&r["terrain"].as_str().unwrap()));
-        assert!(["pgm", "tripod", "oracle"].contains(&r["controller"].as_str().unwrap()));
+        assert!(["pgm", "tripod", "tuned-tripod", "oracle"].contains(&r["controller"].as_str().unwrap()));
     }
 }
 
