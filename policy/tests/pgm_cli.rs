@@ -137,7 +137,8 @@ fn evaluate_json_contract_same_seed_same_json_any_thread_count() {
         let s = r["successes"].as_u64().unwrap();
         assert_eq!(r["mean_cross_track_success_m"].is_null(), s == 0);
         assert!(["flat", "nonflat"].contains(&r["terrain"].as_str().unwrap()));
-        assert!(["pgm", "tripod", "tuned-tripod", "oracle"].contains(&r["controller"].as_str().unwrap()));
+        assert!(["pgm", "tripod", "tuned-tripod", "oracle"]
+            .contains(&r["controller"].as_str().unwrap()));
     }
 }
 
