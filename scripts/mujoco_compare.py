@@ -9,21 +9,26 @@ position servos kp 300, kv 3, +-30 N m; armature 0.03; 1/240 s timestep). It wal
 with an open-loop tripod gait of the Rust tripod's step (``_core.gait_params("tripod")``) and
 measures single-threaded physics throughput.
 
-The timed loop covers the gait/IK target computation plus mj_step, so the
-numbers are comparable with a rapier run that does the same work per step. The gait and leg IK
-here are MuJoCo's own (its joint frames), not the simulator's CPG.
+MuJoCo is timed through its C rollout (``mujoco.rollout``) with the gait's controls computed
+beforehand, so no Python runs in the timed part; hexcpg is timed in the same run by
+``hexcpg bench --threads 1`` (CPG, IK, sensing and physics per step; its profile gives the
+physics alone too). Both robots have the same contacts: feet and body meet the ground, the
+tibias (capsules) meet obstacles only, of which this flat scene has none. The older figure, a
+Python loop of ``mj_step`` with the targets computed per step, is kept in the JSON.
 
 Usage:
-    .venv/bin/python scripts/mujoco_compare.py [--seconds 20] [--json]
+    .venv/bin/python scripts/mujoco_compare.py [--seconds 20] [--json] [--compare target/release/hexcpg]
 """
 
 import argparse
 import json
 import math
+import pathlib
 import time
 
 import mujoco
 import numpy as np
+from mujoco import rollout as mujoco_rollout
 
 from hexcpg import _core
 
@@ -47,6 +52,8 @@ STANCE_DOWN = _GEO["stand_height"]  # foot centre below the hip plane
 LEGS = [(name, hx, hy) for name, (hx, hy) in zip(("RF", "RM", "RH", "LH", "LM", "LF"), _GEO["hips"])]
 TRIPOD_A = {"RF", "RH", "LM"}
 
+DEFAULT_HEXCPG = pathlib.Path(__file__).resolve().parents[1] / "target" / "release" / "hexcpg"
+
 # ---- gait: the tripod's step at the CPG's gait frequency -----------------------
 _TRIPOD = _core.gait_params("tripod")
 GAIT_HZ = _CFG["cpg"]["f_gait"]
@@ -58,12 +65,22 @@ def side(y):
     return 1.0 if y > 0 else -1.0
 
 
+# Contact bits (MuJoCo collides a pair when contype & conaffinity match either way): the
+# ground plane is bit 0, obstacles would be bit 1; feet and body meet both, the tibias only
+# obstacles, as in the simulator (robot.geometry.leg_colliders = tibias).
+GROUND_BIT, OBSTACLE_BIT = 1, 2
+# The tibia's collision capsule: radius and gap to the foot's centre (robot.geometry.link_radius
+# and robot.rs's TIBIA_CAPSULE_GAP).
+LINK_R, TIBIA_GAP = 0.015, 0.05
+
+
 def leg_xml(name, hx, hy):
     """One leg. Its frame is yawed so local +x points outward; the pitch
     hinges use axis -y so a positive angle raises the link."""
     yaw = 90 * side(hy)
     lk = f'mass="{LINK_MASS}" size="0.02" contype="0" conaffinity="0"'
     pitch = 'axis="0 -1 0"'
+    both = GROUND_BIT | OBSTACLE_BIT
     return f"""
       <body name="{name}_coxa" pos="{hx} {hy} 0" euler="0 0 {yaw}">
         <joint name="{name}_yaw" axis="0 0 1"/>
@@ -74,9 +91,12 @@ def leg_xml(name, hx, hy):
           <body name="{name}_tibia" pos="{FEMUR} 0 0">
             <joint name="{name}_knee" {pitch}/>
             <geom type="capsule" fromto="0 0 0 {TIBIA} 0 0" {lk}/>
+            <geom name="{name}_shin" type="capsule" fromto="0 0 0 {TIBIA - TIBIA_GAP} 0 0"
+                  size="{LINK_R}" mass="0" friction="0.5 0.005 0.0001"
+                  contype="0" conaffinity="{OBSTACLE_BIT}"/>
             <geom name="{name}_foot" type="sphere" pos="{TIBIA} 0 0"
                   size="{FOOT_R}" mass="0.01" friction="1 0.005 0.0001"
-                  contype="0" conaffinity="1"/>
+                  contype="0" conaffinity="{both}"/>
           </body>
         </body>
       </body>"""
@@ -95,11 +115,11 @@ def build_mjcf():
   <default><joint type="hinge" armature="{ARMATURE}"/></default>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" friction="1 0.005 0.0001"
-          contype="1" conaffinity="1"/>
+          contype="{GROUND_BIT}" conaffinity="{GROUND_BIT}"/>
     <body name="body" pos="0 0 {SPAWN_Z}">
       <freejoint/>
       <geom type="box" size="{hx} {hy} {hz}" mass="{BODY_MASS}"
-            contype="0" conaffinity="1"/>{legs}
+            contype="0" conaffinity="{GROUND_BIT | OBSTACLE_BIT}"/>{legs}
     </body>
   </worldbody>
   <actuator>{acts}
@@ -133,15 +153,54 @@ def gait_targets(t, out):
     return out
 
 
-def run(seconds):
-    model = mujoco.MjModel.from_xml_string(build_mjcf())
+def standing(model):
+    """MjData at the standing pose (the gait at t = 0 has every foot on the ground)."""
     data = mujoco.MjData(model)
-    ctrl = np.zeros(model.nu)
-    # start in the standing pose (gait at t=0 has every foot on the ground)
-    gait_targets(0.0, ctrl)
+    ctrl = gait_targets(0.0, np.zeros(model.nu))
     data.qpos[7:] = ctrl
     data.ctrl[:] = ctrl
     mujoco.mj_forward(model, data)
+    return data
+
+
+def walked(data, start_xy):
+    """Distance figures of a run ending in `data`."""
+    return {
+        "distance_m": float(np.linalg.norm(data.qpos[:2] - start_xy)),
+        "forward_m": float(data.qpos[0] - start_xy[0]),
+        "final_body_z": float(data.qpos[2]),
+    }
+
+
+def run_rollout(seconds, repeats):
+    """MuJoCo's C rollout of the whole walk, the controls precomputed: steps/s of the fastest
+    of `repeats` (nothing but MuJoCo's C code in the timed call)."""
+    model = mujoco.MjModel.from_xml_string(build_mjcf())
+    data = standing(model)
+    start_xy = data.qpos[:2].copy()
+    steps = int(round(seconds / DT))
+    control = np.zeros((1, steps, model.nu))
+    buf = np.zeros(model.nu)
+    for k in range(steps):
+        control[0, k] = gait_targets(k * DT, buf)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.zeros((1, mujoco.mj_stateSize(model, spec)))
+    mujoco.mj_getState(model, data, state0[0], spec)
+    states = np.zeros((1, steps, state0.shape[1]))
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        mujoco_rollout.rollout(model, data, state0, control, state=states)
+        best = min(best, time.perf_counter() - t0)
+    mujoco.mj_setState(model, data, states[0, -1], spec)
+    return {"rollout_steps_per_s": steps / best, **walked(data, start_xy)}
+
+
+def run(seconds):
+    """The older figure: a Python loop computing the targets and calling mj_step every step."""
+    model = mujoco.MjModel.from_xml_string(build_mjcf())
+    data = standing(model)
+    ctrl = np.zeros(model.nu)
     start_xy = data.qpos[:2].copy()
 
     steps = int(round(seconds / DT))
@@ -162,9 +221,7 @@ def run(seconds):
         "physics_steps_per_s": steps / wall,
         "mj_step_only_steps_per_s": steps / step_only,
         "real_time_factor": sim / wall,
-        "distance_m": float(np.linalg.norm(data.qpos[:2] - start_xy)),
-        "forward_m": float(data.qpos[0] - start_xy[0]),
-        "final_body_z": float(data.qpos[2]),
+        **walked(data, start_xy),
         "sim_seconds": sim,
         "physics_steps": steps,
     }
@@ -178,37 +235,50 @@ def main():
                     help="print one JSON object instead of a summary")
     ap.add_argument("--repeats", type=int, default=3,
                     help="runs; the fastest is reported (default 3)")
-    ap.add_argument("--compare", metavar="HEXCPG",
-                    help="also run `HEXCPG bench --threads 1` on the same machine and report "
-                         "the rapier/MuJoCo ratio (e.g. target/release/hexcpg)")
+    ap.add_argument("--compare", metavar="HEXCPG", default=str(DEFAULT_HEXCPG),
+                    help="the hexcpg binary whose `bench --threads 1` runs in the same run for "
+                         "the ratio (default: target/release/hexcpg); 'none' for MuJoCo alone")
     args = ap.parse_args()
-    runs = [run(args.seconds) for _ in range(max(1, args.repeats))]
+    repeats = max(1, args.repeats)
+    runs = [run(args.seconds) for _ in range(repeats)]
     res = max(runs, key=lambda r: r["physics_steps_per_s"])
     res["mj_step_only_steps_per_s"] = max(r["mj_step_only_steps_per_s"] for r in runs)
-    if args.compare:
+    roll = run_rollout(args.seconds, repeats)
+    res["rollout_steps_per_s"] = roll["rollout_steps_per_s"]
+    res["rollout_distance_m"] = roll["distance_m"]
+    if args.compare != "none":
         import subprocess
         out = subprocess.run([args.compare, "bench", "--seconds", str(args.seconds), "--threads", "1",
-                              "--envs", "1", "--repeats", str(max(1, args.repeats)), "--json"],
+                              "--envs", "1", "--repeats", str(repeats), "--json"],
                              check=True, capture_output=True, text=True).stdout
         rap = json.loads(out)
         res["rapier_physics_steps_per_s"] = rap["physics_steps_per_s"]
         res["rapier_over_mujoco"] = rap["physics_steps_per_s"] / res["physics_steps_per_s"]
         res["rapier_over_mj_step_only"] = rap["physics_steps_per_s"] / res["mj_step_only_steps_per_s"]
+        res["rapier_over_rollout"] = rap["physics_steps_per_s"] / res["rollout_steps_per_s"]
+        if "profile" in rap:
+            # rapier's steps alone: the bench's physics time per simulated second.
+            res["rapier_physics_only_steps_per_s"] = rap["rate_hz"] * 1e3 / rap["profile"]["physics_ms"]
+            res["rapier_physics_only_over_rollout"] = (res["rapier_physics_only_steps_per_s"]
+                                                       / res["rollout_steps_per_s"])
+        res["rapier_distance_m"] = rap["distance_m"]
     if args.json:
         print(json.dumps(res))
         return
-    print(f"MuJoCo {res['mujoco_version']} hexapod, tripod gait, 1 thread")
-    print(f"  simulated      {res['sim_seconds']:.1f} s "
-          f"({res['physics_steps']} steps of {DT * 1000:.3f} ms)")
-    print(f"  physics steps  {res['physics_steps_per_s']:.0f} /s "
-          f"(mj_step alone {res['mj_step_only_steps_per_s']:.0f} /s)")
-    if "rapier_over_mujoco" in res:
-        print(f"  hexcpg (rapier) {res['rapier_physics_steps_per_s']:.0f} /s: "
-              f"{res['rapier_over_mujoco']:.2f}x MuJoCo with its Python control loop, "
-              f"{res['rapier_over_mj_step_only']:.2f}x mj_step alone")
-    print(f"  real time      {res['real_time_factor']:.1f}x")
-    print(f"  walked         {res['distance_m']:.2f} m "
-          f"(forward {res['forward_m']:+.2f} m, body z {res['final_body_z']:.3f} m)")
+    print(f"MuJoCo {res['mujoco_version']} hexapod, tripod gait, 1 thread, "
+          f"{res['sim_seconds']:.1f} s ({res['physics_steps']} steps of {DT * 1000:.3f} ms)")
+    print(f"  MuJoCo C rollout, controls precomputed  {res['rollout_steps_per_s']:8.0f} steps/s "
+          f"(walked {res['rollout_distance_m']:.2f} m)")
+    if "rapier_over_rollout" in res:
+        print(f"  hexcpg bench, 1 thread                  {res['rapier_physics_steps_per_s']:8.0f} steps/s "
+              f"(walked {res['rapier_distance_m']:.2f} m)")
+        print(f"  ratio hexcpg / MuJoCo                   {res['rapier_over_rollout']:8.2f}x")
+        if "rapier_physics_only_steps_per_s" in res:
+            print(f"  hexcpg physics alone (bench profile)    "
+                  f"{res['rapier_physics_only_steps_per_s']:8.0f} steps/s = "
+                  f"{res['rapier_physics_only_over_rollout']:.2f}x MuJoCo's rollout")
+    print(f"  older figure: Python loop of mj_step    {res['physics_steps_per_s']:8.0f} steps/s "
+          f"(mj_step alone {res['mj_step_only_steps_per_s']:.0f})")
 
 
 if __name__ == "__main__":

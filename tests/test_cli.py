@@ -79,3 +79,6 @@ def test_bench_json_contract():
     assert out["batched"]["envs"] == 2 and out["batched"]["threads"] == 2
     assert out["batched"]["physics_steps_per_s"] > 0 and out["batched"]["scaling"] > 0
     assert 0 <= out["max_joint_error_mm"] < 10
+    prof = out["profile"]
+    assert set(prof) == {"physics_ms", "cpg_ik_ms", "sensing_ms", "other_ms"}
+    assert all(v >= 0 for v in prof.values()) and prof["physics_ms"] > prof["cpg_ik_ms"]

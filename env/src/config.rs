@@ -9,15 +9,26 @@ use crate::robot::{JointKind, RobotGeometry, RobotModel};
 use crate::sensing::HeightMapConfig;
 use crate::terrain::TerrainConfig;
 
-/// Physics settings. Defaults: 240 Hz, 2 solver iterations, impulse joints with warm-start
-/// (the fast configuration of docs/design.md section 1a).
+/// Physics settings. Defaults: 240 Hz, 1 solver iteration of 4 PGS passes and 1 stabilization
+/// pass, impulse joints with warm-start, CCD off (the fast configuration of docs/design.md
+/// section 1a).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhysicsConfig {
     /// Physics rate (Hz), in `[60, 2000]`.
     pub rate_hz: f64,
-    /// Solver iterations per step, in `1..=32` (rapier's iterations act as substeps).
+    /// Solver iterations per step, in `1..=32` (rapier's iterations act as substeps: each
+    /// rebuilds the constraints).
     pub solver_iterations: usize,
+    /// Projected Gauss-Seidel passes inside each solver iteration, in `1..=32` (rapier's
+    /// `num_internal_pgs_iterations`): cheaper than a solver iteration, no constraint rebuild.
+    pub pgs_iterations: usize,
+    /// Position-stabilization passes inside each solver iteration, in `0..=32` (rapier's
+    /// `num_internal_stabilization_iterations`).
+    pub stabilization_iterations: usize,
+    /// Continuous collision detection (rapier's CCD substeps on/off). Nothing in these
+    /// scenes moves fast enough to tunnel, so it is off by default.
+    pub ccd: bool,
     /// Joint formulation.
     pub joints: JointKind,
     /// Warm-start impulse joints from the previous step's impulses.
@@ -28,7 +39,10 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
             rate_hz: 240.0,
-            solver_iterations: 2,
+            solver_iterations: 1,
+            pgs_iterations: 4,
+            stabilization_iterations: 1,
+            ccd: false,
             joints: JointKind::Impulse,
             warmstart_joints: true,
         }
@@ -137,6 +151,18 @@ impl EpisodeConfig {
             "physics.solver_iterations",
             self.physics.solver_iterations as f64,
             1.0,
+            32.0,
+        )?;
+        ConfigError::check_range(
+            "physics.pgs_iterations",
+            self.physics.pgs_iterations as f64,
+            1.0,
+            32.0,
+        )?;
+        ConfigError::check_range(
+            "physics.stabilization_iterations",
+            self.physics.stabilization_iterations as f64,
+            0.0,
             32.0,
         )?;
         ConfigError::check_range(

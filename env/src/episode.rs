@@ -7,6 +7,8 @@
 //! terminates when the robot falls (body tilt beyond `fall_tilt_deg`, or the body touching the
 //! terrain) or, on a path task, when it reaches the path's end.
 
+use std::time::Instant;
+
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -16,7 +18,7 @@ use crate::error::ConfigError;
 use crate::params::{CpgParams, Gait, NUM_LEGS};
 use crate::path::{heading_error, CurvatureField, PathTracker, Polyline, V2};
 use crate::robot::Hexapod;
-use crate::sensing::HeightMap;
+use crate::sensing::{HeightMap, RayScene};
 use crate::terrain::Terrain;
 
 /// Length of [`Observation::to_vec`].
@@ -224,6 +226,26 @@ pub struct PlanarPose {
     pub yaw: f64,
 }
 
+/// Wall time (s) an episode's steps spent in each part, once [`Episode::enable_profiling`]
+/// is on (`hexcpg bench`'s profile). Resets and their settling are not counted.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct StepProfile {
+    /// The CPG and the leg IK with the motor targets, every physics step.
+    pub cpg_ik_s: f64,
+    /// rapier's steps.
+    pub physics_s: f64,
+    /// The observations' height-map ray casts.
+    pub sensing_s: f64,
+    /// All of the steps: the parts above and the rest (reward, fall checks, joint error,
+    /// the rest of the observation).
+    pub total_s: f64,
+}
+
+/// Every physics step whose index is a multiple of this (and the last of each control period,
+/// and a fall's) measures the worst joint anchor error: a 60 Hz sample at 240 Hz instead of
+/// an 18-joint scan every step.
+pub const JOINT_ERROR_EVERY: u64 = 4;
+
 /// One running episode.
 pub struct Episode {
     config: EpisodeConfig,
@@ -256,6 +278,7 @@ pub struct Episode {
     trajectory: Vec<[f64; 4]>,
     last_yaw_rate: f64,
     start_phase: f64,
+    profile: Option<StepProfile>,
 }
 
 /// Blend of two parameter sets for the parameter ramp ([`EpisodeConfig::param_ramp_seconds`]):
@@ -316,6 +339,9 @@ impl Episode {
         let ip = &mut world.integration_parameters;
         ip.dt = (1.0 / config.physics.rate_hz) as Real;
         ip.num_solver_iterations = config.physics.solver_iterations;
+        ip.num_internal_pgs_iterations = config.physics.pgs_iterations;
+        ip.num_internal_stabilization_iterations = config.physics.stabilization_iterations;
+        ip.max_ccd_substeps = usize::from(config.physics.ccd);
         ip.warmstart_joints = config.physics.warmstart_joints;
         let field = match &config.task {
             TaskConfig::Curvature { c } => Some(CurvatureField {
@@ -377,6 +403,7 @@ impl Episode {
             trajectory: Vec::new(),
             last_yaw_rate: 0.0,
             start_phase,
+            profile: None,
         };
         // Settle holding the feet where the (tripod, phase 0) CPG puts them, so that the first
         // step starts without a jump; IK clamps while settling are not counted.
@@ -472,6 +499,28 @@ impl Episode {
 
     /// [`Episode::step`] with parameters already validated, on an episode not terminated.
     pub(crate) fn advance(&mut self, params: &CpgParams) -> StepResult {
+        let t0 = self.profile.map(|_| Instant::now());
+        let (reward, info) = self.advance_blind(params);
+        let t1 = self.profile.map(|_| Instant::now());
+        let roughness = self.roughness();
+        if let (Some(p), Some(t1)) = (&mut self.profile, t1) {
+            p.sensing_s += t1.elapsed().as_secs_f64();
+        }
+        let observation = self.observation(roughness);
+        if let (Some(p), Some(t0)) = (&mut self.profile, t0) {
+            p.total_s += t0.elapsed().as_secs_f64();
+        }
+        StepResult {
+            observation,
+            reward,
+            terminated: self.is_terminated(),
+            info,
+        }
+    }
+
+    /// [`Episode::advance`] without the observation (no sensing): the period's reward and
+    /// diagnostics, for callers that observe nothing ([`rollout`]).
+    fn advance_blind(&mut self, params: &CpgParams) -> (f64, StepInfo) {
         let ramp = self.config.param_ramp_seconds > 0.0;
         if self.periods == 0 && !ramp {
             // Start the oscillators phase-locked on the first parameters' cycles (the feet jump
@@ -497,7 +546,7 @@ impl Episode {
             if j < ramp_steps {
                 self.params = blend_params(&from, params, (j + 1) as f64 / ramp_steps as f64);
             }
-            self.physics_step();
+            self.physics_step(j + 1 == n);
             if self.fell {
                 break;
             }
@@ -519,7 +568,6 @@ impl Episode {
                 self.reached_goal = true;
             }
         }
-        let observation = self.observe();
         let reward = self.fitness - fitness_before;
         let info = StepInfo {
             reward_line_integral: reward,
@@ -533,12 +581,7 @@ impl Episode {
             physics_steps: self.settle_steps + self.physics_steps,
             max_joint_error: self.max_joint_error,
         };
-        StepResult {
-            observation,
-            reward,
-            terminated: self.is_terminated(),
-            info,
-        }
+        (reward, info)
     }
 
     /// Hands the CPG's current foot targets to the robot (IK and motors).
@@ -550,10 +593,16 @@ impl Episode {
         );
     }
 
-    fn physics_step(&mut self) {
+    fn physics_step(&mut self, last_of_period: bool) {
+        let t0 = self.profile.map(|_| Instant::now());
         self.cpg.step(&self.params, self.dt);
         self.command_joints();
+        let t1 = self.profile.map(|_| Instant::now());
         self.world.step();
+        if let (Some(p), Some(t0), Some(t1)) = (&mut self.profile, t0, t1) {
+            p.cpg_ik_s += (t1 - t0).as_secs_f64();
+            p.physics_s += t1.elapsed().as_secs_f64();
+        }
         self.physics_steps += 1;
 
         let rb = &self.world.bodies[self.robot.body];
@@ -589,11 +638,11 @@ impl Episode {
                 FallCause::BodyContact
             });
         }
-        let err = self
-            .robot
-            .max_joint_error(&self.world.bodies, &self.world.impulse_joints);
-        if err > self.max_joint_error {
-            self.max_joint_error = err;
+        if self.physics_steps % JOINT_ERROR_EVERY == 0 || last_of_period || self.fell {
+            let err = self.robot.max_joint_error(&self.world.bodies);
+            if err > self.max_joint_error {
+                self.max_joint_error = err;
+            }
         }
     }
 
@@ -603,20 +652,32 @@ impl Episode {
         HeightMap::measure(
             &self.config.heightmap,
             [p.x, p.y],
-            &self.world.bodies,
-            &self.world.colliders,
-            &self.world.broad_phase,
-            &self.world.narrow_phase,
+            RayScene::of(&self.world),
         )
     }
 
-    /// Builds the observation (height map, roughness, Pure Pursuit, body state, phases).
+    /// The roughness `E` around the body: the ray casts of the height map's cells within the
+    /// roughness radius ([`HeightMap::roughness_at`]).
+    fn roughness(&self) -> f64 {
+        let p = self.body_pose();
+        HeightMap::roughness_at(
+            &self.config.heightmap,
+            [p.x, p.y],
+            RayScene::of(&self.world),
+        )
+    }
+
+    /// Builds the observation (roughness from the height map, Pure Pursuit, body state,
+    /// phases).
     pub fn observe(&self) -> Observation {
+        self.observation(self.roughness())
+    }
+
+    /// The observation, given the roughness `E` measured now.
+    fn observation(&self, roughness: f64) -> Observation {
         let rb = &self.world.bodies[self.robot.body];
         let pose = self.body_pose();
         let xy = V2::new(pose.x, pose.y);
-        let hm = self.height_map();
-        let roughness = hm.roughness([pose.x, pose.y], self.config.heightmap.roughness_radius);
         let proj = self.tracker.project(&self.path, xy);
         let pp = self
             .path
@@ -681,6 +742,17 @@ impl Episode {
     pub fn last_yaw_rate(&self) -> f64 {
         self.last_yaw_rate
     }
+
+    /// Starts timing the parts of every later step ([`Episode::profile`]), at the cost of a
+    /// few clock reads per physics step.
+    pub fn enable_profiling(&mut self) {
+        self.profile = Some(StepProfile::default());
+    }
+
+    /// The time spent so far in each part of the steps since [`Episode::enable_profiling`].
+    pub fn profile(&self) -> Option<StepProfile> {
+        self.profile
+    }
 }
 
 /// Runs one episode with fixed parameters for `seconds` of simulated time (or until it
@@ -696,7 +768,8 @@ pub fn rollout(
     let (mut ep, _) = Episode::reset(seed, config)?;
     let periods = (seconds / config.control_period).round() as usize;
     for _ in 0..periods {
-        if ep.advance(params).terminated {
+        ep.advance_blind(params);
+        if ep.is_terminated() {
             break;
         }
     }

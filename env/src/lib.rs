@@ -22,8 +22,8 @@ pub mod terrain;
 pub use batch::BatchEpisodes;
 pub use config::{EpisodeConfig, PhysicsConfig, TaskConfig};
 pub use episode::{
-    rollout, Episode, EpisodeSummary, FallCause, Observation, StepInfo, StepResult, OBS_DIM,
-    OBS_NAMES,
+    rollout, Episode, EpisodeSummary, FallCause, Observation, StepInfo, StepProfile, StepResult,
+    OBS_DIM, OBS_NAMES,
 };
 pub use error::ConfigError;
 pub use params::{CpgParams, Gait, PgmParams};

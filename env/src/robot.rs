@@ -8,9 +8,9 @@
 //! standing angle.
 //!
 //! Settings that make the fast impulse-joint robot walk well (docs/design.md section 1a): extra
-//! rotational inertia on every link (a stand-in for servo armature), colliders only on the feet
-//! and the body, in a group that meets only the terrain, force-based position motors, no
-//! sleeping, solver iterations instead of a smaller time step.
+//! rotational inertia on every link (a stand-in for servo armature), colliders on the feet, the
+//! body and the tibias, in a group that meets only the terrain (the tibias only its obstacles),
+//! force-based position motors, no sleeping, solver passes instead of a smaller time step.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -21,16 +21,21 @@ use crate::error::ConfigError;
 use crate::ik::LegLengths;
 use crate::params::NUM_LEGS;
 
-/// Collision group of the robot's colliders (feet and body).
+/// Collision group of the robot's colliders (feet, body and leg links).
 pub const ROBOT_GROUP: Group = Group::GROUP_1;
-/// Collision group of the terrain's colliders.
-pub const TERRAIN_GROUP: Group = Group::GROUP_2;
+/// Collision group of the terrain's obstacles (the boxes).
+pub const OBSTACLE_GROUP: Group = Group::GROUP_2;
+/// Collision group of the terrain's ground plane.
+pub const GROUND_GROUP: Group = Group::GROUP_4;
+/// All of the terrain: what the feet, the body and the sensor rays meet.
+pub const TERRAIN_GROUP: Group = OBSTACLE_GROUP.union(GROUND_GROUP);
 /// Collision group used by sensor rays (they see only the terrain).
 pub const SENSOR_GROUP: Group = Group::GROUP_3;
 
 /// Physical description of the robot (docs/design.md section 1). Defaults: body 0.50 x 0.30 x 0.08 m,
 /// 8 kg; coxa 0.08, femur 0.20, tibia 0.28 m; 0.3 kg per link plus 0.03 kg m^2 of rotor inertia;
-/// foot sphere r = 0.02 m, friction 1.0; position motors kp 300 N m/rad, kd 3, max 30 N m.
+/// foot sphere r = 0.02 m, friction 1.0; position motors kp 300 N m/rad, kd 3, max 30 N m;
+/// capsules of r = 0.015 m along the tibias meet the terrain too.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotGeometry {
@@ -60,7 +65,28 @@ pub struct RobotGeometry {
     pub kd: f64,
     /// Motor torque limit, N m.
     pub max_torque: f64,
+    /// Which leg links, besides the feet, collide with the terrain (never with each other or
+    /// the body).
+    pub leg_colliders: LegColliders,
+    /// Radius of the leg links' capsule colliders, m.
+    pub link_radius: f64,
 }
+
+/// Which leg links get colliders that meet the terrain (the feet always do).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LegColliders {
+    /// Only the foot spheres: a shin passes through the side of a box.
+    Feet,
+    /// The feet and a capsule along each tibia (from the knee to 0.05 m above the foot).
+    Tibias,
+    /// The feet, the tibias' capsules and a capsule along each femur.
+    Legs,
+}
+
+/// The tibia capsule stops this far (m) from the foot's centre along the tibia, so that on
+/// flat ground it stays beyond rapier's contact prediction distance while the foot stands.
+const TIBIA_CAPSULE_GAP: f64 = 0.05;
 
 impl Default for RobotGeometry {
     fn default() -> Self {
@@ -89,6 +115,8 @@ impl Default for RobotGeometry {
             kp: 300.0,
             kd: 3.0,
             max_torque: 30.0,
+            leg_colliders: LegColliders::Tibias,
+            link_radius: 0.015,
         }
     }
 }
@@ -111,7 +139,8 @@ impl RobotGeometry {
         ConfigError::check_range("robot.geometry.stand_height", self.stand_height, 0.05, 1.0)?;
         ConfigError::check_range("robot.geometry.kp", self.kp, 1.0, 1e5)?;
         ConfigError::check_range("robot.geometry.kd", self.kd, 0.0, 1e4)?;
-        ConfigError::check_range("robot.geometry.max_torque", self.max_torque, 0.1, 1e4)
+        ConfigError::check_range("robot.geometry.max_torque", self.max_torque, 0.1, 1e4)?;
+        ConfigError::check_range("robot.geometry.link_radius", self.link_radius, 0.001, 0.05)
     }
 
     /// Yaw of leg `i`'s outward direction: `-pi/2` for the right legs, `+pi/2` for the left.
@@ -286,6 +315,9 @@ pub struct Hexapod {
     /// Per-leg setup.
     pub legs: [LegSetup; NUM_LEGS],
     joints: Vec<JointRef>,
+    /// Each joint's two bodies and its anchor in each body's frame, in joint order: what
+    /// [`Hexapod::max_joint_error`] compares, without looking the joints up.
+    anchors: Vec<(RigidBodyHandle, RigidBodyHandle, Vector, Vector)>,
     /// Joint kind in use.
     pub joint_kind: JointKind,
 }
@@ -343,6 +375,10 @@ impl Hexapod {
         let legs = Self::leg_setups(geom, model);
         let robot_groups =
             InteractionGroups::new(ROBOT_GROUP, TERRAIN_GROUP, InteractionTestMode::And);
+        // A leg link reaches the ground plane only after its foot (or with the robot upside
+        // down), so the links meet the obstacles alone: no broad-phase pair with the ground.
+        let link_groups =
+            InteractionGroups::new(ROBOT_GROUP, OBSTACLE_GROUP, InteractionTestMode::And);
         let body = bodies.insert(
             RigidBodyBuilder::dynamic()
                 .translation(v3(0.0, 0.0, z0))
@@ -370,6 +406,7 @@ impl Hexapod {
             )
         };
         let mut joints = Vec::with_capacity(18);
+        let mut joint_anchors = Vec::with_capacity(18);
         let mut links = [[body; 3]; NUM_LEGS];
         let mut feet = [body_collider; NUM_LEGS];
         for (i, leg) in legs.iter().enumerate() {
@@ -418,6 +455,32 @@ impl Hexapod {
                 links[i][2],
                 bodies,
             );
+            let link_collider = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+                ColliderBuilder::capsule_from_endpoints(
+                    v3(a[0] - c[0], a[1] - c[1], a[2] - c[2]),
+                    v3(b[0] - c[0], b[1] - c[1], b[2] - c[2]),
+                    geom.link_radius as Real,
+                )
+                .density(0.0)
+                .friction(0.5)
+                .collision_groups(link_groups)
+                .build()
+            };
+            if geom.leg_colliders != LegColliders::Feet {
+                let shin_end = add(foot, tibia_dir, -TIBIA_CAPSULE_GAP);
+                colliders.insert_with_parent(
+                    link_collider(knee, shin_end, tc),
+                    links[i][2],
+                    bodies,
+                );
+            }
+            if geom.leg_colliders == LegColliders::Legs {
+                colliders.insert_with_parent(
+                    link_collider(femur_joint, knee, centres[1]),
+                    links[i][1],
+                    bodies,
+                );
+            }
             // Joint anchors: every body has the identity orientation at build time, so a local
             // anchor is the world anchor minus the body's centre.
             let body_c = [0.0, 0.0, z0];
@@ -439,6 +502,14 @@ impl Hexapod {
                     .motor_position(0.0, kp as Real, kd as Real)
                     .motor_max_force(max as Real)
                     .build();
+                if joint_kind == JointKind::Impulse {
+                    joint_anchors.push((
+                        parents[k],
+                        links[i][k],
+                        joint.local_anchor1(),
+                        joint.local_anchor2(),
+                    ));
+                }
                 joints.push(match joint_kind {
                     JointKind::Impulse => JointRef::Impulse(impulse_joints.insert(
                         parents[k],
@@ -461,6 +532,7 @@ impl Hexapod {
             links,
             legs,
             joints,
+            anchors: joint_anchors,
             joint_kind,
         }
     }
@@ -509,14 +581,15 @@ impl Hexapod {
                 };
                 match &self.joints[3 * i + k] {
                     JointRef::Impulse(h) => {
-                        if let Some(j) = impulse_joints.get_mut(*h, false) {
-                            j.data.set_motor_position(
-                                JointAxis::AngX,
-                                target,
-                                kp as Real,
-                                kd as Real,
-                            );
-                        }
+                        // Keeps rapier's cached joint assembly (vendor/rapier3d's patch).
+                        impulse_joints.set_motor_position(
+                            *h,
+                            JointAxis::AngX,
+                            target,
+                            kp as Real,
+                            kd as Real,
+                            false,
+                        );
                     }
                     JointRef::Multibody(h) => {
                         if let Some((mb, link_id)) = multibody_joints.get_mut(*h) {
@@ -537,18 +610,12 @@ impl Hexapod {
 
     /// Worst distance (m) between the two world-space anchors of any joint: how far the joint
     /// constraints have drifted apart (0 for multibody joints).
-    pub fn max_joint_error(&self, bodies: &RigidBodySet, impulse_joints: &ImpulseJointSet) -> f64 {
+    pub fn max_joint_error(&self, bodies: &RigidBodySet) -> f64 {
         let mut worst: f64 = 0.0;
-        for j in &self.joints {
-            if let JointRef::Impulse(h) = j {
-                if let Some(joint) = impulse_joints.get(*h) {
-                    let b1 = &bodies[joint.body1()];
-                    let b2 = &bodies[joint.body2()];
-                    let a1 = b1.position() * joint.data.local_anchor1();
-                    let a2 = b2.position() * joint.data.local_anchor2();
-                    worst = worst.max((a1 - a2).length() as f64);
-                }
-            }
+        for (b1, b2, l1, l2) in &self.anchors {
+            let a1 = bodies[*b1].position() * *l1;
+            let a2 = bodies[*b2].position() * *l2;
+            worst = worst.max((a1 - a2).length() as f64);
         }
         worst
     }

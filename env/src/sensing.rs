@@ -60,46 +60,83 @@ pub struct HeightMap {
     pub heights: Vec<Option<f32>>,
 }
 
-impl HeightMap {
-    /// Casts one downward ray per cell centre, seeing only the terrain.
-    pub fn measure(
-        config: &HeightMapConfig,
-        center: [f64; 2],
-        bodies: &RigidBodySet,
-        colliders: &ColliderSet,
-        broad_phase: &BroadPhaseBvh,
-        narrow_phase: &NarrowPhase,
-    ) -> HeightMap {
-        let half_cells = (config.half_extent / config.cell).round() as i64;
-        let n = (2 * half_cells + 1) as usize;
+/// The parts of a rapier world that sensor rays query.
+#[derive(Clone, Copy)]
+pub struct RayScene<'a> {
+    /// The bodies.
+    pub bodies: &'a RigidBodySet,
+    /// The colliders.
+    pub colliders: &'a ColliderSet,
+    /// The broad phase (its BVH answers the rays).
+    pub broad_phase: &'a BroadPhaseBvh,
+    /// The narrow phase (its query dispatcher).
+    pub narrow_phase: &'a NarrowPhase,
+}
+
+impl<'a> RayScene<'a> {
+    /// The ray-query view of a world.
+    pub fn of(world: &'a PhysicsWorld) -> RayScene<'a> {
+        RayScene {
+            bodies: &world.bodies,
+            colliders: &world.colliders,
+            broad_phase: &world.broad_phase,
+            narrow_phase: &world.narrow_phase,
+        }
+    }
+
+    /// Runs `f` with a caster of one downward ray at `(x, y)` from `ray_height` that sees only
+    /// the terrain: the terrain's height there, `None` where no ray hit.
+    fn with_terrain_rays<R>(
+        &self,
+        ray_height: f64,
+        f: impl FnOnce(&dyn Fn(f64, f64) -> Option<f32>) -> R,
+    ) -> R {
         let filter = QueryFilter::default().groups(InteractionGroups::new(
             SENSOR_GROUP,
             TERRAIN_GROUP,
             InteractionTestMode::And,
         ));
-        let query = broad_phase.as_query_pipeline(
-            narrow_phase.query_dispatcher(),
-            bodies,
-            colliders,
+        let query = self.broad_phase.as_query_pipeline(
+            self.narrow_phase.query_dispatcher(),
+            self.bodies,
+            self.colliders,
             filter,
         );
-        let top = config.ray_height as Real;
+        let top = ray_height as Real;
+        f(&|x, y| {
+            let ray = Ray::new(
+                Vector::new(x as Real, y as Real, top),
+                Vector::new(0.0, 0.0, -1.0),
+            );
+            query
+                .cast_ray(&ray, top + 1.0, true)
+                .map(|(_, toi)| top - toi)
+        })
+    }
+}
+
+impl HeightMapConfig {
+    /// Cells from the centre to an edge of the map (the map has `2 h + 1` cells a side).
+    fn half_cells(&self) -> i64 {
+        (self.half_extent / self.cell).round() as i64
+    }
+}
+
+impl HeightMap {
+    /// Casts one downward ray per cell centre, seeing only the terrain.
+    pub fn measure(config: &HeightMapConfig, center: [f64; 2], scene: RayScene) -> HeightMap {
+        let half_cells = config.half_cells();
+        let n = (2 * half_cells + 1) as usize;
         let mut heights = Vec::with_capacity(n * n);
-        for iy in -half_cells..=half_cells {
-            for ix in -half_cells..=half_cells {
-                let x = center[0] + ix as f64 * config.cell;
-                let y = center[1] + iy as f64 * config.cell;
-                let ray = Ray::new(
-                    Vector::new(x as Real, y as Real, top),
-                    Vector::new(0.0, 0.0, -1.0),
-                );
-                heights.push(
-                    query
-                        .cast_ray(&ray, top + 1.0, true)
-                        .map(|(_, toi)| top - toi),
-                );
+        scene.with_terrain_rays(config.ray_height, |cast| {
+            for iy in -half_cells..=half_cells {
+                for ix in -half_cells..=half_cells {
+                    let x = center[0] + ix as f64 * config.cell;
+                    let y = center[1] + iy as f64 * config.cell;
+                    heights.push(cast(x, y));
+                }
             }
-        }
+        });
         HeightMap {
             center,
             cell: config.cell,
@@ -108,27 +145,55 @@ impl HeightMap {
         }
     }
 
+    /// `E` of the map that [`HeightMap::measure`] would give at `center`, taken at its centre
+    /// over [`HeightMapConfig::roughness_radius`] (the same value bit for bit), casting only
+    /// the rays of the cells within that radius: what an observation needs.
+    pub fn roughness_at(config: &HeightMapConfig, center: [f64; 2], scene: RayScene) -> f64 {
+        scene.with_terrain_rays(config.ray_height, |cast| {
+            let grid = (center, config.cell, config.half_cells());
+            mean_height_within(grid, center, config.roughness_radius, |_, _, x, y| {
+                cast(x, y)
+            })
+        })
+    }
+
     /// The paper's roughness estimate `E`: mean height of the cells that hold a measurement
     /// within `radius` of `point` (0 when none does).
     pub fn roughness(&self, point: [f64; 2], radius: f64) -> f64 {
         let half = (self.n / 2) as i64;
-        let (mut sum, mut count) = (0.0, 0usize);
-        for iy in 0..self.n {
-            for ix in 0..self.n {
-                let x = self.center[0] + (ix as i64 - half) as f64 * self.cell;
-                let y = self.center[1] + (iy as i64 - half) as f64 * self.cell;
-                if (x - point[0]).powi(2) + (y - point[1]).powi(2) <= radius * radius {
-                    if let Some(h) = self.heights[iy * self.n + ix] {
-                        sum += h as f64;
-                        count += 1;
-                    }
+        let grid = (self.center, self.cell, half);
+        mean_height_within(grid, point, radius, |ix, iy, _, _| {
+            self.heights[((iy + half) as usize) * self.n + (ix + half) as usize]
+        })
+    }
+}
+
+/// Mean of `height(ix, iy, x, y)` over the cells `(ix, iy)` (from `-half` to `half`, row by
+/// row) of the grid `(center, cell, half)` whose centres `(x, y)` lie within `radius` of
+/// `point`, skipping cells without a height (0 when none has one). `height` is called only
+/// for the cells within the radius.
+fn mean_height_within(
+    (center, cell, half): ([f64; 2], f64, i64),
+    point: [f64; 2],
+    radius: f64,
+    mut height: impl FnMut(i64, i64, f64, f64) -> Option<f32>,
+) -> f64 {
+    let (mut sum, mut count) = (0.0, 0usize);
+    for iy in -half..=half {
+        for ix in -half..=half {
+            let x = center[0] + ix as f64 * cell;
+            let y = center[1] + iy as f64 * cell;
+            if (x - point[0]).powi(2) + (y - point[1]).powi(2) <= radius * radius {
+                if let Some(h) = height(ix, iy, x, y) {
+                    sum += h as f64;
+                    count += 1;
                 }
             }
         }
-        if count == 0 {
-            0.0
-        } else {
-            sum / count as f64
-        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        sum / count as f64
     }
 }

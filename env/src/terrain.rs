@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
 use crate::path::{Polyline, V2};
-use crate::robot::{ROBOT_GROUP, SENSOR_GROUP, TERRAIN_GROUP};
+use crate::robot::{GROUND_GROUP, OBSTACLE_GROUP, ROBOT_GROUP, SENSOR_GROUP};
 
 /// Obstacle heights used by the paper's GA sweep (m); 0 is flat ground.
 pub const PAPER_HEIGHTS: [f64; 6] = [0.0, 0.01, 0.025, 0.035, 0.05, 0.10];
@@ -254,17 +254,15 @@ impl Terrain {
         bodies: &mut RigidBodySet,
         colliders: &mut ColliderSet,
     ) -> RigidBodyHandle {
-        let groups = InteractionGroups::new(
-            TERRAIN_GROUP,
-            ROBOT_GROUP | SENSOR_GROUP,
-            InteractionTestMode::And,
-        );
+        let filter = ROBOT_GROUP | SENSOR_GROUP;
+        let ground_groups = InteractionGroups::new(GROUND_GROUP, filter, InteractionTestMode::And);
+        let groups = InteractionGroups::new(OBSTACLE_GROUP, filter, InteractionTestMode::And);
         let ground = bodies.insert(RigidBodyBuilder::fixed().build());
         colliders.insert_with_parent(
             ColliderBuilder::cuboid(200.0, 200.0, 0.5)
                 .translation(Vector::new(0.0, 0.0, -0.5))
                 .friction(self.friction as Real)
-                .collision_groups(groups)
+                .collision_groups(ground_groups)
                 .build(),
             ground,
             bodies,

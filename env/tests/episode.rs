@@ -3,7 +3,7 @@
 use hexcpg_env::batch::BatchEpisodes;
 use hexcpg_env::params::{CpgParams, Gait, PgmParams};
 use hexcpg_env::robot::ROBOT_GROUP;
-use hexcpg_env::sensing::{HeightMap, HeightMapConfig};
+use hexcpg_env::sensing::{HeightMap, HeightMapConfig, RayScene};
 use hexcpg_env::terrain::{BoxObstacle, Terrain, TerrainConfig};
 use hexcpg_env::{rollout, ConfigError, Episode, EpisodeConfig, TaskConfig};
 use rapier3d::prelude::*;
@@ -306,23 +306,13 @@ fn height_map_sees_boxes_and_roughness_follows() {
             ))
             .build(),
     );
-    let mut broad = BroadPhaseBvh::new();
-    let mut narrow = NarrowPhase::new();
     let mut world = PhysicsWorld::new();
     std::mem::swap(&mut world.bodies, &mut bodies);
     std::mem::swap(&mut world.colliders, &mut colliders);
     world.step();
-    std::mem::swap(&mut broad, &mut world.broad_phase);
-    std::mem::swap(&mut narrow, &mut world.narrow_phase);
+    let scene = RayScene::of(&world);
     let cfg = HeightMapConfig::default();
-    let hm = HeightMap::measure(
-        &cfg,
-        [0.0, 0.0],
-        &world.bodies,
-        &world.colliders,
-        &broad,
-        &narrow,
-    );
+    let hm = HeightMap::measure(&cfg, [0.0, 0.0], scene);
     assert_eq!(hm.n, 21);
     let at = |x: f64, y: f64| {
         let ix = ((x / cfg.cell).round() as i64 + 10) as usize;
@@ -342,6 +332,16 @@ fn height_map_sees_boxes_and_roughness_follows() {
         .count();
     assert!((e - 25.0 * 0.05 / inside as f64).abs() < 1e-3, "E = {e}");
     assert_eq!(hm.roughness([5.0, 5.0], 0.5), 0.0);
+    // An observation casts only the rays within the radius, for the same E bit for bit.
+    for (center, radius) in [([0.0, 0.0], 0.5), ([0.12, -0.07], 0.3), ([0.2, 0.1], 1.0)] {
+        let cfg = HeightMapConfig {
+            roughness_radius: radius,
+            ..cfg
+        };
+        let map = HeightMap::measure(&cfg, center, scene);
+        let e = HeightMap::roughness_at(&cfg, center, scene);
+        assert_eq!(e, map.roughness(center, radius));
+    }
 }
 
 #[test]

@@ -6,7 +6,7 @@ use std::time::Instant;
 use hexcpg_env::batch::BatchEpisodes;
 use hexcpg_env::params::Gait;
 use hexcpg_env::robot::RobotModel;
-use hexcpg_env::{ConfigError, Episode, EpisodeConfig};
+use hexcpg_env::{ConfigError, CpgParams, Episode, EpisodeConfig};
 use serde::Serialize;
 
 use crate::controller::{observation_context, Controller, PgmController, DEFAULT_SWITCH_MARGIN};
@@ -49,6 +49,62 @@ pub struct BenchReport {
     pub repeats: usize,
     /// The batched part.
     pub batched: BatchedFigures,
+    /// Where one thread's time goes, per simulated second.
+    pub profile: BenchProfile,
+}
+
+/// Wall milliseconds per simulated second in each part of an episode's steps, from the fastest
+/// of `repeats` more runs of the single-thread episode with [`Episode::enable_profiling`] (a
+/// few clock reads per physics step, so the headline figures come from the unprofiled runs).
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchProfile {
+    /// rapier's steps.
+    pub physics_ms: f64,
+    /// The CPG and the leg IK with the 18 motor targets.
+    pub cpg_ik_ms: f64,
+    /// The observations' height-map ray casts (one observation per control period).
+    pub sensing_ms: f64,
+    /// The rest of the steps: reward, fall checks, joint error, the rest of the observation.
+    pub other_ms: f64,
+}
+
+impl BenchProfile {
+    /// One line: `physics 21.3, CPG + IK 1.9, sensing 0.4, other 0.7 ms per simulated s`.
+    pub fn summary(&self) -> String {
+        format!(
+            "physics {:.1}, CPG + IK {:.1}, sensing {:.1}, other {:.1} ms per simulated s",
+            self.physics_ms, self.cpg_ik_ms, self.sensing_ms, self.other_ms
+        )
+    }
+}
+
+/// Steps `periods` control periods of `params` (stopping when the episode terminates).
+fn walk(ep: &mut Episode, params: &CpgParams, periods: usize) -> Result<(), ConfigError> {
+    for _ in 0..periods {
+        if ep.step(params)?.terminated {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// [`BenchProfile`] of one episode of the benchmark.
+fn profile(
+    config: &EpisodeConfig,
+    params: &CpgParams,
+    periods: usize,
+) -> Result<BenchProfile, ConfigError> {
+    let (mut ep, _) = Episode::reset(0, config)?;
+    ep.enable_profiling();
+    walk(&mut ep, params, periods)?;
+    let p = ep.profile().expect("profiling is on");
+    let per_s = 1e3 / ep.sim_time().max(1e-12);
+    Ok(BenchProfile {
+        physics_ms: p.physics_s * per_s,
+        cpg_ik_ms: p.cpg_ik_s * per_s,
+        sensing_ms: p.sensing_s * per_s,
+        other_ms: (p.total_s - p.physics_s - p.cpg_ik_s - p.sensing_s).max(0.0) * per_s,
+    })
 }
 
 /// Runs the benchmark: a tripod walking on flat ground for `seconds` of simulated time, each
@@ -73,11 +129,7 @@ pub fn run(
     for _ in 0..repeats {
         let (mut ep, _) = Episode::reset(0, config)?;
         let t0 = Instant::now();
-        for _ in 0..periods {
-            if ep.step(&params)?.terminated {
-                break;
-            }
-        }
+        walk(&mut ep, &params, periods)?;
         let wall = t0.elapsed().as_secs_f64();
         let sum = ep.summary();
         single_sps = single_sps.max(sum.physics_steps as f64 / wall);
@@ -105,6 +157,15 @@ pub fn run(
         }
         batched_sps = batched_sps.max(steps.iter().sum::<u64>() as f64 / wall_b);
     }
+    let mut fastest: Option<(f64, BenchProfile)> = None;
+    for _ in 0..repeats {
+        let p = profile(config, &params, periods)?;
+        let total = p.physics_ms + p.cpg_ik_ms + p.sensing_ms + p.other_ms;
+        if fastest.as_ref().is_none_or(|(t, _)| total < *t) {
+            fastest = Some((total, p));
+        }
+    }
+    let (_, profile) = fastest.expect("repeats >= 1");
     Ok(BenchReport {
         physics_steps_per_s: single_sps,
         real_time_factor: single_sps / config.physics.rate_hz,
@@ -120,6 +181,7 @@ pub fn run(
             physics_steps_per_s: batched_sps,
             scaling: batched_sps / single_sps,
         },
+        profile,
     })
 }
 
