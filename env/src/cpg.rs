@@ -221,6 +221,36 @@ pub struct Cpg {
     pub z: [[f64; 2]; NUM_LEGS],
     /// Network constants.
     pub config: CpgConfig,
+    /// `sin_cos(phi_i - phi_j)` of the last phase offsets stepped with.
+    rotations: RotationCache,
+}
+
+/// The coupling rotations `sin_cos(phi_i - phi_j)` of every leg pair for the phase offsets
+/// `phi`: they change only with the parameters, so [`Cpg::step`] computes them once per
+/// parameter set instead of 30 times a step. A cache, not state: it never makes two networks
+/// unequal.
+#[derive(Debug, Clone, Copy, Default)]
+struct RotationCache(Option<([f64; NUM_LEGS], [[(f64, f64); NUM_LEGS]; NUM_LEGS])>);
+
+impl PartialEq for RotationCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl RotationCache {
+    /// Makes the cache hold the rotations for `phi` (computed unless it already does).
+    fn update(&mut self, phi: &[f64; NUM_LEGS]) {
+        if self.0.as_ref().is_none_or(|(p, _)| p != phi) {
+            let sc = std::array::from_fn(|i| std::array::from_fn(|j| (phi[i] - phi[j]).sin_cos()));
+            self.0 = Some((*phi, sc));
+        }
+    }
+
+    /// The rotations of the last [`RotationCache::update`].
+    fn table(&self) -> &[[(f64, f64); NUM_LEGS]; NUM_LEGS] {
+        &self.0.as_ref().expect("updated before use").1
+    }
 }
 
 /// Limit on the normalised state `|u|, |w|`: the state is clamped here so it can never diverge.
@@ -245,6 +275,7 @@ impl Cpg {
         let mut cpg = Cpg {
             z: [[0.0; 2]; NUM_LEGS],
             config,
+            rotations: RotationCache::default(),
         };
         let phi = params.leg_phase_offsets();
         for i in 0..NUM_LEGS {
@@ -263,6 +294,7 @@ impl Cpg {
         let mut cpg = Cpg {
             z: [[0.0; 2]; NUM_LEGS],
             config,
+            rotations: RotationCache::default(),
         };
         for i in 0..NUM_LEGS {
             let c = cpg.cycle(params, i);
@@ -286,6 +318,8 @@ impl Cpg {
         let omega = 2.0 * PI * cfg.f_gait;
         let lambda_pair = cfg.lambda * cfg.coupling.pair_gain();
         let phi = params.leg_phase_offsets();
+        self.rotations.update(&phi);
+        let rot = self.rotations.table();
         let cycles: [Cycle; NUM_LEGS] = std::array::from_fn(|i| self.cycle(params, i));
         let maps: [[f64; 2]; NUM_LEGS] = std::array::from_fn(|i| cycles[i].phase_map(self.z[i]));
         let mut dz = [[0.0; 2]; NUM_LEGS];
@@ -305,8 +339,7 @@ impl Cpg {
                 if !cfg.coupling.couples(i, j) {
                     continue;
                 }
-                let psi = phi[i] - phi[j];
-                let (s, co) = psi.sin_cos();
+                let (s, co) = rot[i][j];
                 let pj = maps[j];
                 let rot = [co * pj[0] - s * pj[1], s * pj[0] + co * pj[1]];
                 let target = c.inverse_phase_map(rot);

@@ -49,7 +49,12 @@ impl LegLengths {
     /// frame) for a leg whose outward direction has yaw `psi`. Unreachable targets are clamped
     /// onto the workspace (`clamped = true`); the result is never NaN for finite input.
     pub fn solve(&self, target: [f64; 3], psi: f64) -> IkSolution {
-        let (so, co) = psi.sin_cos();
+        self.solve_sin_cos(target, psi.sin_cos())
+    }
+
+    /// [`LegLengths::solve`] given `psi.sin_cos()` (a leg's yaw is fixed: its robot computes
+    /// the pair once, not every step).
+    pub fn solve_sin_cos(&self, target: [f64; 3], (so, co): (f64, f64)) -> IkSolution {
         let o = [co, so];
         let p = [-so, co];
         let fo = target[0] * o[0] + target[1] * o[1];

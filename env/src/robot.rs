@@ -287,6 +287,8 @@ pub struct LegSetup {
     pub hip: [f64; 3],
     /// Outward yaw of the leg.
     pub yaw: f64,
+    /// `yaw.sin_cos()`, for the leg IK of every step.
+    pub yaw_sin_cos: (f64, f64),
     /// Scaled link lengths.
     pub lengths: LegLengths,
     /// Horizontal neutral foot position relative to the hip (body frame).
@@ -348,6 +350,7 @@ impl Hexapod {
             LegSetup {
                 hip: [geom.hips[i][0], geom.hips[i][1], 0.0],
                 yaw,
+                yaw_sin_cos: yaw.sin_cos(),
                 lengths,
                 neutral,
                 q_stand,
@@ -550,7 +553,7 @@ impl Hexapod {
         for (i, leg) in self.legs.iter().enumerate() {
             let off = offsets[i];
             let target = [leg.neutral[0] + off[0], leg.neutral[1], off[1]];
-            let sol = leg.lengths.solve(target, leg.yaw);
+            let sol = leg.lengths.solve_sin_cos(target, leg.yaw_sin_cos);
             if sol.clamped {
                 clamps += 1;
             }
