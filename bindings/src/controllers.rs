@@ -244,6 +244,7 @@ impl EvalController {
                 self.tuned.as_ref(),
                 self.beam_width,
                 self.switch_margin,
+                None,
             )
             .map_err(verr)?;
         Ok(f(c.as_mut()))

@@ -81,8 +81,50 @@ pub struct Decision {
     pub switched: bool,
 }
 
+/// The stuck rule of the PGM controller, an extension beyond the paper (docs/design.md
+/// section 8): when the body's mean forward speed over the last `window` periods is below
+/// `min_speed`, the robot is taken to be stuck (against a box), and for the next `hold`
+/// periods the beam search runs with the evidence `b = ` the bin of `b` (a high step), instead
+/// of re-inferring, every period, the gait that got stuck. The factor graph conditions the
+/// other parameters on that `b`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StuckEvidence {
+    /// Periods averaged, in `1..=100`.
+    pub window: usize,
+    /// Mean forward body speed (m/s) below which the robot is stuck, in `[0, 1]`.
+    pub min_speed: f64,
+    /// Step height `b` (m) clamped while stuck, in the range of `b`.
+    pub b: f64,
+    /// Periods the evidence is held once the rule fires, in `1..=100`.
+    pub hold: usize,
+}
+
+impl Default for StuckEvidence {
+    /// 4 periods (2 s) below 0.05 m/s; `b` 0.085 m (a bin above every gait the GA kept for the
+    /// course's low boxes) for 4 periods.
+    fn default() -> Self {
+        StuckEvidence {
+            window: 4,
+            min_speed: 0.05,
+            b: 0.085,
+            hold: 4,
+        }
+    }
+}
+
+impl StuckEvidence {
+    /// Each value within its range; the error names the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        ConfigError::check_range("stuck.window", self.window as f64, 1.0, 100.0)?;
+        ConfigError::check_range("stuck.min_speed", self.min_speed, 0.0, 1.0)?;
+        ConfigError::check_range("stuck.b", self.b, B_RANGE.0, B_RANGE.1)?;
+        ConfigError::check_range("stuck.hold", self.hold as f64, 1.0, 100.0)
+    }
+}
+
 /// The PGM controller: beam search -> most probable set `P*`, with the phase-pattern
-/// hysteresis described in the module doc.
+/// hysteresis described in the module doc and, optionally, the [`StuckEvidence`] rule.
 #[derive(Debug, Clone)]
 pub struct PgmController<'a> {
     /// The model.
@@ -91,9 +133,17 @@ pub struct PgmController<'a> {
     pub beam_width: usize,
     /// Switch margin (nats); 0 = the paper's plain controller.
     pub switch_margin: f64,
+    /// The stuck rule (`None`: off, the paper's controller).
+    pub stuck: Option<StuckEvidence>,
     current: Option<PgmParams>,
     /// Periods whose phase pattern changed (since the last reset).
     pub switches: usize,
+    /// Times the stuck rule fired (since the last reset).
+    pub stuck_events: usize,
+    /// Forward speeds of the periods since the last firing (the last `window` kept).
+    speeds: Vec<f64>,
+    /// Periods left with the stuck evidence.
+    hold_left: usize,
 }
 
 impl<'a> PgmController<'a> {
@@ -103,9 +153,41 @@ impl<'a> PgmController<'a> {
             model,
             beam_width: beam_width.max(1),
             switch_margin: switch_margin.max(0.0),
+            stuck: None,
             current: None,
             switches: 0,
+            stuck_events: 0,
+            speeds: Vec::new(),
+            hold_left: 0,
         }
+    }
+
+    /// The same controller with the stuck rule `stuck` (`None`: off).
+    pub fn with_stuck(mut self, stuck: Option<StuckEvidence>) -> Self {
+        self.stuck = stuck;
+        self
+    }
+
+    /// Whether this period runs with the stuck evidence, given the body's forward speed now
+    /// (advances the rule's state).
+    fn stuck_now(&mut self, forward_speed: f64) -> Option<StuckEvidence> {
+        let rule = self.stuck?;
+        if self.hold_left > 0 {
+            self.hold_left -= 1;
+            return Some(rule);
+        }
+        self.speeds.push(forward_speed);
+        if self.speeds.len() > rule.window {
+            self.speeds.remove(0);
+        }
+        let mean = self.speeds.iter().sum::<f64>() / self.speeds.len() as f64;
+        if self.speeds.len() == rule.window && mean < rule.min_speed {
+            self.speeds.clear();
+            self.hold_left = rule.hold - 1;
+            self.stuck_events += 1;
+            return Some(rule);
+        }
+        None
     }
 
     /// The parameters in force (the last decision).
@@ -169,9 +251,27 @@ impl Controller for PgmController<'_> {
     fn reset(&mut self) {
         self.current = None;
         self.switches = 0;
+        self.stuck_events = 0;
+        self.speeds.clear();
+        self.hold_left = 0;
     }
 
     fn act_pgm(&mut self, obs: &Observation) -> PgmParams {
+        if let Some(rule) = self.stuck_now(obs.velocity_body[0]) {
+            let mut ev: Evidence = [None; NUM_PGM_PARAMS];
+            ev[var::B] = Some(self.model.binnings[var::B].index(rule.b));
+            let best = &self
+                .model
+                .beam_search_with_evidence(&observation_context(obs), self.beam_width, &ev)[0];
+            let switched = self
+                .current
+                .is_some_and(|c| self.model.bins_of(&c)[var::K1..] != best.bins[var::K1..]);
+            if switched {
+                self.switches += 1;
+            }
+            self.current = Some(best.params);
+            return best.params;
+        }
         let d = PgmController::decide(
             self.model,
             &observation_context(obs),
@@ -465,6 +565,52 @@ mod tests {
         assert_eq!(c.switches, 1);
         c.reset();
         assert!(c.current().is_none());
+    }
+
+    #[test]
+    fn the_stuck_rule_clamps_b_after_a_slow_window_and_holds_it() {
+        let m = synthetic::model(300);
+        let rule = StuckEvidence {
+            window: 3,
+            min_speed: 0.05,
+            b: 0.105,
+            hold: 2,
+        };
+        let at = |speed: f64| {
+            let mut o = obs(0.0, 0.0);
+            o.velocity_body[0] = speed;
+            o
+        };
+        let mut plain = PgmController::new(&m, 5, 3.0);
+        let mut c = PgmController::new(&m, 5, 3.0).with_stuck(Some(rule));
+        let high = m.binnings[var::B].index(rule.b);
+        let bin_b = |p: &PgmParams| m.binnings[var::B].index(p.b);
+        // Walking: the rule never fires and the decisions are the paper's controller's.
+        for _ in 0..5 {
+            assert_eq!(c.act_pgm(&at(0.3)), plain.act_pgm(&at(0.3)));
+        }
+        assert_eq!(c.stuck_events, 0);
+        // Two slow periods are not a full window of them (the fast ones still count).
+        c.act_pgm(&at(0.0));
+        c.act_pgm(&at(0.0));
+        assert_eq!(c.stuck_events, 0);
+        // The third makes the window's mean slow: b is clamped for this period and the hold.
+        let p = c.act_pgm(&at(0.0));
+        assert_eq!((c.stuck_events, bin_b(&p)), (1, high));
+        assert_ne!(bin_b(&plain.act_pgm(&at(0.0))), high, "the free search picks another b");
+        assert_eq!(bin_b(&c.act_pgm(&at(0.3))), high, "held although moving");
+        assert_eq!(c.stuck_events, 1);
+        // After the hold the window starts empty, so the rule cannot fire at once again.
+        c.act_pgm(&at(0.0));
+        c.act_pgm(&at(0.0));
+        assert_eq!(c.stuck_events, 1);
+        c.reset();
+        assert_eq!(c.stuck_events, 0);
+        assert!(StuckEvidence { b: 0.5, ..rule }
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("stuck.b"));
     }
 
     #[test]

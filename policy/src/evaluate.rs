@@ -34,7 +34,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{
-    Controller, OracleController, PgmController, TripodController, TripodGait,
+    Controller, OracleController, PgmController, StuckEvidence, TripodController, TripodGait,
 };
 use crate::dataset::Dataset;
 use crate::metrics::{periods_per_sample, EpisodeMeter};
@@ -462,7 +462,7 @@ impl ControllerKind {
     }
 
     /// The controller the evaluation runs for this kind: the PGM controller of `model` (beam
-    /// width `beam_width`, switch margin `switch_margin`), the tripod, the tripod with the
+    /// width `beam_width`, switch margin `switch_margin`, stuck rule `stuck`), the tripod, the tripod with the
     /// base gait `tuned_tripod`, or a copy of `oracle`.
     pub fn controller<'a>(
         self,
@@ -471,13 +471,17 @@ impl ControllerKind {
         tuned_tripod: Option<&TripodGait>,
         beam_width: usize,
         switch_margin: f64,
+        stuck: Option<StuckEvidence>,
     ) -> Result<Box<dyn Controller + 'a>, String> {
         Ok(match self {
-            ControllerKind::Pgm => Box::new(PgmController::new(
-                model.ok_or("the pgm controller needs a model (--model)")?,
-                beam_width,
-                switch_margin,
-            )),
+            ControllerKind::Pgm => Box::new(
+                PgmController::new(
+                    model.ok_or("the pgm controller needs a model (--model)")?,
+                    beam_width,
+                    switch_margin,
+                )
+                .with_stuck(stuck),
+            ),
             ControllerKind::Tripod => Box::new(TripodController::default()),
             ControllerKind::TunedTripod => Box::new(TripodController::tuned(
                 *tuned_tripod
@@ -517,6 +521,9 @@ pub struct EvalSettings {
     /// The tuned tripod's base gait (when `controllers` has `tuned-tripod`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tuned_tripod: Option<TripodGait>,
+    /// The PGM controller's stuck rule (absent: off, the paper's controller).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pgm_stuck: Option<StuckEvidence>,
 }
 
 /// One row of the report: a controller on a (terrain, path).
@@ -674,6 +681,7 @@ pub fn evaluate(
             settings.tuned_tripod.as_ref(),
             settings.beam_width,
             settings.switch_margin,
+            settings.pgm_stuck,
         )
     };
     for &c in &settings.controllers {
@@ -797,6 +805,7 @@ mod tests {
             roughness_radius: DEFAULT_ROUGHNESS_RADIUS,
             robot: "standard".into(),
             tuned_tripod: None,
+            pgm_stuck: None,
         };
         let a = evaluate(&specs, &settings, None, None, 1, false).unwrap();
         let b = evaluate(&specs, &settings, None, None, 2, false).unwrap();

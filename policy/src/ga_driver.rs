@@ -116,6 +116,7 @@ pub fn score_genomes(
         },
         seed,
         fall_penalty,
+        ..SweepConfig::default()
     };
     config.validate().map_err(|e| e.to_string())?;
     let run = RunSpec {
@@ -128,7 +129,7 @@ pub fn score_genomes(
     let jobs: Vec<Job> = genomes
         .iter()
         .enumerate()
-        .flat_map(|(i, g)| config.fitness_jobs(&run, Some(i), *g))
+        .flat_map(|(i, g)| config.fitness_jobs(&run, 0, Some(i), *g))
         .collect();
     let pool = hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())?;
     let outcomes = evaluate_jobs(&pool, &jobs, &|| {})?;

@@ -12,6 +12,11 @@
 //!   12 unseen 25 s rollouts (the tripod in 4).
 //! - **Fields**: field `f` has the seed [`field_seed`]`(seed, f)` in every run, so all runs and
 //!   the tripod baseline see the same terrains.
+//! - **Fitness levers** (docs/design.md section 6, all off by default):
+//!   [`SweepConfig::fresh_fields`] (new fields every generation, elites re-scored),
+//!   [`SweepConfig::evaluation_start`] (random phase and parameter ramp as in the evaluation),
+//!   [`SweepConfig::stall_seconds`] (a stall ends the rollout and costs the fall penalty),
+//!   [`SweepConfig::risk_fraction`] (the mean of the worst rollouts).
 //! - A rollout's result depends only on its [`Job`] (parameters, field seed, config), so the
 //!   dataset does not depend on how many threads or machines evaluate the jobs.
 //! - **Mirror symmetry**: for a robot that is left/right symmetric (no degraded leg) and
@@ -56,6 +61,50 @@ pub struct SweepConfig {
     /// 0 = the paper's fitness. Missing from a file written before it existed: 0.
     #[serde(default)]
     pub fall_penalty: f64,
+    /// Draw the obstacle fields anew every generation (the same fields for every individual
+    /// of a generation, so they compare fairly; the elites are re-scored on them): generation
+    /// `g`'s field `f` has the seed [`field_seed`]`(seed, g * fields + f)`. Off: every
+    /// generation sees the fields of generation 0 (the paper's sweep). Missing from a file
+    /// written before it existed: off.
+    #[serde(default)]
+    pub fresh_fields: bool,
+    /// Start every rollout as `hexcpg evaluate` starts an episode: the CPG at a random phase
+    /// (from the field's seed) and the parameters ramped in from the settled tripod over
+    /// [`EVALUATION_RAMP_SECONDS`]. Off: the settled tripod at phase 0, no ramp. Missing:
+    /// off.
+    #[serde(default)]
+    pub evaluation_start: bool,
+    /// Window (s) of the stall rule, in `[0, 60]`; 0 = off. A rollout whose line integral
+    /// gains less than [`SweepConfig::stall_progress`] over the last `stall_seconds` has
+    /// stalled: it ends there and is charged [`SweepConfig::fall_penalty`] like a fall.
+    /// Missing: 0.
+    #[serde(default)]
+    pub stall_seconds: f64,
+    /// Least line-integral gain (m) over the stall window, in `[0, 10]`. Missing: the
+    /// default, [`DEFAULT_STALL_PROGRESS`].
+    #[serde(default = "default_stall_progress")]
+    pub stall_progress: f64,
+    /// The score over the fields: the mean of the worst `risk_fraction` of an individual's
+    /// rollouts (rounded up to whole rollouts), in `(0, 1]`; 1 = the mean over all fields,
+    /// 0.25 = the mean of the worst quarter (a risk-aware score). Missing: 1.
+    #[serde(default = "default_risk_fraction")]
+    pub risk_fraction: f64,
+}
+
+/// [`SweepConfig::stall_progress`]'s default (m): a walking gait gains 0.6-1.2 m of line
+/// integral in 3 s, one stuck against a box almost nothing.
+pub const DEFAULT_STALL_PROGRESS: f64 = 0.15;
+
+/// The parameter ramp (s) of a rollout with [`SweepConfig::evaluation_start`]: the
+/// evaluation's (`hexcpg evaluate --param-ramp`'s default).
+pub const EVALUATION_RAMP_SECONDS: f64 = crate::evaluate::DEFAULT_PARAM_RAMP;
+
+fn default_stall_progress() -> f64 {
+    DEFAULT_STALL_PROGRESS
+}
+
+fn default_risk_fraction() -> f64 {
+    1.0
 }
 
 /// Commanded curvatures (1/m) of the paper's GA sweep (the default [`SweepConfig::curvatures`]).
@@ -78,6 +127,11 @@ impl Default for SweepConfig {
             seed: 0,
             keep: 9,
             fall_penalty: DEFAULT_FALL_PENALTY,
+            fresh_fields: false,
+            evaluation_start: false,
+            stall_seconds: 0.0,
+            stall_progress: DEFAULT_STALL_PROGRESS,
+            risk_fraction: 1.0,
         }
     }
 }
@@ -123,6 +177,15 @@ impl SweepConfig {
         ConfigError::check_range("seconds", self.seconds, 0.5, 600.0)?;
         ConfigError::check_range("density", self.density, 0.0, 20.0)?;
         ConfigError::check_range("fall_penalty", self.fall_penalty, 0.0, 100.0)?;
+        ConfigError::check_range("stall_seconds", self.stall_seconds, 0.0, 60.0)?;
+        ConfigError::check_range("stall_progress", self.stall_progress, 0.0, 10.0)?;
+        if !(self.risk_fraction > 0.0 && self.risk_fraction <= 1.0) {
+            return Err(ConfigError::OutOfRange {
+                field: "risk_fraction".into(),
+                value: self.risk_fraction,
+                allowed: "(0, 1]".into(),
+            });
+        }
         if self.keep < 1 || self.keep > self.ga.population {
             return Err(ConfigError::OutOfRange {
                 field: "keep".into(),
@@ -165,14 +228,21 @@ impl SweepConfig {
 }
 
 impl SweepConfig {
-    /// The rollouts of one fitness evaluation: `genome` on each of the `fields` fields of
-    /// `run` (field `f` with seed [`field_seed`]`(seed, f)`).
+    /// The rollouts of one fitness evaluation in generation `generation`: `genome` on each of
+    /// the `fields` fields of `run` (field `f` with seed [`field_seed`]`(seed, f)`, or
+    /// `field_seed(seed, generation * fields + f)` with [`SweepConfig::fresh_fields`]).
     pub fn fitness_jobs(
         &self,
         run: &RunSpec,
+        generation: usize,
         individual: Option<usize>,
         genome: Genome,
     ) -> Vec<Job> {
+        let first = if self.fresh_fields {
+            generation * self.fields
+        } else {
+            0
+        };
         (0..self.fields)
             .map(|f| Job {
                 run: run.index,
@@ -183,8 +253,11 @@ impl SweepConfig {
                 density: self.density,
                 curvature: run.curvature,
                 robot: run.robot.clone(),
-                field_seed: field_seed(self.seed, f),
+                field_seed: field_seed(self.seed, first + f),
                 seconds: self.seconds,
+                evaluation_start: self.evaluation_start,
+                stall_seconds: self.stall_seconds,
+                stall_progress: self.stall_progress,
             })
             .collect()
     }
@@ -244,6 +317,15 @@ pub struct Job {
     pub field_seed: u64,
     /// Simulated seconds.
     pub seconds: f64,
+    /// Start as the evaluation does ([`SweepConfig::evaluation_start`]). Missing: off.
+    #[serde(default)]
+    pub evaluation_start: bool,
+    /// Stall window (s), 0 = off ([`SweepConfig::stall_seconds`]). Missing: 0.
+    #[serde(default)]
+    pub stall_seconds: f64,
+    /// Least gain over the stall window (m) ([`SweepConfig::stall_progress`]).
+    #[serde(default = "default_stall_progress")]
+    pub stall_progress: f64,
 }
 
 /// What one rollout measured.
@@ -257,6 +339,10 @@ pub struct Outcome {
     pub roughness: f64,
     /// Whether the robot fell.
     pub fell: bool,
+    /// Whether the rollout stalled ([`SweepConfig::stall_seconds`]) and ended there.
+    /// Missing: false.
+    #[serde(default)]
+    pub stalled: bool,
     /// Physics steps simulated.
     pub physics_steps: u64,
 }
@@ -271,6 +357,10 @@ pub fn job_config(job: &Job) -> Result<EpisodeConfig, ConfigError> {
     };
     cfg.robot = RobotModel::preset(&job.robot)?;
     cfg.task = TaskConfig::Curvature { c: job.curvature };
+    if job.evaluation_start {
+        cfg.random_start_phase = true;
+        cfg.param_ramp_seconds = EVALUATION_RAMP_SECONDS;
+    }
     cfg.validate()?;
     Ok(cfg)
 }
@@ -283,14 +373,29 @@ pub fn run_job(job: &Job) -> Result<Outcome, ConfigError> {
     let cpg = params.expand();
     let (mut ep, _) = Episode::reset(job.field_seed, &cfg)?;
     let periods = ((job.seconds / cfg.control_period).round() as usize).max(1);
+    let window = (job.stall_seconds / cfg.control_period).round() as usize;
+    // The line integral after each period (index 0: before the first), for the stall rule.
+    let mut gained = Vec::with_capacity(if window > 0 { periods + 1 } else { 0 });
+    if window > 0 {
+        gained.push(0.0);
+    }
     let mut e_sum = 0.0;
     let mut n = 0usize;
+    let mut stalled = false;
     for _ in 0..periods {
         let r = ep.step(&cpg)?;
         e_sum += r.observation.roughness;
         n += 1;
         if r.terminated {
             break;
+        }
+        if window > 0 {
+            let now = gained[gained.len() - 1] + r.reward;
+            gained.push(now);
+            if n >= window && now - gained[n - window] < job.stall_progress {
+                stalled = true;
+                break;
+            }
         }
     }
     let s = ep.summary();
@@ -299,6 +404,7 @@ pub fn run_job(job: &Job) -> Result<Outcome, ConfigError> {
         realized_curvature: s.realized_curvature,
         roughness: e_sum / n.max(1) as f64,
         fell: s.fell,
+        stalled,
         physics_steps: s.physics_steps,
     })
 }
@@ -314,29 +420,53 @@ pub struct Scored {
     pub roughness: f64,
     /// Fraction of fields with a fall.
     pub fell_fraction: f64,
+    /// Fraction of fields where the rollout stalled. Missing: 0.
+    #[serde(default)]
+    pub stalled_fraction: f64,
 }
 
-/// The fitness of one rollout: its line integral, minus `fall_penalty` if the robot fell.
+/// The fitness of one rollout: its line integral, minus `fall_penalty` if the robot fell or
+/// stalled.
 pub fn rollout_fitness(o: &Outcome, fall_penalty: f64) -> f64 {
-    if o.fell {
+    if o.fell || o.stalled {
         o.fitness - fall_penalty
     } else {
         o.fitness
     }
 }
 
-/// Per-individual means of the outcomes of one fitness evaluation.
+/// Per-individual means of the outcomes of one fitness evaluation (the fitness over all of
+/// them: [`score`] with `risk_fraction` 1).
 pub fn average(outcomes: &[Outcome], fall_penalty: f64) -> Scored {
+    score(outcomes, fall_penalty, 1.0)
+}
+
+/// Per-individual figures of one fitness evaluation: the fitness is the mean of the worst
+/// `ceil(risk_fraction * n)` rollout fitnesses ([`SweepConfig::risk_fraction`]; 1 = the mean
+/// over all, summed in field order), the rest are means over all rollouts.
+pub fn score(outcomes: &[Outcome], fall_penalty: f64, risk_fraction: f64) -> Scored {
     let n = outcomes.len().max(1) as f64;
-    Scored {
-        fitness: outcomes
+    let fitness = if risk_fraction >= 1.0 {
+        outcomes
             .iter()
             .map(|o| rollout_fitness(o, fall_penalty))
             .sum::<f64>()
-            / n,
+            / n
+    } else {
+        let mut f: Vec<f64> = outcomes
+            .iter()
+            .map(|o| rollout_fitness(o, fall_penalty))
+            .collect();
+        f.sort_by(f64::total_cmp);
+        let k = ((risk_fraction * f.len() as f64).ceil() as usize).clamp(1, f.len().max(1));
+        f.iter().take(k).sum::<f64>() / k as f64
+    };
+    Scored {
+        fitness,
         realized_curvature: outcomes.iter().map(|o| o.realized_curvature).sum::<f64>() / n,
         roughness: outcomes.iter().map(|o| o.roughness).sum::<f64>() / n,
         fell_fraction: outcomes.iter().filter(|o| o.fell).count() as f64 / n,
+        stalled_fraction: outcomes.iter().filter(|o| o.stalled).count() as f64 / n,
     }
 }
 
@@ -428,8 +558,9 @@ impl Sweep {
         }
         let tripod = genome_of(&Gait::Tripod.default_params());
         for run in &self.runs {
+            let generation = run.ga.generation;
             let mut push = |individual: Option<usize>, genome: Genome| {
-                jobs.extend(c.fitness_jobs(&run.spec, individual, genome));
+                jobs.extend(c.fitness_jobs(&run.spec, generation, individual, genome));
             };
             if run.tripod.is_none() {
                 push(None, tripod);
@@ -458,17 +589,18 @@ impl Sweep {
         }
         let fields = self.config.fields;
         let penalty = self.config.fall_penalty;
+        let risk = self.config.risk_fraction;
         let mut k = 0;
         for run in &mut self.runs {
             if run.tripod.is_none() {
-                run.tripod = Some(average(&outcomes[k..k + fields], penalty));
+                run.tripod = Some(score(&outcomes[k..k + fields], penalty, risk));
                 run.rollouts += fields as u64;
                 k += fields;
             }
             let n = run.ga.ask().len();
             let mut scored = Vec::with_capacity(n);
             for _ in 0..n {
-                scored.push(average(&outcomes[k..k + fields], penalty));
+                scored.push(score(&outcomes[k..k + fields], penalty, risk));
                 k += fields;
             }
             run.rollouts += (n * fields) as u64;
@@ -739,6 +871,7 @@ mod tests {
             realized_curvature: 0.1,
             roughness: 0.0,
             fell: false,
+            stalled: false,
             physics_steps: 10,
         };
         let fell = Outcome {
@@ -752,6 +885,114 @@ mod tests {
         let s = average(&[walked, fell], 4.0);
         assert_eq!(s.fitness, 0.5);
         assert_eq!(s.fell_fraction, 0.5);
+    }
+
+    #[test]
+    fn fresh_fields_change_with_the_generation_and_not_with_the_individual() {
+        let spec = &tiny().runs()[0];
+        let g = genome_of(&Gait::Tripod.default_params());
+        let seeds = |cfg: &SweepConfig, gen: usize, ind: usize| -> Vec<u64> {
+            cfg.fitness_jobs(spec, gen, Some(ind), g)
+                .iter()
+                .map(|j| j.field_seed)
+                .collect()
+        };
+        let cfg = SweepConfig {
+            fields: 3,
+            fresh_fields: true,
+            ..tiny()
+        };
+        assert_eq!(seeds(&cfg, 1, 0), seeds(&cfg, 1, 2));
+        assert_ne!(seeds(&cfg, 0, 0), seeds(&cfg, 1, 0));
+        let mut all: Vec<u64> = (0..4).flat_map(|gen| seeds(&cfg, gen, 0)).collect();
+        all.sort();
+        all.dedup();
+        assert_eq!(all.len(), 12, "no field repeats across generations");
+        let same = SweepConfig {
+            fresh_fields: false,
+            ..cfg.clone()
+        };
+        assert_eq!(seeds(&same, 0, 0), seeds(&same, 3, 0));
+        assert_eq!(seeds(&same, 0, 0), seeds(&cfg, 0, 0), "generation 0 is the paper's");
+        // A sweep asks generation 1 on new fields, elites included.
+        let mut s = Sweep::new(SweepConfig {
+            fields: 1,
+            fresh_fields: true,
+            ..tiny()
+        })
+        .unwrap();
+        let jobs = s.ask();
+        let out: Vec<Outcome> = jobs.iter().map(|j| run_job(j).unwrap()).collect();
+        s.tell(&jobs, &out).unwrap();
+        let next = s.ask();
+        assert!(next.iter().all(|j| j.field_seed != jobs[0].field_seed));
+    }
+
+    #[test]
+    fn a_stalled_rollout_ends_early_and_pays_the_fall_penalty() {
+        let spec = &tiny().runs()[0];
+        let g = genome_of(&Gait::Tripod.default_params());
+        let cfg = SweepConfig {
+            seconds: 4.0,
+            stall_seconds: 1.0,
+            ..tiny()
+        };
+        let walk = run_job(&cfg.fitness_jobs(spec, 0, Some(0), g)[0]).unwrap();
+        assert!(!walk.stalled && !walk.fell, "the tripod walks on flat ground");
+        // No gait gains 10 m in 1 s: every rollout stalls after its first second.
+        let strict = SweepConfig {
+            stall_progress: 10.0,
+            ..cfg.clone()
+        };
+        let stuck = run_job(&strict.fitness_jobs(spec, 0, Some(0), g)[0]).unwrap();
+        assert!(stuck.stalled && !stuck.fell);
+        assert!(stuck.physics_steps < walk.physics_steps);
+        assert_eq!(rollout_fitness(&stuck, 4.0), stuck.fitness - 4.0);
+        let s = score(&[walk, stuck], 4.0, 1.0);
+        assert_eq!(s.stalled_fraction, 0.5);
+        assert_eq!(s.fell_fraction, 0.0);
+    }
+
+    #[test]
+    fn the_risk_aware_score_is_the_mean_of_the_worst_rollouts() {
+        let o = |fitness: f64| Outcome {
+            fitness,
+            realized_curvature: 0.0,
+            roughness: 0.0,
+            fell: false,
+            stalled: false,
+            physics_steps: 1,
+        };
+        let outs = [o(3.0), o(1.0), o(4.0), o(2.0)];
+        assert_eq!(score(&outs, 4.0, 1.0).fitness, 2.5);
+        assert_eq!(score(&outs, 4.0, 0.5).fitness, 1.5);
+        assert_eq!(score(&outs, 4.0, 0.25).fitness, 1.0);
+        assert_eq!(score(&outs, 4.0, 0.3).fitness, 1.5, "rounded up to 2 rollouts");
+        let e = SweepConfig {
+            risk_fraction: 0.0,
+            ..tiny()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("risk_fraction"), "{e}");
+    }
+
+    #[test]
+    fn files_without_the_fitness_levers_read_as_the_old_fitness() {
+        let mut v = serde_json::to_value(SweepConfig {
+            fresh_fields: true,
+            evaluation_start: true,
+            stall_seconds: 3.0,
+            risk_fraction: 0.25,
+            ..tiny()
+        })
+        .unwrap();
+        for k in ["fresh_fields", "evaluation_start", "stall_seconds", "stall_progress", "risk_fraction"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        let old: SweepConfig = serde_json::from_value(v).unwrap();
+        assert_eq!(old, tiny());
     }
 
     #[test]

@@ -80,6 +80,9 @@ pub fn validation_jobs(dataset: &Dataset, config: &ValidationConfig) -> Vec<Job>
                 robot: r.robot.clone(),
                 field_seed: validation_field_seed(config.seed, f),
                 seconds: config.seconds,
+                evaluation_start: false,
+                stall_seconds: 0.0,
+                stall_progress: crate::sweep::DEFAULT_STALL_PROGRESS,
             })
         })
         .collect()

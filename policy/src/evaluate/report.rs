@@ -525,6 +525,7 @@ mod tests {
                 roughness_radius: 1.0,
                 robot: "standard".into(),
                 tuned_tripod: None,
+                pgm_stuck: None,
             },
             time_limits_s: vec![],
             results: vec![],

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{Episode, TaskConfig};
-use hexcpg_policy::controller::{DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
+use hexcpg_policy::controller::{StuckEvidence, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
 use hexcpg_policy::dataset::{probe_writable, write_atomic};
 use hexcpg_policy::evaluate::{
     evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings, PathSpec,
@@ -60,6 +60,23 @@ pub struct EvaluateArgs {
     /// Phase-pattern hysteresis (nats), in [0, 1000]; 0 = the paper's plain controller.
     #[arg(long, default_value_t = DEFAULT_SWITCH_MARGIN, allow_hyphen_values = true)]
     switch_margin: f64,
+    /// The PGM controller's stuck rule (an extension beyond the paper): after --stuck-window
+    /// periods with a mean forward speed below --stuck-speed, the beam search runs with the
+    /// evidence b = --stuck-b for --stuck-hold periods. Off: the paper's controller.
+    #[arg(long)]
+    pgm_stuck: bool,
+    /// Periods averaged by the stuck rule, in [1, 100].
+    #[arg(long, default_value_t = StuckEvidence::default().window)]
+    stuck_window: usize,
+    /// Mean forward speed (m/s) below which the robot is stuck, in [0, 1].
+    #[arg(long, default_value_t = StuckEvidence::default().min_speed, allow_hyphen_values = true)]
+    stuck_speed: f64,
+    /// Step height b (m) clamped while stuck, in [0.01, 0.12].
+    #[arg(long, default_value_t = StuckEvidence::default().b, allow_hyphen_values = true)]
+    stuck_b: f64,
+    /// Periods the stuck evidence is held, in [1, 100].
+    #[arg(long, default_value_t = StuckEvidence::default().hold)]
+    stuck_hold: usize,
     /// Seconds over which each period's parameters blend in, in [0, 10].
     #[arg(long, default_value_t = DEFAULT_PARAM_RAMP, allow_hyphen_values = true)]
     param_ramp: f64,
@@ -96,6 +113,22 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     check("--beam-width", a.beam_width as f64, 1.0, 1000.0)?;
     check("--switch-margin", a.switch_margin, 0.0, 1000.0)?;
     check("--param-ramp", a.param_ramp, 0.0, 10.0)?;
+    let pgm_stuck = if a.pgm_stuck {
+        check("--stuck-window", a.stuck_window as f64, 1.0, 100.0)?;
+        check("--stuck-speed", a.stuck_speed, 0.0, 1.0)?;
+        check("--stuck-b", a.stuck_b, 0.01, 0.12)?;
+        check("--stuck-hold", a.stuck_hold as f64, 1.0, 100.0)?;
+        let rule = StuckEvidence {
+            window: a.stuck_window,
+            min_speed: a.stuck_speed,
+            b: a.stuck_b,
+            hold: a.stuck_hold,
+        };
+        rule.validate().map_err(|e| e.to_string())?;
+        Some(rule)
+    } else {
+        None
+    };
     let (lo, hi) = ROUGHNESS_RADIUS_RANGE;
     check("--roughness-radius", a.roughness_radius, lo, hi)?;
     check("--threads", a.threads.threads as f64, 0.0, 1024.0)?;
@@ -140,6 +173,7 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         roughness_radius: a.roughness_radius,
         robot: a.robot.robot.clone(),
         tuned_tripod: tuned.as_ref().map(|f| f.winner),
+        pgm_stuck,
     };
     let report = evaluate(
         &specs,

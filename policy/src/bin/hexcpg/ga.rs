@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use hexcpg_policy::ga::GaConfig;
 use hexcpg_policy::ga_driver;
-use hexcpg_policy::sweep::{SweepConfig, DEFAULT_FALL_PENALTY};
+use hexcpg_policy::sweep::{SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS};
 
 use crate::flags::{parse_names, parse_numbers, PoolFlags};
 use crate::output::{emit, flag_error};
@@ -58,6 +58,25 @@ pub struct GaArgs {
     /// 0 = the paper's fitness.
     #[arg(long, default_value_t = DEFAULT_FALL_PENALTY, allow_hyphen_values = true)]
     fall_penalty: f64,
+    /// Draw the obstacle fields anew every generation (the same for every individual of a
+    /// generation; elites re-scored on them). Off: every generation sees generation 0's fields.
+    #[arg(long)]
+    fresh_fields: bool,
+    /// Start every rollout as the evaluation does: random CPG phase, parameters ramped in
+    /// over 0.25 s. Off: the settled tripod at phase 0, no ramp.
+    #[arg(long)]
+    evaluation_start: bool,
+    /// Stall window (s), in [0, 60]; 0 = off. A rollout whose line integral gains less than
+    /// --stall-progress over this window ends there and is charged --fall-penalty.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    stall_seconds: f64,
+    /// Least line-integral gain (m) over the stall window, in [0, 10].
+    #[arg(long, default_value_t = DEFAULT_STALL_PROGRESS, allow_hyphen_values = true)]
+    stall_progress: f64,
+    /// Score over the fields: the mean of the worst fraction of an individual's rollouts, in
+    /// (0, 1]; 1 = the mean over all fields, 0.25 = the mean of the worst quarter.
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+    risk_fraction: f64,
     /// The dataset file to write (JSON).
     #[arg(long)]
     out: PathBuf,
@@ -89,6 +108,11 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
         seed: a.seed,
         keep: a.keep.unwrap_or(a.population.min(9)),
         fall_penalty: a.fall_penalty,
+        fresh_fields: a.fresh_fields,
+        evaluation_start: a.evaluation_start,
+        stall_seconds: a.stall_seconds,
+        stall_progress: a.stall_progress,
+        risk_fraction: a.risk_fraction,
     };
     config.validate().map_err(flag_error)?;
     a.pool.threads.check()?;
@@ -140,5 +164,13 @@ mod tests {
             (d.fields, d.seconds, d.density)
         );
         assert_eq!((a.seed, a.fall_penalty), (d.seed, d.fall_penalty));
+        assert_eq!(
+            (a.fresh_fields, a.evaluation_start, a.stall_seconds),
+            (d.fresh_fields, d.evaluation_start, d.stall_seconds)
+        );
+        assert_eq!(
+            (a.stall_progress, a.risk_fraction),
+            (d.stall_progress, d.risk_fraction)
+        );
     }
 }
