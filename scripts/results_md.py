@@ -357,11 +357,27 @@ def physics_section(bench, multibody, mujoco) -> list[str]:
             [f"rapier, {b['envs']} envs on {b['threads']} threads", f"{thousands(b['physics_steps_per_s'])} "
              f"steps/s, {b['scaling']:.2f}x one thread", "same"],
             ["worst joint anchor error", f"{bench['max_joint_error_mm']:.1f} mm", "same"]]
+    if "profile" in bench:
+        p = bench["profile"]
+        total = sum(p.values())
+        body.append(["one simulated second, by part (`profile`)",
+                     f"{total:.2f} ms: physics {p['physics_ms']:.2f}, CPG + IK {p['cpg_ik_ms']:.2f}, "
+                     f"sensing {p['sensing_ms']:.2f}, other {p['other_ms']:.2f}", "same"])
     if multibody is not None:
         body.append(["rapier, multibody joints, 1 thread", f"{thousands(multibody['physics_steps_per_s'])} "
                      f"steps/s: impulse joints are {bench['physics_steps_per_s'] / multibody['physics_steps_per_s']:.1f}x "
                      f"faster", "`docs/bench_multibody.json`"])
-    if mujoco is not None:
+    if mujoco is not None and "rollout_steps_per_s" in mujoco:
+        body.append([f"MuJoCo {mujoco['mujoco_version']}, same robot and contacts, 1 thread, C `rollout` "
+                     "with the controls precomputed",
+                     f"{thousands(mujoco['rollout_steps_per_s'])} steps/s; hexcpg's bench in the same run "
+                     f"{thousands(mujoco['rapier_physics_steps_per_s'])}: **{mujoco['rapier_over_rollout']:.2f}x** "
+                     f"MuJoCo (rapier's step alone {mujoco['rapier_physics_only_over_rollout']:.2f}x)",
+                     "`docs/mujoco_compare.json`"])
+        body.append([f"MuJoCo, Python `mj_step` loop (older figure)",
+                     f"{thousands(mujoco['physics_steps_per_s'])} steps/s (bare mj_step "
+                     f"{thousands(mujoco['mj_step_only_steps_per_s'])})", "same"])
+    elif mujoco is not None:
         body.append([f"MuJoCo {mujoco['mujoco_version']}, same robot, 1 thread, Python control loop",
                      f"{thousands(mujoco['physics_steps_per_s'])} steps/s (mj_step alone "
                      f"{thousands(mujoco['mj_step_only_steps_per_s'])}); rapier "

@@ -67,9 +67,13 @@ def test_same_episodes_as_dummy_vec_env(kw):
     dones = np.array(b["done"])
     assert dones.sum(axis=0).min() >= 2 and n_term == dones.sum()
     assert np.array(b["trunc"]).any()
-    # A different seed gives different episodes.
+    # A different seed gives different episodes: other episode seeds, other terrains, so other
+    # observations once the robot walks. (The reset observations can be equal: the robot
+    # settles the same way wherever no obstacle lies within the roughness radius.)
     c = run(HexCPGSB3VecEnv(n, max_episode_steps=T, **kw), seed + 100, actions[:1])
-    assert not np.array_equal(c["obs"][0], b["obs"][0])
+    seeds = lambda r: [i["episode_seed"] for i in r["reset_infos"][0]]
+    assert set(seeds(c)).isdisjoint(seeds(b))
+    assert not np.array_equal(c["obs"][1], b["obs"][1])
 
 
 def test_sub_env_i_equals_single_env_seeded_seed_plus_i_and_reset_without_seed_continues():
@@ -79,9 +83,14 @@ def test_sub_env_i_equals_single_env_seeded_seed_plus_i_and_reset_without_seed_c
     for i in range(3):
         o, _ = HexCPGEnv(**KW).reset(seed=7 + i)
         np.testing.assert_array_equal(obs[i], o)
-    # Seeds are used once: a second reset continues each generator (new episodes).
-    obs2 = venv.reset()
-    assert not np.array_equal(obs, obs2)
+    # Seeds are used once: a second reset continues each generator (new episodes, whose
+    # observations differ from the first ones' once the robot walks).
+    first = [i["episode_seed"] for i in venv.reset_infos]
+    a = np.zeros((3, 18), dtype=np.float32)
+    step1 = venv.step(a)[0]
+    venv.reset()
+    assert set(i["episode_seed"] for i in venv.reset_infos).isdisjoint(first)
+    assert not np.array_equal(venv.step(a)[0], step1)
 
 
 def test_options_attrs_methods_and_wrappers():
