@@ -260,9 +260,11 @@ impl Controller for PgmController<'_> {
         if let Some(rule) = self.stuck_now(obs.velocity_body[0]) {
             let mut ev: Evidence = [None; NUM_PGM_PARAMS];
             ev[var::B] = Some(self.model.binnings[var::B].index(rule.b));
-            let best = &self
-                .model
-                .beam_search_with_evidence(&observation_context(obs), self.beam_width, &ev)[0];
+            let best = &self.model.beam_search_with_evidence(
+                &observation_context(obs),
+                self.beam_width,
+                &ev,
+            )[0];
             let switched = self
                 .current
                 .is_some_and(|c| self.model.bins_of(&c)[var::K1..] != best.bins[var::K1..]);
@@ -597,7 +599,11 @@ mod tests {
         // The third makes the window's mean slow: b is clamped for this period and the hold.
         let p = c.act_pgm(&at(0.0));
         assert_eq!((c.stuck_events, bin_b(&p)), (1, high));
-        assert_ne!(bin_b(&plain.act_pgm(&at(0.0))), high, "the free search picks another b");
+        assert_ne!(
+            bin_b(&plain.act_pgm(&at(0.0))),
+            high,
+            "the free search picks another b"
+        );
         assert_eq!(bin_b(&c.act_pgm(&at(0.3))), high, "held although moving");
         assert_eq!(c.stuck_events, 1);
         // After the hold the window starts empty, so the rule cannot fire at once again.

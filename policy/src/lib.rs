@@ -3,7 +3,7 @@
 //! Controllers around the simulator and the `hexcpg` command-line program's building blocks:
 //! the GA dataset format, the genetic algorithm and its sweep, the PGM, Pure Pursuit and the
 //! closed-loop controllers, the paper's evaluation, the comparison protocol's seeds and
-//! statistics, and the tuned tripod's grid search.
+//! statistics, the tuned tripod's grid search and the headroom study.
 
 pub mod bench;
 pub mod controller;
@@ -12,6 +12,7 @@ pub mod defaults;
 pub mod evaluate;
 pub mod ga;
 pub mod ga_driver;
+pub mod headroom;
 pub mod metrics;
 pub mod params_file;
 pub mod pgm;

@@ -913,7 +913,11 @@ mod tests {
             ..cfg.clone()
         };
         assert_eq!(seeds(&same, 0, 0), seeds(&same, 3, 0));
-        assert_eq!(seeds(&same, 0, 0), seeds(&cfg, 0, 0), "generation 0 is the paper's");
+        assert_eq!(
+            seeds(&same, 0, 0),
+            seeds(&cfg, 0, 0),
+            "generation 0 is the paper's"
+        );
         // A sweep asks generation 1 on new fields, elites included.
         let mut s = Sweep::new(SweepConfig {
             fields: 1,
@@ -938,7 +942,10 @@ mod tests {
             ..tiny()
         };
         let walk = run_job(&cfg.fitness_jobs(spec, 0, Some(0), g)[0]).unwrap();
-        assert!(!walk.stalled && !walk.fell, "the tripod walks on flat ground");
+        assert!(
+            !walk.stalled && !walk.fell,
+            "the tripod walks on flat ground"
+        );
         // No gait gains 10 m in 1 s: every rollout stalls after its first second.
         let strict = SweepConfig {
             stall_progress: 10.0,
@@ -967,7 +974,11 @@ mod tests {
         assert_eq!(score(&outs, 4.0, 1.0).fitness, 2.5);
         assert_eq!(score(&outs, 4.0, 0.5).fitness, 1.5);
         assert_eq!(score(&outs, 4.0, 0.25).fitness, 1.0);
-        assert_eq!(score(&outs, 4.0, 0.3).fitness, 1.5, "rounded up to 2 rollouts");
+        assert_eq!(
+            score(&outs, 4.0, 0.3).fitness,
+            1.5,
+            "rounded up to 2 rollouts"
+        );
         let e = SweepConfig {
             risk_fraction: 0.0,
             ..tiny()
@@ -988,7 +999,13 @@ mod tests {
             ..tiny()
         })
         .unwrap();
-        for k in ["fresh_fields", "evaluation_start", "stall_seconds", "stall_progress", "risk_fraction"] {
+        for k in [
+            "fresh_fields",
+            "evaluation_start",
+            "stall_seconds",
+            "stall_progress",
+            "risk_fraction",
+        ] {
             v.as_object_mut().unwrap().remove(k);
         }
         let old: SweepConfig = serde_json::from_value(v).unwrap();

@@ -175,3 +175,77 @@ fn bad_flags_are_one_error_line_and_exit_2() {
     let both = run(&["evaluate", "--seed", "1", "--seeds", "2"]);
     assert_eq!(both.status.code(), Some(2));
 }
+
+/// `hexcpg headroom` replays every failure of the base gait with each candidate: the JSON
+/// counts add up, a candidate equal to the base gait saves nothing, and bad flags exit 2.
+#[test]
+fn headroom_replays_the_base_gaits_failures() {
+    let file = dir().join("base.json");
+    let f = file.to_str().unwrap();
+    // A base gait that fails often on the course: a low step.
+    json(&run(&[
+        "tune-tripod",
+        "--a0",
+        "0.08",
+        "--b",
+        "0.02",
+        "--h",
+        "0.2",
+        "--seeds",
+        "3",
+        "--runs",
+        "3",
+        "--keep",
+        "1",
+        "--out",
+        f,
+        "--json",
+    ]));
+    let v = json(&run(&[
+        "headroom",
+        "--tuned-tripod",
+        f,
+        "--seeds",
+        "3",
+        "--runs",
+        "3",
+        "--b",
+        "0.02,0.06",
+        "--h",
+        "0.2",
+        "--json",
+        "--threads",
+        "2",
+    ]));
+    let episodes = v["episodes"].as_u64().unwrap();
+    assert_eq!(episodes, 9);
+    let fails = v["failures"].as_array().unwrap();
+    let base = |k: &str| v[k].as_u64().unwrap();
+    assert_eq!(
+        base("base_successes") + base("base_falls") + base("base_timeouts"),
+        episodes
+    );
+    assert_eq!(
+        fails.len() as u64,
+        base("base_falls") + base("base_timeouts")
+    );
+    assert!(
+        !fails.is_empty(),
+        "b = 0.02 m fails somewhere on 9 course episodes"
+    );
+    assert_eq!(
+        v["episodes_simulated"].as_u64().unwrap(),
+        episodes + 2 * fails.len() as u64
+    );
+    let c = v["candidates"].as_array().unwrap();
+    assert_eq!(
+        c[0]["saved"], 0,
+        "switching to the same gait replays the same failure"
+    );
+    for f in fails {
+        assert!(f["switch_at_s"].as_f64().unwrap() <= f["failed_at_s"].as_f64().unwrap());
+    }
+    assert_exit2(&run(&["headroom", "--hold", "0"]), "--hold");
+    assert_exit2(&run(&["headroom", "--seeds", "100"]), "--seeds");
+    assert_exit2(&run(&["headroom", "--b", "0.5"]), "b");
+}

@@ -2,7 +2,7 @@
 //!
 //! Subcommands: `rollout` (one episode with fixed CPG parameters), `bench` (physics
 //! throughput), the GA pipeline (`ga`, `validate`, `merge`), the PGM's (`train`,
-//! `evaluate`) and the tuned tripod's grid search (`tune-tripod`). Errors print one line
+//! `evaluate`) the tuned tripod's grid search (`tune-tripod`) and the headroom study (`headroom`). Errors print one line
 //! naming the bad field and exit with status 2.
 //!
 //! One file a subcommand, with its flags and its `run`; `flags` holds the flags several
@@ -16,6 +16,7 @@ mod bench;
 mod evaluate;
 mod flags;
 mod ga;
+mod headroom;
 mod merge;
 mod output;
 mod rollout;
@@ -59,6 +60,9 @@ enum Command {
     /// protocol's selection episodes (docs/protocol.md), successive halving, the file
     /// `hexcpg evaluate --tuned-tripod` reads.
     TuneTripod(tune_tripod::TuneTripodArgs),
+    /// The headroom study: the tuned tripod's failed selection episodes replayed with one
+    /// change of gait chosen with hindsight (how many a switch of gait could save, and which).
+    Headroom(headroom::HeadroomArgs),
 }
 
 fn main() -> ExitCode {
@@ -71,6 +75,7 @@ fn main() -> ExitCode {
         Command::Merge(a) => merge::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::TuneTripod(a) => tune_tripod::run(&a),
+        Command::Headroom(a) => headroom::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
