@@ -112,6 +112,11 @@ pub struct EpisodeConfig {
     /// Start the CPG at a phase drawn from the seed instead of phase 0, so that repeated runs
     /// on the same (e.g. flat) terrain differ. Default false.
     pub random_start_phase: bool,
+    /// Whether the body touching the terrain counts as a fall (and ends the episode), beside
+    /// a tilt beyond `fall_tilt_deg`. Default true (the main failure rule of
+    /// docs/protocol.md); false = the secondary rule, only the tilt is a fall (the paper
+    /// defines no fall).
+    pub body_contact_falls: bool,
 }
 
 impl Default for EpisodeConfig {
@@ -132,6 +137,7 @@ impl Default for EpisodeConfig {
             heightmap: HeightMapConfig::default(),
             param_ramp_seconds: 0.0,
             random_start_phase: false,
+            body_contact_falls: true,
         }
     }
 }

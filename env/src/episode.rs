@@ -5,7 +5,8 @@
 //! targets (leg IK) for the motors, and rapier steps. The reward is the increment of the
 //! paper's line integral through the task's guiding field over the period. The episode
 //! terminates when the robot falls (body tilt beyond `fall_tilt_deg`, or the body touching the
-//! terrain) or, on a path task, when it reaches the path's end.
+//! terrain unless `body_contact_falls` is off) or, on a path task, when it reaches the path's
+//! end.
 
 use std::time::Instant;
 
@@ -624,11 +625,12 @@ impl Episode {
         // Tilt: angle between the body's z axis and the world's.
         let (qx, qy) = (rot.x as f64, rot.y as f64);
         let cos_tilt = 1.0 - 2.0 * (qx * qx + qy * qy);
-        let body_down = self
-            .world
-            .narrow_phase
-            .contact_pairs_with(self.robot.body_collider)
-            .any(|c| c.has_any_active_contact());
+        let body_down = self.config.body_contact_falls
+            && self
+                .world
+                .narrow_phase
+                .contact_pairs_with(self.robot.body_collider)
+                .any(|c| c.has_any_active_contact());
         let tilted = cos_tilt < self.config.fall_tilt_deg.to_radians().cos();
         if (tilted || body_down) && !self.fell {
             self.fell = true;

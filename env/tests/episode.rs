@@ -404,4 +404,26 @@ fn a_fall_reports_its_cause() {
     let info = last.unwrap();
     assert!(info.fell);
     assert_eq!(info.fall_cause, s.fall_cause);
+    // The secondary failure rule: the same episode goes on past the body's contact.
+    let tilt_only = EpisodeConfig {
+        body_contact_falls: false,
+        ..cfg
+    };
+    let (mut ep, _) = Episode::reset(1000, &tilt_only).unwrap();
+    let mut periods = 0;
+    for _ in 0..50 {
+        periods += 1;
+        if ep.step(&high).unwrap().terminated {
+            break;
+        }
+    }
+    let t = ep.summary();
+    assert_ne!(t.fall_cause, Some(hexcpg_env::FallCause::BodyContact));
+    assert!(
+        t.physics_steps > s.physics_steps,
+        "{} vs {}",
+        t.physics_steps,
+        s.physics_steps
+    );
+    assert!(periods > 1);
 }

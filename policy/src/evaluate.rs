@@ -524,6 +524,10 @@ pub struct EvalSettings {
     /// The PGM controller's stuck rule (absent: off, the paper's controller).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pgm_stuck: Option<StuckEvidence>,
+    /// The secondary failure rule of docs/protocol.md: only a tilt is a fall, body contact
+    /// does not end the episode (absent: false, the main rule).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub tilt_only_falls: bool,
 }
 
 /// One row of the report: a controller on a (terrain, path).
@@ -806,6 +810,7 @@ mod tests {
             robot: "standard".into(),
             tuned_tripod: None,
             pgm_stuck: None,
+            tilt_only_falls: false,
         };
         let a = evaluate(&specs, &settings, None, None, 1, false).unwrap();
         let b = evaluate(&specs, &settings, None, None, 2, false).unwrap();

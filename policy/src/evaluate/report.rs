@@ -526,6 +526,7 @@ mod tests {
                 robot: "standard".into(),
                 tuned_tripod: None,
                 pgm_stuck: None,
+                tilt_only_falls: false,
             },
             time_limits_s: vec![],
             results: vec![],

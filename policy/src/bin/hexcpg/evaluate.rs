@@ -77,6 +77,11 @@ pub struct EvaluateArgs {
     /// Periods the stuck evidence is held, in [1, 100].
     #[arg(long, default_value_t = StuckEvidence::default().hold)]
     stuck_hold: usize,
+    /// Failure rule (docs/protocol.md section 3): `main` (a tilt beyond 60 deg or the body
+    /// touching the terrain is a fall and ends the episode) or `tilt-only` (the secondary
+    /// rule: only the tilt).
+    #[arg(long, default_value = "main")]
+    fall_rule: String,
     /// Seconds over which each period's parameters blend in, in [0, 10].
     #[arg(long, default_value_t = DEFAULT_PARAM_RAMP, allow_hyphen_values = true)]
     param_ramp: f64,
@@ -152,7 +157,16 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
         probe_writable(&out.join("results.json"))?;
     }
-    let specs = evaluation_episodes(
+    let tilt_only_falls = match a.fall_rule.trim() {
+        "main" => false,
+        "tilt-only" => true,
+        other => {
+            return Err(format!(
+                "--fall-rule: unknown rule {other:?}; allowed: main, tilt-only"
+            ))
+        }
+    };
+    let mut specs = evaluation_episodes(
         &seeds,
         &paths,
         &terrains,
@@ -162,6 +176,9 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         a.roughness_radius,
     )
     .map_err(|e| e.to_string())?;
+    for s in &mut specs {
+        s.config.body_contact_falls = !tilt_only_falls;
+    }
     let settings = EvalSettings {
         seed: seeds[0],
         seeds: seeds.clone(),
@@ -174,6 +191,7 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         robot: a.robot.robot.clone(),
         tuned_tripod: tuned.as_ref().map(|f| f.winner),
         pgm_stuck,
+        tilt_only_falls,
     };
     let report = evaluate(
         &specs,
