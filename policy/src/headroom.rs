@@ -42,6 +42,13 @@ pub struct HeadroomConfig {
     pub rewind_stuck: f64,
     /// Seconds the candidate is held before the base gait resumes, in `[0.5, 600]`.
     pub hold: f64,
+    /// The control: also replay every *success* of the base gait with each candidate, switched
+    /// at the period where the observed roughness `E` peaked (what a controller reacting to
+    /// `E` would do), and count the successes it breaks. On a chaotic course any change of
+    /// gait saves some failures by luck; the saves minus the breaks is what the switch is
+    /// worth. Missing: off.
+    #[serde(default)]
+    pub control_successes: bool,
 }
 
 impl HeadroomConfig {
@@ -131,6 +138,10 @@ pub struct CandidateTally {
     pub saved_falls: usize,
     /// Of which time-outs.
     pub saved_timeouts: usize,
+    /// Successes of the base gait that the same switch turned into failures (0 without the
+    /// control).
+    #[serde(default)]
+    pub broken: usize,
 }
 
 /// The study's result.
@@ -156,6 +167,9 @@ pub struct HeadroomReport {
     pub candidates: Vec<CandidateTally>,
     /// Every failure.
     pub failures: Vec<FailureReplay>,
+    /// Successes replayed by the control (0 without it).
+    #[serde(default)]
+    pub successes_replayed: usize,
     /// Episodes simulated in all (base runs and replays).
     pub episodes_simulated: usize,
 }
@@ -220,8 +234,27 @@ pub fn run(
     pb.finish_and_clear();
     let mut failures = Vec::new();
     let mut plans = Vec::new();
+    let mut controls = Vec::new();
     for (i, (r, e)) in base_runs.iter().enumerate() {
         if r.success {
+            if config.control_successes {
+                let dt = specs[i].config.control_period;
+                let from = e
+                    .iter()
+                    .enumerate()
+                    .fold((0, f64::NEG_INFINITY), |(bi, bv), (j, &v)| {
+                        if v > bv {
+                            (j, v)
+                        } else {
+                            (bi, bv)
+                        }
+                    })
+                    .0;
+                let to = from + (config.hold / dt).round().max(1.0) as usize;
+                for c in 0..config.candidates.len() {
+                    controls.push((i, c, from, to));
+                }
+            }
             continue;
         }
         let spec = &specs[i];
@@ -263,21 +296,42 @@ pub fn run(
             plans.push((i, failures.len() - 1, c, from, to));
         }
     }
-    let pb = progress_bar("replays", plans.len(), progress);
+    let replay = |i: usize, c: usize, from: usize, to: usize| {
+        let mut ctl = SwitchingTripod {
+            base,
+            other: TripodController::tuned(config.candidates[c]),
+            from,
+            to,
+            period: 0,
+        };
+        run_episode_with(&specs[i], &mut ctl, |_, _| {})
+            .map(|r| r.success)
+            .map_err(|e| e.to_string())
+    };
+    let pb = progress_bar("replays", plans.len() + controls.len(), progress);
+    let kept: Vec<bool> = pool.install(|| {
+        controls
+            .par_iter()
+            .map(|&(i, c, from, to)| {
+                let r = replay(i, c, from, to);
+                pb.inc(1);
+                r
+            })
+            .collect::<Result<Vec<_>, String>>()
+    })?;
+    let mut broken = vec![0usize; config.candidates.len()];
+    for (&(_, c, _, _), &ok) in controls.iter().zip(&kept) {
+        if !ok {
+            broken[c] += 1;
+        }
+    }
     let saved: Vec<bool> = pool.install(|| {
         plans
             .par_iter()
             .map(|&(i, _, c, from, to)| {
-                let mut ctl = SwitchingTripod {
-                    base,
-                    other: TripodController::tuned(config.candidates[c]),
-                    from,
-                    to,
-                    period: 0,
-                };
-                let r = run_episode_with(&specs[i], &mut ctl, |_, _| {});
+                let r = replay(i, c, from, to);
                 pb.inc(1);
-                r.map(|r| r.success).map_err(|e| e.to_string())
+                r
             })
             .collect::<Result<Vec<_>, String>>()
     })?;
@@ -302,6 +356,7 @@ pub fn run(
                 saved: by.len(),
                 saved_falls: by.iter().filter(|f| is_fall(f)).count(),
                 saved_timeouts: by.iter().filter(|f| !is_fall(f)).count(),
+                broken: broken[c],
             }
         })
         .collect();
@@ -318,7 +373,12 @@ pub fn run(
         saved_timeouts_by_any: any.iter().filter(|f| !is_fall(f)).count(),
         candidates,
         failures,
-        episodes_simulated: specs.len() + plans.len(),
+        successes_replayed: if config.control_successes {
+            controls.len() / config.candidates.len()
+        } else {
+            0
+        },
+        episodes_simulated: specs.len() + plans.len() + controls.len(),
     })
 }
 
@@ -373,6 +433,7 @@ mod tests {
             rewind_fall: 3.0,
             rewind_stuck: 1.0,
             hold: 5.0,
+            control_successes: false,
         };
         assert!(bad
             .validate()

@@ -245,6 +245,24 @@ fn headroom_replays_the_base_gaits_failures() {
     for f in fails {
         assert!(f["switch_at_s"].as_f64().unwrap() <= f["failed_at_s"].as_f64().unwrap());
     }
+    // The control replays the successes; switching to the base gait itself breaks none.
+    let w = json(&run(&[
+        "headroom",
+        "--tuned-tripod",
+        f,
+        "--seeds",
+        "3",
+        "--runs",
+        "3",
+        "--b",
+        "0.02",
+        "--h",
+        "0.2",
+        "--json",
+        "--control-successes",
+    ]));
+    assert_eq!(w["successes_replayed"], v["base_successes"]);
+    assert_eq!(w["candidates"][0]["broken"], 0);
     assert_exit2(&run(&["headroom", "--hold", "0"]), "--hold");
     assert_exit2(&run(&["headroom", "--seeds", "100"]), "--seeds");
     assert_exit2(&run(&["headroom", "--b", "0.5"]), "b");

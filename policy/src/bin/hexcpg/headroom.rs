@@ -47,6 +47,10 @@ pub struct HeadroomArgs {
     /// Seconds the candidate is held before the base gait resumes, in [0.5, 600].
     #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     hold: f64,
+    /// The control: also replay every success with each candidate, switched where the observed
+    /// E peaked, and count the successes broken (saves minus breaks is what a switch is worth).
+    #[arg(long)]
+    control_successes: bool,
     /// Selection seeds, comma-separated numbers or ranges A-B, each in 1-99 (docs/protocol.md).
     #[arg(long, default_value = "1-4")]
     seeds: String,
@@ -84,6 +88,7 @@ pub fn run(a: &HeadroomArgs) -> Result<(), String> {
         rewind_fall: a.rewind_fall,
         rewind_stuck: a.rewind_stuck,
         hold: a.hold,
+        control_successes: a.control_successes,
     };
     config.validate().map_err(flag_error)?;
     let seeds = parse_seeds("--seeds", &a.seeds)?;
@@ -120,12 +125,25 @@ pub fn run(a: &HeadroomArgs) -> Result<(), String> {
             r.saved_falls_by_any,
             r.saved_timeouts_by_any
         );
-        let _ = writeln!(t, "      b      h  saved  falls  time-outs");
+        if a.control_successes {
+            let _ = writeln!(
+                t,
+                "control: the {} successes replayed with the same switch where E peaked",
+                r.successes_replayed
+            );
+        }
+        let _ = writeln!(t, "      b      h  saved  falls  time-outs  broken  net");
         for c in &r.candidates {
             let _ = writeln!(
                 t,
-                "  {:.3}  {:.3}  {:>5}  {:>5}  {:>9}",
-                c.gait.b, c.gait.h, c.saved, c.saved_falls, c.saved_timeouts
+                "  {:.3}  {:.3}  {:>5}  {:>5}  {:>9}  {:>6}  {:>4}",
+                c.gait.b,
+                c.gait.h,
+                c.saved,
+                c.saved_falls,
+                c.saved_timeouts,
+                c.broken,
+                c.saved as i64 - c.broken as i64
             );
         }
         t
