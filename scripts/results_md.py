@@ -37,6 +37,10 @@ INPUTS = {
     "mujoco": ("docs/mujoco_compare.json",
                f"{PY} scripts/mujoco_compare.py --compare {HEXCPG} --json > docs/mujoco_compare.json"),
     "bench_pgm": ("docs/bench_pgm.json", f"{HEXCPG} bench --pgm --json > docs/bench_pgm.json"),
+    "headroom": ("docs/headroom.json", f"{HEXCPG} headroom --base 0.08,0.06,0.20 --json > docs/headroom.json"),
+    "headroom_control": ("docs/headroom_control.json",
+                         f"{HEXCPG} headroom --base 0.08,0.06,0.20 --b 0.04,0.08 --h 0.20 "
+                         "--control-successes --json > docs/headroom_control.json"),
     "bench_env": ("docs/bench_env.json",
                   f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --json > docs/bench_env.json"),
     "bench_ga": ("docs/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --json > docs/bench_ga.json"),
@@ -596,6 +600,36 @@ def weakleg_section(w, axis) -> list[str]:
 
 
 # ---------------------------------------------------------------------------------------------
+# Headroom (issue 17)
+
+def headroom_section(h, control) -> list[str]:
+    out = ["## Headroom: what one change of gait could save (selection episodes)", ""]
+    if h is None:
+        return out + missing("headroom")
+    g = h["config"]["base"]
+    c = h["config"]
+    out += [f"The base gait (a0 {num(g['a0'])}, b {num(g['b'])}, h {num(g['h'])} m) on {h['episodes']} course "
+            f"episodes: {h['base_successes']} successes, {h['base_falls']} falls, {h['base_timeouts']} time-outs. "
+            f"Each failure replayed with each candidate from {num(c['rewind_fall'])} s before the fall "
+            f"({num(c['rewind_stuck'])} s before a time-out's stuck time) for {num(c['hold'])} s: "
+            f"**{h['saved_by_any']}** of {h['base_falls'] + h['base_timeouts']} saved by some candidate "
+            f"({h['saved_falls_by_any']} falls, {h['saved_timeouts_by_any']} time-outs).", ""]
+    rows = [[num(t["gait"]["b"]), num(t["gait"]["h"]), str(t["saved"]), str(t["saved_falls"]),
+             str(t["saved_timeouts"])] for t in h["candidates"]]
+    out += table(["candidate b (m)", "h (m)", "failures saved", "of which falls", "of which time-outs"], rows)
+    out += [source("headroom"), ""]
+    if control is not None:
+        out += [f"The control: the same switch applied where `E` peaked in each of the "
+                f"{control['successes_replayed']} successes, counting the successes it breaks.", ""]
+        rows = [[num(t["gait"]["b"]), num(t["gait"]["h"]), str(t["saved"]), str(t["broken"])]
+                for t in control["candidates"]]
+        out += table(["candidate b (m)", "h (m)", "failures saved (switch 3 s before)",
+                      "successes broken (switch where E peaked)"], rows)
+        out += [source("headroom_control"), ""]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
 # Assembly
 
 def results_md() -> str:
@@ -618,6 +652,7 @@ def results_md() -> str:
     out += env_bench_section(load("bench_env"))
     out += ga_bench_section(load("bench_ga"))
     out += sb3_bench_section(load("bench_sb3"))
+    out += headroom_section(load("headroom"), load("headroom_control"))
     out += benchmark_section(load("benchmark"), ev, load("ga_report"), load("pgm_train_report"))
     out += weakleg_section(load("benchmark_weakleg"), load("robot_axis"))
     while out and out[-1] == "":
