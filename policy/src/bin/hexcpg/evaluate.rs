@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use hexcpg_env::params::B_RANGE;
 use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{Episode, TaskConfig};
 use hexcpg_policy::controller::{StuckEvidence, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
@@ -121,16 +122,14 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     let pgm_stuck = if a.pgm_stuck {
         check("--stuck-window", a.stuck_window as f64, 1.0, 100.0)?;
         check("--stuck-speed", a.stuck_speed, 0.0, 1.0)?;
-        check("--stuck-b", a.stuck_b, 0.01, 0.12)?;
+        check("--stuck-b", a.stuck_b, B_RANGE.0, B_RANGE.1)?;
         check("--stuck-hold", a.stuck_hold as f64, 1.0, 100.0)?;
-        let rule = StuckEvidence {
+        Some(StuckEvidence {
             window: a.stuck_window,
             min_speed: a.stuck_speed,
             b: a.stuck_b,
             hold: a.stuck_hold,
-        };
-        rule.validate().map_err(|e| e.to_string())?;
-        Some(rule)
+        })
     } else {
         None
     };
