@@ -45,6 +45,8 @@ INPUTS = {
                   f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --json > docs/bench_env.json"),
     "bench_ga": ("docs/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --json > docs/bench_ga.json"),
     "bench_sb3": ("docs/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/bench_sb3.json"),
+    "fuzz": ("docs/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/fuzz.json"),
+    "soak": ("docs/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/soak.json"),
     "benchmark": ("docs/benchmark.json", None),  # the file records its own command
     "benchmark_weakleg": ("docs/benchmark_weakleg.json", None),
     "robot_axis": ("docs/robot_axis.csv", None),
@@ -630,6 +632,36 @@ def headroom_section(h, control) -> list[str]:
 
 
 # ---------------------------------------------------------------------------------------------
+# Robustness (issue 18)
+
+def robustness_section(fz, soak) -> list[str]:
+    out = ["## Robustness: generated inputs and the soak", ""]
+    if fz is None:
+        out += missing("fuzz")
+    else:
+        out += [f"{thousands(fz['total_cases'])} generated inputs (hypothesis, seed {fz['seed']}) across the "
+                f"Python API: every one either worked with finite, in-space output or was rejected with a "
+                f"`ValueError`/`TypeError`/`gymnasium.error.Error`; **{fz['total_bad']}** unexpected exception "
+                f"types or out-of-space values, and no crash (the run finished).", ""]
+        rows = [[t, thousands(v["cases"]), thousands(v["ok"]), thousands(v["rejected"]), str(v["unexpected"]),
+                 str(v["out_of_space"]), f"{v['seconds']:.0f}"] for t, v in fz["targets"].items()]
+        out += table(["target", "cases", "worked", "rejected cleanly", "unexpected", "out of space", "s"], rows)
+        out += [source("fuzz"), ""]
+    if soak is None:
+        out += missing("soak")
+    else:
+        rows = [[thousands(soak["physics_steps"]), thousands(soak["env_steps"]), thousands(soak["vector_env_steps"]),
+                 thousands(soak["resets"]), f"{soak['rss_mb_after_warmup']:.1f}", f"{soak['rss_mb_end']:.1f}",
+                 f"{soak['rss_growth_mb']:+.1f}", f"{soak['seconds']:.0f}"]]
+        out += ["The soak: a single env and a vector env over random terrains, tasks, paths and actions; every "
+                "observation finite and in bounds, RSS after the warm-up (a tenth of the steps) and at the end.", ""]
+        out += table(["physics steps", "env steps", "vector-env steps", "resets", "RSS after warm-up (MiB)",
+                      "RSS at end (MiB)", "growth (MiB)", "s"], rows)
+        out += [source("soak"), ""]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
 # Assembly
 
 def results_md() -> str:
@@ -653,6 +685,7 @@ def results_md() -> str:
     out += ga_bench_section(load("bench_ga"))
     out += sb3_bench_section(load("bench_sb3"))
     out += headroom_section(load("headroom"), load("headroom_control"))
+    out += robustness_section(load("fuzz"), load("soak"))
     out += benchmark_section(load("benchmark"), ev, load("ga_report"), load("pgm_train_report"))
     out += weakleg_section(load("benchmark_weakleg"), load("robot_axis"))
     while out and out[-1] == "":

@@ -23,8 +23,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::{
-    action_matrix, matrix, observations_of, params_of_actions, parse_config, parse_configs,
-    to_python, verr,
+    action_matrix, detach, lock, matrix, observations_of, params_of_actions, parse_config,
+    parse_configs, to_python, verr,
 };
 
 /// The tripod baseline's actions for a batch of observations `(n, OBS_DIM)`: `(n, 18)`
@@ -145,10 +145,10 @@ impl OracleCore {
         observations: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let obs = observations_of(&observations, "observations")?;
-        let params = py.detach(|| {
+        let params = detach(py, || {
             let mut oracle = OracleController::new(&self.dataset).expect("checked at construction");
             obs.iter().map(|o| oracle.act(o)).collect::<Vec<_>>()
-        });
+        })?;
         action_matrix(py, &params)
     }
 
@@ -291,7 +291,7 @@ impl EvalController {
         episode: &Bound<'py, PyDict>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let spec = spec_of(episode)?;
-        let (result, trace) = py.detach(|| {
+        let (result, trace) = detach(py, || {
             self.with_controller(|c| {
                 let mut trace: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
                 let r = evaluate::run_episode_with(&spec, c, |o, p| {
@@ -299,7 +299,7 @@ impl EvalController {
                 });
                 (r, trace)
             })
-        })?;
+        })??;
         let result = result.map_err(verr)?;
         let d = PyDict::new(py);
         d.set_item("result", to_python(py, &result)?)?;
@@ -318,7 +318,7 @@ impl EvalController {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let obs = observations_of(&observations, "observations")?;
         let decisions: Vec<PgmParams> =
-            py.detach(|| self.with_controller(|c| decide_sequence(c, &obs)))?;
+            detach(py, || self.with_controller(|c| decide_sequence(c, &obs)))??;
         let rows: Vec<Vec<f64>> = decisions.iter().map(|p| p.expand().to_vec()).collect();
         matrix(py, &rows, 18)
     }
@@ -344,9 +344,7 @@ impl MeteredBatch {
         threads: usize,
     ) -> PyResult<Self> {
         let cfgs = parse_configs(&config_jsons)?;
-        let b = py
-            .detach(|| Batch::new(&seeds, &cfgs, &max_steps, threads))
-            .map_err(verr)?;
+        let b = detach(py, || Batch::new(&seeds, &cfgs, &max_steps, threads))?.map_err(verr)?;
         Ok(MeteredBatch {
             inner: Mutex::new(b),
         })
@@ -366,8 +364,8 @@ impl MeteredBatch {
     }
 
     /// Which episodes are still running, `(n,)` bool.
-    fn live<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_vec(py, self.inner.lock().unwrap().live().to_vec())
+    fn live<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        Ok(PyArray1::from_vec(py, lock(&self.inner)?.live().to_vec()))
     }
 
     /// One control period of every running episode with its row of `actions` (`(n, 18)` in
@@ -379,7 +377,7 @@ impl MeteredBatch {
         actions: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<bool>>)> {
         let (n, live) = {
-            let b = self.inner.lock().unwrap();
+            let b = lock(&self.inner)?;
             (b.len(), b.live_indices())
         };
         if actions.shape() != [n, 18] {
@@ -389,22 +387,21 @@ impl MeteredBatch {
             )));
         }
         let params = params_of_actions(&actions, live.into_iter())?;
-        py.detach(|| self.inner.lock().unwrap().step_live(&params))
-            .map_err(verr)?;
-        Ok((self.observations(py)?, self.live(py)))
+        detach(py, || lock(&self.inner).map(|mut g| g.step_live(&params)))??.map_err(verr)?;
+        Ok((self.observations(py)?, self.live(py)?))
     }
 
     /// Every episode's measures: dicts with `success`, `fell`, `steps`, `sim_time`,
     /// `time_to_goal` (`None` unless successful), `mean_cross_track`, `max_cross_track`,
     /// `return` and `mean_roughness`.
     fn results<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
-        let r = py.detach(|| self.inner.lock().unwrap().results());
+        let r = detach(py, || lock(&self.inner).map(|g| g.results()))??;
         r.iter().map(|m| to_python(py, m)).collect()
     }
 
     /// Number of episodes.
-    fn __len__(&self) -> usize {
-        self.inner.lock().unwrap().len()
+    fn __len__(&self) -> PyResult<usize> {
+        Ok(lock(&self.inner)?.len())
     }
 }
 

@@ -14,7 +14,7 @@ use numpy::{
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::verr;
+use crate::{detach, verr};
 
 fn genomes_of(a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Genome>> {
     let shape = a.shape();
@@ -142,22 +142,21 @@ pub fn score_genomes<'py>(
     fall_penalty: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let g = genomes_of(&genomes)?;
-    let scores = py
-        .detach(|| {
-            ga_driver::score_genomes(
-                &g,
-                obstacle_height,
-                curvature,
-                robot,
-                fields,
-                seconds,
-                density,
-                seed,
-                fall_penalty,
-                threads,
-            )
-        })
-        .map_err(PyValueError::new_err)?;
+    let scores = detach(py, || {
+        ga_driver::score_genomes(
+            &g,
+            obstacle_height,
+            curvature,
+            robot,
+            fields,
+            seconds,
+            density,
+            seed,
+            fall_penalty,
+            threads,
+        )
+    })?
+    .map_err(PyValueError::new_err)?;
     Ok(scores.into_pyarray(py))
 }
 
@@ -172,7 +171,7 @@ fn run_jobs(jobs: &[Job], threads: usize) -> PyResult<Vec<Outcome>> {
 #[pyo3(signature = (jobs_json, threads=0))]
 pub fn evaluate_jobs(py: Python<'_>, jobs_json: &str, threads: usize) -> PyResult<String> {
     let jobs: Vec<Job> = serde_json::from_str(jobs_json).map_err(|e| verr(format!("jobs: {e}")))?;
-    let out = py.detach(|| run_jobs(&jobs, threads))?;
+    let out = detach(py, || run_jobs(&jobs, threads))??;
     Ok(serde_json::to_string(&out).expect("outcomes serialise"))
 }
 

@@ -5,7 +5,8 @@
 //! the GIL around every simulation call. All logic lives in `hexcpg-env` and `hexcpg-policy`,
 //! where it is tested.
 
-use std::sync::Mutex;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::{Mutex, MutexGuard};
 
 mod controllers;
 mod ga;
@@ -29,6 +30,48 @@ use numpy::{
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
+
+/// Runs `f` with the GIL released, turning a Rust panic in it (an internal bug, never a bad
+/// input: those are errors) into a `RuntimeError` with the panic's message. pyo3 would raise
+/// its `PanicException`, a `BaseException` that `except Exception` does not catch.
+pub(crate) fn detach<T, F>(py: Python<'_>, f: F) -> PyResult<T>
+where
+    F: FnOnce() -> T + Send,
+    T: Send,
+{
+    py.detach(|| catch_unwind(AssertUnwindSafe(f)))
+        .map_err(|payload| internal_error(payload.as_ref()))
+}
+
+/// The `RuntimeError` of a caught panic's payload.
+fn internal_error(payload: &(dyn std::any::Any + Send)) -> PyErr {
+    let msg = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string());
+    PyRuntimeError::new_err(format!(
+        "internal error in hexcpg (a bug, please report it): {msg}"
+    ))
+}
+
+/// Locks an object's state; after a panic inside it (see [`detach`]) the state may be half
+/// updated, so it is refused with a `RuntimeError` instead of used.
+pub(crate) fn lock<T>(m: &Mutex<T>) -> PyResult<MutexGuard<'_, T>> {
+    m.lock().map_err(|_| {
+        PyRuntimeError::new_err(
+            "this object is unusable after an internal error in an earlier call; make a new one",
+        )
+    })
+}
+
+/// Panics with `message` inside the Rust code on purpose, the way an internal bug would: the
+/// tests check that it arrives as a `RuntimeError` carrying the message, never as an abort of
+/// the interpreter.
+#[pyfunction]
+fn _panic_for_tests(py: Python<'_>, message: String) -> PyResult<()> {
+    detach(py, move || -> () { panic!("{message}") })
+}
 
 /// A `ValueError` with the message of `e`.
 fn verr(e: impl std::fmt::Display) -> PyErr {
@@ -165,18 +208,18 @@ impl EpisodeHandle {
     #[new]
     fn new(py: Python<'_>, seed: u64, config_json: &str) -> PyResult<Self> {
         let cfg = parse_config(config_json)?;
-        let (ep, _) = py.detach(|| Episode::reset(seed, &cfg)).map_err(verr)?;
+        let (ep, _) = detach(py, || Episode::reset(seed, &cfg))?.map_err(verr)?;
         Ok(EpisodeHandle {
             inner: Mutex::new(ep),
         })
     }
 
     /// The current observation (float32, length `OBS_DIM`).
-    fn observe<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+    fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f32>>> {
         // The lock is taken and released inside `detach`, so a thread waiting for it never
         // holds the GIL that the lock's owner needs back.
-        let o = py.detach(|| self.inner.lock().unwrap().observe());
-        obs_array(py, &o)
+        let o = detach(py, || lock(&self.inner).map(|g| g.observe()))??;
+        Ok(obs_array(py, &o))
     }
 
     /// Steps with an action in `[-1, 1]^18`; returns `(obs, reward, terminated, info)`.
@@ -201,7 +244,7 @@ impl EpisodeHandle {
 
     /// Obstacles as `(cx, cy, half_x, half_y, yaw, height)` rows.
     fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let ep = self.inner.lock().unwrap();
+        let ep = lock(&self.inner)?;
         let rows: Vec<Vec<f64>> = ep
             .terrain()
             .obstacles
@@ -222,21 +265,27 @@ impl EpisodeHandle {
 
     /// The desired path's points, shape `(n, 2)`.
     fn path_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let ep = self.inner.lock().unwrap();
+        let ep = lock(&self.inner)?;
         let rows: Vec<Vec<f64>> = ep.path().points().iter().map(|p| vec![p.x, p.y]).collect();
         matrix(py, &rows, 2)
     }
 
     /// `[t, x, y, yaw]` at reset and after every step, shape `(n, 4)`.
     fn trajectory<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let ep = self.inner.lock().unwrap();
+        let ep = lock(&self.inner)?;
         let rows: Vec<Vec<f64>> = ep.trajectory().iter().map(|r| r.to_vec()).collect();
         matrix(py, &rows, 4)
     }
 
+    /// The episode's complete `EpisodeConfig` as JSON text (every field, defaults filled in).
+    fn config_json(&self) -> PyResult<String> {
+        let ep = lock(&self.inner)?;
+        serde_json::to_string(ep.config()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
     /// Whole-episode summary as JSON text.
     fn summary_json(&self) -> PyResult<String> {
-        let ep = self.inner.lock().unwrap();
+        let ep = lock(&self.inner)?;
         serde_json::to_string(&ep.summary()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
     }
 }
@@ -247,9 +296,7 @@ impl EpisodeHandle {
         py: Python<'py>,
         params: CpgParams,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, Bound<'py, PyDict>)> {
-        let r = py
-            .detach(|| self.inner.lock().unwrap().step(&params))
-            .map_err(verr)?;
+        let r = detach(py, || lock(&self.inner).map(|mut g| g.step(&params)))??.map_err(verr)?;
         Ok((
             obs_array(py, &r.observation),
             r.reward,
@@ -277,9 +324,8 @@ impl BatchHandle {
         threads: usize,
     ) -> PyResult<Self> {
         let cfgs = parse_configs(&config_jsons)?;
-        let (b, obs) = py
-            .detach(|| BatchEpisodes::from_seeds(&seeds, &cfgs, threads))
-            .map_err(verr)?;
+        let (b, obs) =
+            detach(py, || BatchEpisodes::from_seeds(&seeds, &cfgs, threads))?.map_err(verr)?;
         Ok(BatchHandle {
             inner: Mutex::new(b),
             initial: Mutex::new(obs),
@@ -288,7 +334,7 @@ impl BatchHandle {
 
     /// Observations at construction, shape `(n, OBS_DIM)`.
     fn initial_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        obs_matrix(py, &self.initial.lock().unwrap())
+        obs_matrix(py, &lock(&self.initial)?)
     }
 
     /// Steps the episodes at `indices`, each with its row of `actions` (`(k, 18)` in
@@ -313,9 +359,10 @@ impl BatchHandle {
             )));
         }
         let params = params_of_actions(&actions, 0..a.nrows())?;
-        let rs = py
-            .detach(|| self.inner.lock().unwrap().step_indices(&indices, &params))
-            .map_err(verr)?;
+        let rs = detach(py, || {
+            lock(&self.inner).map(|mut g| g.step_indices(&indices, &params))
+        })??
+        .map_err(verr)?;
         let obs: Vec<Observation> = rs.iter().map(|r| r.observation.clone()).collect();
         let rewards: Vec<f64> = rs.iter().map(|r| r.reward).collect();
         let terms: Vec<bool> = rs.iter().map(|r| r.terminated).collect();
@@ -341,20 +388,16 @@ impl BatchHandle {
         config_jsons: Vec<String>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let cfgs = parse_configs(&config_jsons)?;
-        let obs = py
-            .detach(|| {
-                self.inner
-                    .lock()
-                    .unwrap()
-                    .reset_each(&indices, &seeds, &cfgs)
-            })
-            .map_err(verr)?;
+        let obs = detach(py, || {
+            lock(&self.inner).map(|mut g| g.reset_each(&indices, &seeds, &cfgs))
+        })??
+        .map_err(verr)?;
         obs_matrix(py, &obs)
     }
 
     /// Number of episodes.
-    fn __len__(&self) -> usize {
-        self.inner.lock().unwrap().len()
+    fn __len__(&self) -> PyResult<usize> {
+        Ok(lock(&self.inner)?.len())
     }
 }
 
@@ -469,6 +512,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(pgm_param_names, m)?)?;
     m.add_function(wrap_pyfunction!(robot_preset_json, m)?)?;
     m.add_function(wrap_pyfunction!(robot_features, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     pgm::register(m)?;
     controllers::register(m)?;
     m.add_class::<ga::GeneticAlgorithm>()?;
@@ -490,5 +534,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         PyTuple::new(py, paper_obstacle_heights())?,
     )?;
     m.add("NUM_EVALUATION_PATHS", NUM_EVALUATION_PATHS)?;
+    m.add("OBS_BOUND", hexcpg_env::OBS_BOUND)?;
+    m.add("MAX_THREADS", hexcpg_env::batch::MAX_THREADS)?;
+    m.add("MAX_BATCH_EPISODES", hexcpg_env::batch::MAX_BATCH_EPISODES)?;
+    m.add("MAX_WAYPOINTS", hexcpg_env::path::MAX_WAYPOINTS)?;
+    m.add("MAX_PATH_LENGTH_M", hexcpg_env::path::MAX_PATH_LENGTH_M)?;
+    m.add(
+        "MAX_WAYPOINT_COORDINATE_M",
+        hexcpg_env::path::MAX_WAYPOINT_COORDINATE_M,
+    )?;
     Ok(())
 }

@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::controllers::{check_beam, load_model};
-use crate::{action_matrix, matrix, observations_of, verr};
+use crate::{action_matrix, detach, matrix, observations_of, verr};
 
 /// One parameter set of the beam search: `(params9, probability, log_prob)`.
 type Candidate = (Vec<f64>, f64, f64);
@@ -78,7 +78,7 @@ impl PgmCore {
             })
             .collect::<PyResult<Vec<_>>>()?;
         let model = &self.model;
-        let decisions: Vec<Decision> = py.detach(|| {
+        let decisions: Vec<Decision> = detach(py, || {
             rows.iter()
                 .zip(&current)
                 .map(|(o, cur)| {
@@ -91,7 +91,7 @@ impl PgmCore {
                     )
                 })
                 .collect()
-        });
+        })?;
         let params: Vec<CpgParams> = decisions.iter().map(|d| d.params.expand()).collect();
         let p9: Vec<Vec<f64>> = decisions.iter().map(|d| d.params.to_vec()).collect();
         let sw: Vec<bool> = decisions.iter().map(|d| d.switched).collect();
@@ -115,7 +115,7 @@ impl PgmCore {
         }
         let rows = observations_of(&obs, "observation")?;
         let model = &self.model;
-        Ok(py.detach(|| {
+        Ok(detach(py, || {
             rows.iter()
                 .map(|o| {
                     model
@@ -125,7 +125,7 @@ impl PgmCore {
                         .collect()
                 })
                 .collect()
-        }))
+        })?)
     }
 
     /// The training report as JSON text.

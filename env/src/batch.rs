@@ -18,8 +18,21 @@ pub struct BatchEpisodes {
     pool: rayon::ThreadPool,
 }
 
-/// Builds a rayon pool with `threads` threads (0 = one per core).
+/// Most threads a pool may have: more than any machine this runs on has cores, few enough that
+/// a mistyped count cannot exhaust the system's threads.
+pub const MAX_THREADS: usize = 256;
+
+/// Most episodes one batch may hold (each is a whole physics world, about a megabyte).
+pub const MAX_BATCH_EPISODES: usize = 10_000;
+
+/// Builds a rayon pool with `threads` threads (0 = one per core), at most [`MAX_THREADS`].
 pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, ConfigError> {
+    if threads > MAX_THREADS {
+        return Err(ConfigError::invalid(
+            "threads",
+            format!("{threads} is out of range [0, {MAX_THREADS}] (0 = one per core)"),
+        ));
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -194,10 +207,15 @@ impl BatchEpisodes {
         configs: &[EpisodeConfig],
         threads: usize,
     ) -> Result<(BatchEpisodes, Vec<Observation>), ConfigError> {
-        if seeds.is_empty() || seeds.len() != configs.len() {
+        if seeds.is_empty() || seeds.len() != configs.len() || seeds.len() > MAX_BATCH_EPISODES {
             return Err(ConfigError::invalid(
                 "num_envs",
-                "need at least 1 episode, and one config per seed",
+                format!(
+                    "need 1 to {MAX_BATCH_EPISODES} episodes and one config per seed, got {} \
+                     seeds and {} configs",
+                    seeds.len(),
+                    configs.len()
+                ),
             ));
         }
         let paths = configs

@@ -194,6 +194,7 @@ impl EpisodeConfig {
                 other => other,
             })?,
         };
+        self.terrain.validate_for_path(&path)?;
         ConfigError::check_range("k_e", self.k_e, 0.0, 100.0)?;
         ConfigError::check_range("lookahead", self.lookahead, 0.05, 10.0)?;
         ConfigError::check_range("goal_radius", self.goal_radius, 0.01, 10.0)?;

@@ -204,14 +204,21 @@ pub enum FallCause {
     Tilt,
     /// The body (not a leg) touched the ground or an obstacle.
     BodyContact,
+    /// The simulation blew up: the body's state turned non-finite or left the sane region
+    /// ([`SANE_XY_M`], [`SANE_Z_M`], [`SANE_SPEED`], [`SANE_SPIN`]), or a joint tore apart
+    /// ([`SANE_JOINT_ERROR_M`], checked where the joint error is sampled). The body is put back
+    /// at its last sane pose, at rest, so that the observation and the summary stay finite.
+    Physics,
 }
 
 impl FallCause {
-    /// The name used in JSON and in Python's `info["fall_cause"]`: `tilt` or `body_contact`.
+    /// The name used in JSON and in Python's `info["fall_cause"]`: `tilt`, `body_contact` or
+    /// `physics`.
     pub fn as_str(&self) -> &'static str {
         match self {
             FallCause::Tilt => "tilt",
             FallCause::BodyContact => "body_contact",
+            FallCause::Physics => "physics",
         }
     }
 }
@@ -247,6 +254,41 @@ pub struct StepProfile {
 /// an 18-joint scan every step.
 pub const JOINT_ERROR_EVERY: u64 = 4;
 
+/// Largest `|x|`, `|y|` (m) of a sane body position: the arena and the paths lie within 200 m,
+/// and with this bound every distance the observation holds stays below [`crate::OBS_BOUND`].
+pub const SANE_XY_M: f32 = 700.0;
+/// Range of a sane body height `z` (m).
+pub const SANE_Z_M: (f32, f32) = (-10.0, 50.0);
+/// Largest sane body speed (m/s): the robot walks at about 0.1 m/s.
+pub const SANE_SPEED: f32 = 50.0;
+/// Largest sane body angular speed (rad/s).
+pub const SANE_SPIN: f32 = 200.0;
+/// Largest sane joint anchor error (m): half a femur; the simulation's worst in a walk over
+/// boxes is a few millimetres, so beyond this a joint has torn apart (or a link's state is
+/// no longer finite).
+pub const SANE_JOINT_ERROR_M: f64 = 0.10;
+
+/// Whether a body's state is finite and inside the sane region (the `SANE_*` constants).
+fn body_state_sane(rb: &RigidBody) -> bool {
+    let t = rb.translation();
+    let (v, w) = (rb.linvel(), rb.angvel());
+    let q = rb.rotation();
+    let finite = t.x.is_finite()
+        && t.y.is_finite()
+        && t.z.is_finite()
+        && q.w.is_finite()
+        && q.x.is_finite()
+        && q.y.is_finite()
+        && q.z.is_finite();
+    // `<=` is false for NaN, so the norms also catch non-finite velocities.
+    finite
+        && t.x.abs() <= SANE_XY_M
+        && t.y.abs() <= SANE_XY_M
+        && (SANE_Z_M.0..=SANE_Z_M.1).contains(&t.z)
+        && v.length() <= SANE_SPEED
+        && w.length() <= SANE_SPIN
+}
+
 /// One running episode.
 pub struct Episode {
     config: EpisodeConfig,
@@ -280,6 +322,9 @@ pub struct Episode {
     last_yaw_rate: f64,
     start_phase: f64,
     profile: Option<StepProfile>,
+    /// The body's pose after the last physics step whose state was sane: where a blow-up
+    /// ([`FallCause::Physics`]) puts the body back.
+    last_sane_pose: Pose,
 }
 
 /// Blend of two parameter sets for the parameter ramp ([`EpisodeConfig::param_ramp_seconds`]):
@@ -373,6 +418,7 @@ impl Episode {
         };
         let cpg = Cpg::new_locked(config.cpg, &params, start_phase);
         let dt = 1.0 / config.physics.rate_hz;
+        let spawn_pose = *world.bodies[robot.body].position();
         let mut ep = Episode {
             config: config.clone(),
             seed,
@@ -405,6 +451,7 @@ impl Episode {
             last_yaw_rate: 0.0,
             start_phase,
             profile: None,
+            last_sane_pose: spawn_pose,
         };
         // Settle holding the feet where the (tripod, phase 0) CPG puts them, so that the first
         // step starts without a jump; IK clamps while settling are not counted.
@@ -413,6 +460,9 @@ impl Episode {
         ep.ik_clamps = 0;
         for _ in 0..settle {
             ep.world.step();
+            if !ep.check_physics() {
+                break;
+            }
         }
         ep.settle_steps = settle;
         let pose = ep.body_pose();
@@ -605,6 +655,9 @@ impl Episode {
             p.physics_s += t1.elapsed().as_secs_f64();
         }
         self.physics_steps += 1;
+        if !self.check_physics() {
+            return;
+        }
 
         let rb = &self.world.bodies[self.robot.body];
         let t = rb.translation();
@@ -642,9 +695,40 @@ impl Episode {
         }
         if self.physics_steps % JOINT_ERROR_EVERY == 0 || last_of_period || self.fell {
             let err = self.robot.max_joint_error(&self.world.bodies);
+            // A joint torn apart (or a link whose state turned non-finite: NaN fails `<=`).
+            if !(err <= SANE_JOINT_ERROR_M) {
+                self.physics_fault();
+                return;
+            }
             if err > self.max_joint_error {
                 self.max_joint_error = err;
             }
+        }
+    }
+
+    /// After a physics step: whether the body's state is sane ([`body_state_sane`]). If not,
+    /// the episode falls with [`FallCause::Physics`] and the body is put back at its last sane
+    /// pose with zero velocity, so that everything read from it afterwards stays finite.
+    fn check_physics(&mut self) -> bool {
+        let body = self.robot.body;
+        if body_state_sane(&self.world.bodies[body]) {
+            self.last_sane_pose = *self.world.bodies[body].position();
+            return true;
+        }
+        self.physics_fault();
+        false
+    }
+
+    /// The simulation blew up: the episode falls with [`FallCause::Physics`] and the body goes
+    /// back to its last sane pose, at rest.
+    fn physics_fault(&mut self) {
+        let rb = &mut self.world.bodies[self.robot.body];
+        rb.set_position(self.last_sane_pose, false);
+        rb.set_linvel(Vector::ZERO, false);
+        rb.set_angvel(Vector::ZERO, false);
+        if !self.fell {
+            self.fell = true;
+            self.fall_cause = Some(FallCause::Physics);
         }
     }
 
@@ -776,4 +860,58 @@ pub fn rollout(
         }
     }
     Ok(ep)
+}
+
+#[cfg(test)]
+mod physics_fault_tests {
+    use super::*;
+
+    fn tripod() -> CpgParams {
+        Gait::Tripod.default_params().expand()
+    }
+
+    /// A body whose state turns non-finite (or is flung out of the sane region) ends the
+    /// episode as a `physics` fall with finite observations, reward and summary.
+    #[test]
+    fn a_blown_up_body_is_a_physics_fall_with_finite_values() {
+        for (label, vel) in [
+            ("NaN velocity", Vector::new(f32::NAN, 0.0, 0.0)),
+            ("1 km/s", Vector::new(1000.0, 0.0, 0.0)),
+        ] {
+            let (mut ep, _) = Episode::reset(3, &EpisodeConfig::default()).unwrap();
+            ep.step(&tripod()).unwrap();
+            let before = ep.body_pose();
+            let body = ep.robot.body;
+            ep.world.bodies[body].set_linvel(vel, true);
+            let r = ep.step(&tripod()).unwrap();
+            let rb = &ep.world.bodies[body];
+            assert!(
+                r.terminated,
+                "{label}: {:?} {:?} {:?}",
+                rb.translation(),
+                rb.linvel(),
+                r.info
+            );
+            assert_eq!(r.info.fall_cause, Some(FallCause::Physics), "{label}");
+            assert!(r.reward.is_finite(), "{label}: reward {}", r.reward);
+            let obs = r.observation.to_vec();
+            assert!(obs.iter().all(|x| x.is_finite()), "{label}: {obs:?}");
+            let after = ep.body_pose();
+            assert!(
+                (after.x - before.x).abs() < 0.05,
+                "{label}: body put back near {before:?}, got {after:?}"
+            );
+            let s = ep.summary();
+            assert!(s.distance_m.is_finite() && s.fitness.is_finite(), "{label}");
+            assert_eq!(s.fall_cause, Some(FallCause::Physics));
+            assert!(ep.step(&tripod()).is_err(), "{label}: terminated");
+        }
+    }
+
+    /// An ordinary walk never trips the check.
+    #[test]
+    fn a_walk_is_never_a_physics_fall() {
+        let ep = rollout(0, &EpisodeConfig::default(), &tripod(), 10.0).unwrap();
+        assert_eq!(ep.summary().fall_cause, None);
+    }
 }

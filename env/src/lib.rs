@@ -26,4 +26,5 @@ pub use episode::{
     OBS_DIM, OBS_NAMES,
 };
 pub use error::ConfigError;
+pub use obs_layout::OBS_BOUND;
 pub use params::{CpgParams, Gait, PgmParams};

@@ -8,6 +8,12 @@ use crate::episode::{Observation, OBS_DIM, OBS_NAMES};
 use crate::error::ConfigError;
 use crate::params::NUM_LEGS;
 
+/// Bound of every observation entry: `|x| <= OBS_BOUND` always holds (the body stays within
+/// [`crate::episode::SANE_XY_M`] of the origin and the paths within 200 m, so distances stay
+/// below it; a blow-up is caught before it reaches the observation). The Python observation
+/// space is `Box(-OBS_BOUND, OBS_BOUND)`.
+pub const OBS_BOUND: f32 = 1000.0;
+
 /// Index of the commanded curvature `B` (1/m).
 pub const OBS_CURVATURE: usize = 0;
 /// Index of the terrain roughness `E` (m).

@@ -69,14 +69,27 @@ pub struct Projection {
     pub signed_distance: f64,
 }
 
+/// Most waypoints a path may have (bounds the cost of building and tracking it).
+pub const MAX_WAYPOINTS: usize = 10_000;
+/// Largest `|x|`, `|y|` (m) of a waypoint: the robot starts at the origin, and the terrain's
+/// arena is bounded by the same 200 m.
+pub const MAX_WAYPOINT_COORDINATE_M: f64 = 200.0;
+/// Longest path (m): at the robot's 0.1 m/s about 3 h of simulated walking, so an episode's
+/// time limit stays bounded.
+pub const MAX_PATH_LENGTH_M: f64 = 1000.0;
+
 impl Polyline {
-    /// Builds a path from waypoints. Needs at least 2 points, all finite, and positive length;
-    /// repeated consecutive points are dropped.
+    /// Builds a path from waypoints: 2 to [`MAX_WAYPOINTS`] points, each coordinate finite and
+    /// within [`MAX_WAYPOINT_COORDINATE_M`] of the origin, a positive length of at most
+    /// [`MAX_PATH_LENGTH_M`]; repeated consecutive points are dropped.
     pub fn new(waypoints: &[[f64; 2]]) -> Result<Polyline, ConfigError> {
-        if waypoints.len() < 2 {
+        if waypoints.len() < 2 || waypoints.len() > MAX_WAYPOINTS {
             return Err(ConfigError::invalid(
                 "waypoints",
-                format!("a path needs at least 2 points, got {}", waypoints.len()),
+                format!(
+                    "a path needs 2 to {MAX_WAYPOINTS} points, got {}",
+                    waypoints.len()
+                ),
             ));
         }
         let mut points: Vec<V2> = Vec::with_capacity(waypoints.len());
@@ -86,6 +99,16 @@ impl Polyline {
                     &format!("waypoints[{i}]"),
                     format!(
                         "coordinates must be finite numbers, got [{}, {}]",
+                        w[0], w[1]
+                    ),
+                ));
+            }
+            let m = MAX_WAYPOINT_COORDINATE_M;
+            if w[0].abs() > m || w[1].abs() > m {
+                return Err(ConfigError::invalid(
+                    &format!("waypoints[{i}]"),
+                    format!(
+                        "coordinates must lie in [-{m}, {m}] m, got [{}, {}]",
                         w[0], w[1]
                     ),
                 ));
@@ -104,6 +127,13 @@ impl Polyline {
         let mut cum = vec![0.0; points.len()];
         for i in 1..points.len() {
             cum[i] = cum[i - 1] + (points[i] - points[i - 1]).norm();
+        }
+        let length = cum[cum.len() - 1];
+        if length > MAX_PATH_LENGTH_M {
+            return Err(ConfigError::invalid(
+                "waypoints",
+                format!("the path is {length:.1} m long; at most {MAX_PATH_LENGTH_M} m"),
+            ));
         }
         Ok(Polyline { points, cum })
     }

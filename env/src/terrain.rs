@@ -18,6 +18,10 @@ use crate::robot::{GROUND_GROUP, OBSTACLE_GROUP, ROBOT_GROUP, SENSOR_GROUP};
 /// Obstacle heights used by the paper's GA sweep (m); 0 is flat ground.
 pub const PAPER_HEIGHTS: [f64; 6] = [0.0, 0.01, 0.025, 0.035, 0.05, 0.10];
 
+/// Most obstacles a terrain may expect (scatter area x density): bounds the time and memory of
+/// generating and simulating it.
+pub const MAX_EXPECTED_OBSTACLES: f64 = 50_000.0;
+
 /// The non-zero [`PAPER_HEIGHTS`]: the heights of the sweep's obstacle fields (0 is flat
 /// ground, a terrain of its own).
 pub fn paper_obstacle_heights() -> Vec<f64> {
@@ -133,11 +137,11 @@ impl TerrainConfig {
             ));
         }
         let area = (self.arena[1] - self.arena[0]) * (self.arena[3] - self.arena[2]);
-        if self.kind == TerrainKind::Obstacles && area * self.density > 50_000.0 {
+        if self.kind == TerrainKind::Obstacles && area * self.density > MAX_EXPECTED_OBSTACLES {
             return Err(ConfigError::invalid(
                 "terrain.density",
                 format!(
-                    "arena area x density = {:.0} expected obstacles; at most 50000",
+                    "arena area x density = {:.0} expected obstacles; at most {MAX_EXPECTED_OBSTACLES}",
                     area * self.density
                 ),
             ));
@@ -151,6 +155,44 @@ impl TerrainConfig {
             0.15,
         )?;
         ConfigError::check_range("terrain.course_margin", self.course_margin, 0.0, 20.0)
+    }
+
+    /// The rectangle `[x_min, x_max, y_min, y_max]` (m) the boxes are scattered over: the arena,
+    /// or for the course the path's bounding box grown by `course_margin`.
+    pub fn scatter_region(&self, path: &Polyline) -> [f64; 4] {
+        if self.kind != TerrainKind::Course {
+            return self.arena;
+        }
+        let m = self.course_margin;
+        let xs = path.points().iter().map(|p| p.x);
+        let ys = path.points().iter().map(|p| p.y);
+        [
+            xs.clone().fold(f64::INFINITY, f64::min) - m,
+            xs.fold(f64::NEG_INFINITY, f64::max) + m,
+            ys.clone().fold(f64::INFINITY, f64::min) - m,
+            ys.fold(f64::NEG_INFINITY, f64::max) + m,
+        ]
+    }
+
+    /// The course's bound on its cost, which needs the path: its scatter region's area x
+    /// density at most [`MAX_EXPECTED_OBSTACLES`] (the other kinds are checked by
+    /// [`TerrainConfig::validate`]).
+    pub fn validate_for_path(&self, path: &Polyline) -> Result<(), ConfigError> {
+        if self.kind != TerrainKind::Course {
+            return Ok(());
+        }
+        let [x0, x1, y0, y1] = self.scatter_region(path);
+        let expected = (x1 - x0) * (y1 - y0) * self.density;
+        if expected > MAX_EXPECTED_OBSTACLES {
+            return Err(ConfigError::invalid(
+                "terrain.density",
+                format!(
+                    "the course around this path expects {expected:.0} obstacles (its bounding \
+                     box grown by course_margin, x density); at most {MAX_EXPECTED_OBSTACLES}"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The evaluation course of the given density around the task's path.
@@ -197,19 +239,7 @@ impl Terrain {
         };
         if active && config.density > 0.0 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7e44_a1b2_c3d4_e5f6);
-            let [x0, x1, y0, y1] = if config.kind == TerrainKind::Course {
-                let m = config.course_margin;
-                let xs = path.points().iter().map(|p| p.x);
-                let ys = path.points().iter().map(|p| p.y);
-                [
-                    xs.clone().fold(f64::INFINITY, f64::min) - m,
-                    xs.fold(f64::NEG_INFINITY, f64::max) + m,
-                    ys.clone().fold(f64::INFINITY, f64::min) - m,
-                    ys.fold(f64::NEG_INFINITY, f64::max) + m,
-                ]
-            } else {
-                config.arena
-            };
+            let [x0, x1, y0, y1] = config.scatter_region(path);
             let mean = config.density * (x1 - x0) * (y1 - y0);
             let n = Poisson::new(mean)
                 .map(|p| p.sample(&mut rng) as usize)

@@ -621,11 +621,7 @@ pub fn aggregate(eps: &[&EpisodeResult], path_name: &str) -> Row {
 
 /// A rayon pool of `threads` threads (0 = rayon's default: one per core).
 pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if threads > 0 {
-        builder = builder.num_threads(threads);
-    }
-    builder.build().map_err(|e| format!("thread pool: {e}"))
+    hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())
 }
 
 /// An indicatif bar on stderr counting `len` episodes, labelled `label` (hidden unless `show`).

@@ -174,11 +174,10 @@ impl SweepConfig {
                 allowed: "[1, 1000]".into(),
             });
         }
-        ConfigError::check_range("seconds", self.seconds, 0.5, 600.0)?;
+        ConfigError::check_range("seconds", self.seconds, SECONDS_RANGE.0, SECONDS_RANGE.1)?;
         ConfigError::check_range("density", self.density, 0.0, 20.0)?;
         ConfigError::check_range("fall_penalty", self.fall_penalty, 0.0, 100.0)?;
-        ConfigError::check_range("stall_seconds", self.stall_seconds, 0.0, 60.0)?;
-        ConfigError::check_range("stall_progress", self.stall_progress, 0.0, 10.0)?;
+        check_stall(self.stall_seconds, self.stall_progress)?;
         if !(self.risk_fraction > 0.0 && self.risk_fraction <= 1.0) {
             return Err(ConfigError::OutOfRange {
                 field: "risk_fraction".into(),
@@ -347,8 +346,21 @@ pub struct Outcome {
     pub physics_steps: u64,
 }
 
-/// The episode configuration of a job.
+/// Range of a rollout's simulated seconds (`seconds` of the config and of a job).
+pub const SECONDS_RANGE: (f64, f64) = (0.5, 600.0);
+
+/// The stall rule's fields: window `stall_seconds` in `[0, 60]`, `stall_progress` in `[0, 10]` m.
+fn check_stall(stall_seconds: f64, stall_progress: f64) -> Result<(), ConfigError> {
+    ConfigError::check_range("stall_seconds", stall_seconds, 0.0, 60.0)?;
+    ConfigError::check_range("stall_progress", stall_progress, 0.0, 10.0)
+}
+
+/// The episode configuration of a job (its ranges checked).
 pub fn job_config(job: &Job) -> Result<EpisodeConfig, ConfigError> {
+    // The ranges of the sweep's own fields (SweepConfig::validate), so that a job written by
+    // hand cannot ask for an unbounded rollout.
+    ConfigError::check_range("seconds", job.seconds, SECONDS_RANGE.0, SECONDS_RANGE.1)?;
+    check_stall(job.stall_seconds, job.stall_progress)?;
     let mut cfg = EpisodeConfig::default();
     cfg.terrain = if job.obstacle_height > 0.0 {
         TerrainConfig::obstacles(job.obstacle_height, job.density)

@@ -9,6 +9,15 @@ OBS_CURVATURE: int
 OBS_ROUGHNESS: int
 OBS_MODEL: tuple[int, int]
 NUM_EVALUATION_PATHS: int
+#: Bound of every observation entry (``|x| <= OBS_BOUND``).
+OBS_BOUND: float
+#: Input bounds: threads of a pool, episodes of a batch, waypoints of a path, a path's length (m)
+#: and a waypoint's ``|x|``, ``|y|`` (m).
+MAX_THREADS: int
+MAX_BATCH_EPISODES: int
+MAX_WAYPOINTS: int
+MAX_PATH_LENGTH_M: float
+MAX_WAYPOINT_COORDINATE_M: float
 #: Robot model presets (names for ``robot_preset_json``).
 ROBOT_PRESETS: tuple[str, ...]
 #: The paper's GA sweep: commanded curvatures (1/m), obstacle heights (m; 0 = flat), the non-zero heights.
@@ -28,6 +37,7 @@ class EpisodeHandle:
     def obstacles(self) -> npt.NDArray[np.float64]: ...
     def path_points(self) -> npt.NDArray[np.float64]: ...
     def trajectory(self) -> npt.NDArray[np.float64]: ...
+    def config_json(self) -> str: ...
     def summary_json(self) -> str: ...
 
 class BatchHandle:
@@ -52,6 +62,8 @@ def evaluation_path(n: int) -> list[list[float]]: ...
 def random_path(seed: int) -> list[list[float]]: ...
 def default_config_json() -> str: ...
 def validate_config(config_json: str) -> None: ...
+def _panic_for_tests(message: str) -> None:
+    """Panics inside Rust on purpose; arrives as ``RuntimeError`` (tests only)."""
 
 class PgmCore:
     """A trained PGM (``None``: the model embedded in this build); see ``hexcpg.PGMPolicy``."""

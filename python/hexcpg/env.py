@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -25,8 +26,9 @@ ROBOTS = {name: json.loads(_core.robot_preset_json(name)) for name in _core.ROBO
 #: Names of the observation entries, in order (Rust ``OBS_NAMES``); ``_core.OBS_CURVATURE``,
 #: ``_core.OBS_ROUGHNESS`` and ``slice(*_core.OBS_MODEL)`` index ``B``, ``E`` and ``M``.
 OBS_NAMES = tuple(_core.obs_names())
-#: Observation bound: finite (Gymnasium warns on infinite boxes), far above any reachable value.
-OBS_BOUND = 1000.0
+#: Observation bound (Rust ``OBS_BOUND``): finite (Gymnasium warns on infinite boxes); every
+#: observation lies within it.
+OBS_BOUND = float(_core.OBS_BOUND)
 RESET_OPTIONS = ("curvature", "path", "terrain", "obstacle_height", "density", "robot", "episode_seed", "config_json")
 
 
@@ -42,22 +44,63 @@ def _deep_merge(base: dict, over: dict, where: str = "config") -> dict:
     return out
 
 
+def _integer(name: str, v: Any, lo: int, hi: int) -> int:
+    """``v`` as an int in ``[lo, hi]``; ``TypeError``/``ValueError`` name the argument."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise TypeError(f"{name} must be an int, got {type(v).__name__}")
+    if not lo <= int(v) <= hi:
+        raise ValueError(f"{name} = {v} is out of range [{lo}, {hi}]")
+    return int(v)
+
+
+def _real(name: str, v: Any) -> float:
+    """``v`` as a finite float; ``TypeError``/``ValueError`` name the argument (the ranges are
+    checked once, by the Rust configuration's validation, which names the field too)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a number, got {type(v).__name__}")
+    try:
+        x = float(v)
+    except OverflowError:
+        raise ValueError(f"{name} = {v} is too large") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{name} = {v} must be finite")
+    return x
+
+
+def check_seeds(seed: Any, n: int) -> list[int]:
+    """The seeds of ``n`` sub-environments from ``seed``: an int ``s`` (giving ``s + i``) or a
+    sequence of ``n`` ints, each in ``[0, 2**64 - 1]``; ``TypeError``/``ValueError`` name it."""
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        base = _integer("seed", seed, 0, 2**64 - n)
+        return [base + i for i in range(n)]
+    if not isinstance(seed, (list, tuple, np.ndarray)):
+        raise TypeError(f"seed must be an int or a list of {n} ints, got {type(seed).__name__}")
+    if len(seed) != n:
+        raise ValueError(f"seed must be an int or a list of {n} ints, got {len(seed)} values")
+    return [_integer(f"seed[{i}]", s, 0, 2**64 - 1) for i, s in enumerate(seed)]
+
+
 def _episode_seed(v: Any) -> int:
     """Checks a reset option ``episode_seed``: an integer in [0, 2**64 - 1]."""
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-        raise TypeError(f"episode_seed must be an int, got {type(v).__name__}")
-    if not 0 <= int(v) <= 2**64 - 1:
-        raise ValueError(f"episode_seed = {v} is out of range [0, 2**64 - 1]")
-    return int(v)
+    return _integer("episode_seed", v, 0, 2**64 - 1)
+
+
+def _real_array(name: str, v: Any) -> np.ndarray:
+    """``v`` as a float64 array; ``TypeError`` naming ``name`` for anything that is not real
+    numbers (strings, ``None``, complex, booleans, objects)."""
+    try:
+        raw = np.asarray(v)
+        if raw.dtype.kind not in "iuf":
+            raise TypeError(f"dtype {raw.dtype}")
+        return raw.astype(np.float64)
+    except (TypeError, ValueError, OverflowError) as e:
+        raise TypeError(f"{name} must be an array of real numbers: {e}") from None
 
 
 def check_action(action: Any, n: int | None = None) -> np.ndarray:
     """Converts an action (or a batch, when ``n`` is given) to float64 and checks its shape and
     values; raises ``ValueError``/``TypeError`` naming the problem."""
-    try:
-        a = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise TypeError(f"action must be convertible to a float array: {e}") from None
+    a = _real_array("action", action)
     want = (18,) if n is None else (n, 18)
     if a.shape != want:
         raise ValueError(f"action must have shape {want}, got {a.shape}")
@@ -71,10 +114,7 @@ def observation_batch(observation: Any) -> tuple[np.ndarray, bool]:
     """An observation ``(OBS_DIM,)`` or a batch ``(n, OBS_DIM)`` as a contiguous float64 batch,
     and whether it was a single one; ``TypeError``/``ValueError`` name the problem (the values
     themselves are checked in Rust)."""
-    try:
-        obs = np.asarray(observation, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise TypeError(f"observation must be convertible to a float array: {e}") from None
+    obs = _real_array("observation", observation)
     single = obs.ndim == 1
     if single:
         obs = obs[None, :]
@@ -131,7 +171,9 @@ class HexCPGEnv(gym.Env):
     ## Episode end
     ``terminated`` when the robot falls (body tilt above 60 deg or the body touching the
     terrain; ``info["fall_cause"]`` says which: ``"tilt"`` or ``"body_contact"``, ``None`` while
-    it has not fallen) or, on a path, reaches its end (within 0.3 m). The time limit comes from
+    it has not fallen), when the simulation blows up (the body's state non-finite or out of the
+    sane region, or a joint torn apart: ``"physics"``, the body put back at its last sane pose so
+    that the observation stays finite) or, on a path, reaches its end (within 0.3 m). The time limit comes from
     ``max_episode_steps`` in the registration (200 steps = 100 s), as ``truncated``.
 
     ## Arguments
@@ -139,15 +181,20 @@ class HexCPGEnv(gym.Env):
     |---|---|---|
     | ``task`` | ``"curvature"`` | ``"curvature"`` (hold a commanded curvature, the GA's setting) or ``"path"`` |
     | ``curvature`` | ``0.0`` | commanded curvature in [-2, 2] 1/m, or ``"random"`` (a GA curvature with a random sign each reset) |
-    | ``path`` | ``"random"`` | for ``task="path"``: ``1``, ``2``, ``3`` (evaluation paths), ``"random"`` (a new seeded path each reset) or a list of ``[x, y]`` waypoints |
+    | ``path`` | ``"random"`` | for ``task="path"``: ``1``, ``2``, ``3`` (evaluation paths), ``"random"`` (a new seeded path each reset) or a list of 2 to 10,000 ``[x, y]`` waypoints (m, each coordinate in [-200, 200], at most 1,000 m long) |
     | ``terrain`` | ``"flat"`` | ``"flat"``, ``"obstacles"`` (Poisson boxes), ``"course"`` (heights rising along the path to 0.10 m) or ``"random"`` (each reset draws one of the three uniformly from ``np_random``, and for ``"obstacles"`` a height from ``RANDOM_OBSTACLE_HEIGHTS``, the GA's obstacle heights, instead of ``obstacle_height``) |
     | ``obstacle_height`` | ``0.05`` | box height for ``"obstacles"``, in [0, 0.15] m |
     | ``density`` | ``2.0`` | obstacles per m^2, in [0, 20] |
     | ``robot`` | ``"standard"`` | ``"standard"``, ``"weak-leg"`` or a dict of the Rust ``RobotModel`` |
-    | ``control_period`` | ``0.5`` | seconds per step |
+    | ``control_period`` | ``0.5`` | seconds per step, in [1 / rate, 10] (one physics step to 10 s) |
     | ``joints`` | ``"impulse"`` | ``"impulse"`` (fast) or ``"multibody"`` (exact, several times slower: docs/design.md section 1a) |
     | ``config`` | ``None`` | dict of overrides of the full Rust ``EpisodeConfig`` (see ``hexcpg._core.default_config_json()``) |
     | ``render_mode`` | ``None`` | ``"rgb_array"``: a top-down picture of terrain, path, robot and trail |
+
+    A bad argument or option raises ``ValueError`` or ``TypeError`` naming it and its allowed
+    range, before any work is done (docs/python.md, "Input bounds"); ``step`` before ``reset``
+    raises ``gymnasium.error.ResetNeeded``. One env may be shared between threads: its steps are
+    serialised (each is atomic); separate envs step in parallel with the GIL released.
 
     ``reset(seed=..., options=...)`` accepts the options ``curvature``, ``path``, ``terrain``,
     ``obstacle_height``, ``density`` and ``robot`` for that episode only, and two that replay an
@@ -177,21 +224,26 @@ class HexCPGEnv(gym.Env):
         config: dict | None = None,
         render_mode: str | None = None,
     ):
-        if task not in TASKS:
+        if not isinstance(task, str) or task not in TASKS:
             raise ValueError(f"task must be one of {TASKS}, got {task!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if not isinstance(joints, str) or joints not in ("impulse", "multibody"):
+            raise ValueError(f"joints must be 'impulse' or 'multibody', got {joints!r}")
+        if config is not None and not isinstance(config, dict):
+            raise TypeError(f"config must be a dict of EpisodeConfig overrides or None, got {type(config).__name__}")
         self.task = task
         self.render_mode = render_mode
         self._defaults = dict(curvature=curvature, path=path, terrain=terrain, obstacle_height=obstacle_height,
                               density=density, robot=robot)
         base = json.loads(_core.default_config_json())
-        base["control_period"] = float(control_period)
+        base["control_period"] = _real("control_period", control_period)
         base["physics"]["joints"] = joints
         self._base = _deep_merge(base, config or {})
-        self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / float(control_period))))
-        # Validate the whole configuration once, now, so a bad argument fails at construction.
+        # Validate the whole configuration once, now, so a bad argument fails at construction
+        # (before anything is computed from it).
         self._episode_spec(dict(self._defaults), np.random.default_rng(0))
+        self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self._base["control_period"])))
         self.action_space = spaces.Box(-1.0, 1.0, (18,), np.float32)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (_core.OBS_DIM,), np.float32)
         self._ep: _core.EpisodeHandle | None = None
@@ -220,34 +272,42 @@ class HexCPGEnv(gym.Env):
             terrain = TERRAINS[int(rng.integers(len(TERRAINS)))]
             if terrain == "obstacles":
                 height = RANDOM_OBSTACLE_HEIGHTS[int(rng.integers(len(RANDOM_OBSTACLE_HEIGHTS)))]
-        if terrain not in TERRAINS:
+        if not isinstance(terrain, str) or terrain not in TERRAINS:
             raise ValueError(f"terrain must be one of {TERRAINS} or 'random', got {terrain!r}")
         cfg["terrain"]["kind"] = terrain
-        cfg["terrain"]["obstacle_height"] = float(height)
-        cfg["terrain"]["density"] = float(opts["density"])
+        cfg["terrain"]["obstacle_height"] = _real("obstacle_height", height)
+        cfg["terrain"]["density"] = _real("density", opts["density"])
         robot = opts["robot"]
         if isinstance(robot, str):
             if robot not in ROBOTS:
                 raise ValueError(f"robot must be one of {sorted(ROBOTS)} or a dict, got {robot!r}")
             robot = ROBOTS[robot]
-        cfg["robot"] = _deep_merge(ROBOTS["standard"], dict(robot), "robot")
+        if not isinstance(robot, dict):
+            raise TypeError(f"robot must be a preset name {sorted(ROBOTS)} or a dict, got {type(robot).__name__}")
+        cfg["robot"] = _deep_merge(ROBOTS["standard"], robot, "robot")
         if self.task == "curvature":
             c = opts["curvature"]
             if isinstance(c, str):
                 if c != "random":
                     raise ValueError(f"curvature must be a number or 'random', got {c!r}")
                 c = float(rng.choice(GA_CURVATURES)) * (1.0 if rng.random() < 0.5 else -1.0)
-            cfg["task"] = {"kind": "curvature", "c": float(c)}
+            cfg["task"] = {"kind": "curvature", "c": _real("curvature", c)}
         else:
             p = opts["path"]
+            n_paths = _core.NUM_EVALUATION_PATHS
             if isinstance(p, str) and p == "random":
                 wp = _core.random_path(seed)
-            elif isinstance(p, (int, np.integer)) or (isinstance(p, str) and p.isdigit()):
-                wp = _core.evaluation_path(int(p))
-            elif isinstance(p, str):
-                raise ValueError(f"path must be 1, 2, 3, 'random' or a list of [x, y] waypoints, got {p!r}")
+            elif isinstance(p, str) and p.isdigit() and p.isascii():
+                wp = _core.evaluation_path(_integer("path", int(p), 1, n_paths))
+            elif isinstance(p, (int, np.integer)) and not isinstance(p, bool):
+                wp = _core.evaluation_path(_integer("path", p, 1, n_paths))
+            elif not isinstance(p, (list, tuple, np.ndarray)):
+                raise ValueError(f"path must be 1..{n_paths}, 'random' or a list of [x, y] waypoints, got {p!r}")
             else:
-                wp = np.asarray(p, dtype=np.float64)
+                try:
+                    wp = np.asarray(p, dtype=np.float64)
+                except (TypeError, ValueError) as e:
+                    raise ValueError(f"path waypoints must be numbers of shape (n, 2): {e}") from None
                 if wp.ndim != 2 or wp.shape[1] != 2:
                     raise ValueError(f"path waypoints must have shape (n, 2), got {wp.shape}")
                 wp = wp.tolist()
@@ -258,6 +318,8 @@ class HexCPGEnv(gym.Env):
 
     def _options(self, options: dict | None) -> dict:
         opts = dict(self._defaults)
+        if options is not None and not isinstance(options, dict):
+            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
         if options:
             unknown = sorted(set(options) - set(RESET_OPTIONS))
             if unknown:
@@ -271,14 +333,14 @@ class HexCPGEnv(gym.Env):
         super().reset(seed=seed)
         ep_seed, cfg = self._episode_spec(opts, self.np_random)
         self._ep = _core.EpisodeHandle(ep_seed, cfg)
-        self._body_size = tuple(json.loads(cfg)["geometry"]["body_size"][:2])
+        self._body_size = tuple(json.loads(self._ep.config_json())["geometry"]["body_size"][:2])
         self._last_params = None
         obs = self._ep.observe()
         return obs, {"episode_seed": ep_seed}
 
     def step(self, action):
         if self._ep is None:
-            raise RuntimeError("call reset() before step()")
+            raise gym.error.ResetNeeded("call reset() before step()")
         a = check_action(action)
         obs, reward, terminated, info = self._ep.step_action(a)
         self._last_params = info["params"]
@@ -298,7 +360,7 @@ class HexCPGEnv(gym.Env):
     def summary(self) -> dict:
         """Whole-episode figures (distance, curvature, fitness, falls, ...)."""
         if self._ep is None:
-            raise RuntimeError("call reset() first")
+            raise gym.error.ResetNeeded("call reset() before summary()")
         return json.loads(self._ep.summary_json())
 
     def render(self):

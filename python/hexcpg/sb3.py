@@ -34,7 +34,7 @@ from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from . import _core
-from .env import HexCPGEnv, check_action
+from .env import HexCPGEnv, _integer, check_action
 
 
 class HexCPGSB3VecEnv(VecEnv):
@@ -47,15 +47,10 @@ class HexCPGSB3VecEnv(VecEnv):
     """
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = 200, threads: int = 0, **env_kwargs):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if max_episode_steps is not None and (
-            isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer))
-            or max_episode_steps < 1
-        ):
-            raise ValueError(f"max_episode_steps must be None or an integer >= 1, got {max_episode_steps!r}")
-        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
-            raise ValueError(f"threads must be an integer >= 0 (0 = one per core), got {threads!r}")
+        num_envs = _integer("num_envs", num_envs, 1, _core.MAX_BATCH_EPISODES)
+        if max_episode_steps is not None:
+            max_episode_steps = _integer("max_episode_steps", max_episode_steps, 1, 2**31 - 1)
+        threads = _integer("threads", threads, 0, _core.MAX_THREADS)
         if env_kwargs.get("render_mode") is not None:
             raise ValueError("render_mode: HexCPGSB3VecEnv does not render; use a single HexCPGEnv")
         self.envs = [HexCPGEnv(**env_kwargs) for _ in range(int(num_envs))]
@@ -80,6 +75,14 @@ class HexCPGSB3VecEnv(VecEnv):
         return seeds, cfgs
 
     # -- VecEnv API -----------------------------------------------------------------------
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """SB3's ``seed``: sub-environment ``i`` gets ``seed + i`` at the next ``reset()``
+        (``None`` draws a seed); ``TypeError``/``ValueError`` for a seed that is not an int in
+        ``[0, 2**64 - num_envs]``."""
+        if seed is not None:
+            seed = _integer("seed", seed, 0, 2**64 - self.num_envs)
+        return super().seed(seed)
+
     def reset(self) -> np.ndarray:
         idx = list(range(self.num_envs))
         for e, s in zip(self.envs, self._seeds):
@@ -102,7 +105,7 @@ class HexCPGSB3VecEnv(VecEnv):
 
     def step_wait(self):
         if self._batch is None:
-            raise RuntimeError("call reset() before step()")
+            raise gym.error.ResetNeeded("call reset() before step()")
         if self._actions is None:
             raise RuntimeError("call step_async(actions) before step_wait()")
         a, self._actions = self._actions, None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gymnasium
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
@@ -9,7 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from .env import HexCPGEnv, check_action
+from .env import HexCPGEnv, _integer, check_action, check_seeds
 
 INFO_KEYS = ("reward_line_integral", "fell", "reached_goal", "cross_track", "roughness", "curvature_cmd",
              "sim_time", "ik_clamps", "progress")
@@ -29,13 +30,15 @@ class HexCPGVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, threads: int = 0, **kwargs):
-        if int(num_envs) < 1:
-            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        num_envs = _integer("num_envs", num_envs, 1, _core.MAX_BATCH_EPISODES)
+        if max_episode_steps is not None:
+            max_episode_steps = _integer("max_episode_steps", max_episode_steps, 1, 2**31 - 1)
+        threads = _integer("threads", threads, 0, _core.MAX_THREADS)
         if kwargs.get("render_mode") is not None:
             raise ValueError("the native vector env does not render; use a single HexCPGEnv")
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.max_episode_steps = max_episode_steps
-        self._threads = int(threads)
+        self._threads = threads
         self._protos = [HexCPGEnv(**kwargs) for _ in range(self.num_envs)]
         self.single_action_space = self._protos[0].action_space
         self.single_observation_space = self._protos[0].observation_space
@@ -55,9 +58,7 @@ class HexCPGVectorEnv(VectorEnv):
 
     def reset(self, *, seed=None, options=None):
         if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
-            if len(seeds) != self.num_envs:
-                raise ValueError(f"seed must be an int or a list of {self.num_envs} ints")
+            seeds = check_seeds(seed, self.num_envs)
             for p, s in zip(self._protos, seeds):
                 p._np_random, p._np_random_seed = seeding.np_random(s)
         idx = list(range(self.num_envs))
@@ -75,7 +76,7 @@ class HexCPGVectorEnv(VectorEnv):
 
     def step(self, actions):
         if self._batch is None:
-            raise RuntimeError("call reset() before step()")
+            raise gymnasium.error.ResetNeeded("call reset() before step()")
         a = check_action(actions, self.num_envs)
         rewards = np.zeros(self.num_envs, dtype=np.float64)
         terminated = np.zeros(self.num_envs, dtype=bool)
