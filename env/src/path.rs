@@ -87,7 +87,7 @@ impl Polyline {
             return Err(ConfigError::invalid(
                 "waypoints",
                 format!(
-                    "a path needs 2 to {MAX_WAYPOINTS} points, got {}",
+                    "a path needs at least 2 and at most {MAX_WAYPOINTS} points, got {}",
                     waypoints.len()
                 ),
             ));
