@@ -232,13 +232,13 @@ def run_sb3(case: dict) -> None:
     venv = HexCPGSB3VecEnv(num_envs=case["num_envs"], max_episode_steps=case["max_steps"],
                            threads=case["threads"], **case["kwargs"])
     venv.seed(case["seed"])
+    space = gymnasium.spaces.Box(-hexcpg.env.OBS_BOUND, hexcpg.env.OBS_BOUND, (venv.num_envs, _core.OBS_DIM),
+                                 np.float32)
     obs = venv.reset()
-    _check_obs(obs, gymnasium.spaces.Box(-hexcpg.env.OBS_BOUND, hexcpg.env.OBS_BOUND,
-                                         (venv.num_envs, _core.OBS_DIM), np.float32), "sb3 reset")
+    _check_obs(obs, space, "sb3 reset")
     for a in case["actions"]:
         obs, r, dones, infos = venv.step(a)
-        _check_obs(obs, gymnasium.spaces.Box(-hexcpg.env.OBS_BOUND, hexcpg.env.OBS_BOUND,
-                                             (venv.num_envs, _core.OBS_DIM), np.float32), "sb3 step")
+        _check_obs(obs, space, "sb3 step")
         _check_finite(r, "sb3 rewards")
 
 

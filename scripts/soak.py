@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 import hexcpg  # noqa: F401  (registers HexCPG-v0)
+from hexcpg import _core
 from hexcpg.env import OBS_BOUND, HexCPGEnv
 from hexcpg.vector import HexCPGVectorEnv
 
@@ -71,8 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:  # the scripts extra brings tqdm; run without a bar otherwise
         tqdm = None
     rng = np.random.default_rng(args.seed)
-    per_period = round(0.5 * 240)  # the default control period at the default rate
-    settle = round(0.5 * 240)
+    cfg = json.loads(_core.default_config_json())  # the envs run the default period and rate
+    per_period = round(cfg["control_period"] * cfg["physics"]["rate_hz"])
+    settle = round(cfg["settle_seconds"] * cfg["physics"]["rate_hz"])
     done = steps = resets = vec_steps = 0
     warm_at = args.physics_steps // 10
     rss_start = None

@@ -271,22 +271,15 @@ pub const SANE_JOINT_ERROR_M: f64 = 0.10;
 /// Whether a body's state is finite and inside the sane region (the `SANE_*` constants).
 fn body_state_sane(rb: &RigidBody) -> bool {
     let t = rb.translation();
-    let (v, w) = (rb.linvel(), rb.angvel());
     let q = rb.rotation();
-    let finite = t.x.is_finite()
-        && t.y.is_finite()
-        && t.z.is_finite()
-        && q.w.is_finite()
-        && q.x.is_finite()
-        && q.y.is_finite()
-        && q.z.is_finite();
-    // `<=` is false for NaN, so the norms also catch non-finite velocities.
-    finite
-        && t.x.abs() <= SANE_XY_M
+    // Every comparison is false for NaN, so the bounds also reject a non-finite position or
+    // velocity; only the rotation needs its own check.
+    t.x.abs() <= SANE_XY_M
         && t.y.abs() <= SANE_XY_M
         && (SANE_Z_M.0..=SANE_Z_M.1).contains(&t.z)
-        && v.length() <= SANE_SPEED
-        && w.length() <= SANE_SPIN
+        && rb.linvel().length() <= SANE_SPEED
+        && rb.angvel().length() <= SANE_SPIN
+        && (q.w + q.x + q.y + q.z).is_finite()
 }
 
 /// One running episode.

@@ -22,6 +22,22 @@ pub const PAPER_HEIGHTS: [f64; 6] = [0.0, 0.01, 0.025, 0.035, 0.05, 0.10];
 /// generating and simulating it.
 pub const MAX_EXPECTED_OBSTACLES: f64 = 50_000.0;
 
+/// Area x density of a scatter region `[x_min, x_max, y_min, y_max]` at most
+/// [`MAX_EXPECTED_OBSTACLES`]; the error names `terrain.density` and `region`.
+fn check_expected_obstacles(r: [f64; 4], density: f64, region: &str) -> Result<(), ConfigError> {
+    let expected = (r[1] - r[0]) * (r[3] - r[2]) * density;
+    if expected > MAX_EXPECTED_OBSTACLES {
+        return Err(ConfigError::invalid(
+            "terrain.density",
+            format!(
+                "{region} expects {expected:.0} obstacles (area x density); at most \
+                 {MAX_EXPECTED_OBSTACLES}"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The non-zero [`PAPER_HEIGHTS`]: the heights of the sweep's obstacle fields (0 is flat
 /// ground, a terrain of its own).
 pub fn paper_obstacle_heights() -> Vec<f64> {
@@ -136,15 +152,8 @@ impl TerrainConfig {
                 "need x_min < x_max and y_min < y_max",
             ));
         }
-        let area = (self.arena[1] - self.arena[0]) * (self.arena[3] - self.arena[2]);
-        if self.kind == TerrainKind::Obstacles && area * self.density > MAX_EXPECTED_OBSTACLES {
-            return Err(ConfigError::invalid(
-                "terrain.density",
-                format!(
-                    "arena area x density = {:.0} expected obstacles; at most {MAX_EXPECTED_OBSTACLES}",
-                    area * self.density
-                ),
-            ));
+        if self.kind == TerrainKind::Obstacles {
+            check_expected_obstacles(self.arena, self.density, "the arena")?;
         }
         ConfigError::check_range("terrain.clear_radius", self.clear_radius, 0.0, 10.0)?;
         ConfigError::check_range("terrain.friction", self.friction, 0.0, 5.0)?;
@@ -181,18 +190,11 @@ impl TerrainConfig {
         if self.kind != TerrainKind::Course {
             return Ok(());
         }
-        let [x0, x1, y0, y1] = self.scatter_region(path);
-        let expected = (x1 - x0) * (y1 - y0) * self.density;
-        if expected > MAX_EXPECTED_OBSTACLES {
-            return Err(ConfigError::invalid(
-                "terrain.density",
-                format!(
-                    "the course around this path expects {expected:.0} obstacles (its bounding \
-                     box grown by course_margin, x density); at most {MAX_EXPECTED_OBSTACLES}"
-                ),
-            ));
-        }
-        Ok(())
+        check_expected_obstacles(
+            self.scatter_region(path),
+            self.density,
+            "the course around this path (its bounding box grown by course_margin)",
+        )
     }
 
     /// The evaluation course of the given density around the task's path.

@@ -80,9 +80,13 @@ def check_seeds(seed: Any, n: int) -> list[int]:
     return [_integer(f"seed[{i}]", s, 0, 2**64 - 1) for i, s in enumerate(seed)]
 
 
-def _episode_seed(v: Any) -> int:
-    """Checks a reset option ``episode_seed``: an integer in [0, 2**64 - 1]."""
-    return _integer("episode_seed", v, 0, 2**64 - 1)
+def check_batch_args(num_envs: Any, max_episode_steps: Any, threads: Any) -> tuple[int, int | None, int]:
+    """The vector envs' ``num_envs`` (1 to ``MAX_BATCH_EPISODES``), ``max_episode_steps``
+    (``None`` or at least 1) and ``threads`` (0 = one per core, to ``MAX_THREADS``), checked."""
+    if max_episode_steps is not None:
+        max_episode_steps = _integer("max_episode_steps", max_episode_steps, 1, 2**31 - 1)
+    return (_integer("num_envs", num_envs, 1, _core.MAX_BATCH_EPISODES), max_episode_steps,
+            _integer("threads", threads, 0, _core.MAX_THREADS))
 
 
 def _real_array(name: str, v: Any) -> np.ndarray:
@@ -255,7 +259,7 @@ class HexCPGEnv(gym.Env):
         ``config_json`` (an exact episode) that configuration is used verbatim."""
         seed = int(rng.integers(0, 2**63 - 1))
         if opts.get("episode_seed") is not None:
-            seed = _episode_seed(opts["episode_seed"])
+            seed = _integer("episode_seed", opts["episode_seed"], 0, 2**64 - 1)
         exact = opts.get("config_json")
         if exact is not None:
             if isinstance(exact, dict):

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .env import observation_batch
+from .env import _integer, observation_batch
 
 #: Default beam width ``K`` (Rust ``controller::DEFAULT_BEAM_WIDTH``).
 DEFAULT_BEAM_WIDTH = _core.DEFAULT_BEAM_WIDTH
@@ -73,10 +73,7 @@ class PGMPolicy:
                     raise ValueError(f"cannot read model {s}: {e}") from None
         else:
             raise TypeError(f"model must be a path, JSON text or None, got {type(model).__name__}")
-        if isinstance(beam_width, bool) or not isinstance(beam_width, (int, np.integer)):
-            raise TypeError(f"beam_width must be an int, got {type(beam_width).__name__}")
-        if not 1 <= int(beam_width) <= 1000:
-            raise ValueError(f"beam_width = {beam_width} is out of range [1, 1000]")
+        beam_width = _integer("beam_width", beam_width, 1, 1000)
         try:
             margin = float(switch_margin)
         except (TypeError, ValueError):
@@ -84,7 +81,7 @@ class PGMPolicy:
         if not (np.isfinite(margin) and margin >= 0.0):
             raise ValueError(f"switch_margin = {switch_margin} must be finite and >= 0")
         self._core = _core.PgmCore(text)
-        self.beam_width = int(beam_width)
+        self.beam_width = beam_width
         self.switch_margin = margin
         self._state: np.ndarray | None = None
 

@@ -34,7 +34,7 @@ from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from . import _core
-from .env import HexCPGEnv, _integer, check_action
+from .env import HexCPGEnv, _integer, check_action, check_batch_args
 
 
 class HexCPGSB3VecEnv(VecEnv):
@@ -47,16 +47,13 @@ class HexCPGSB3VecEnv(VecEnv):
     """
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = 200, threads: int = 0, **env_kwargs):
-        num_envs = _integer("num_envs", num_envs, 1, _core.MAX_BATCH_EPISODES)
-        if max_episode_steps is not None:
-            max_episode_steps = _integer("max_episode_steps", max_episode_steps, 1, 2**31 - 1)
-        threads = _integer("threads", threads, 0, _core.MAX_THREADS)
+        num_envs, max_episode_steps, threads = check_batch_args(num_envs, max_episode_steps, threads)
         if env_kwargs.get("render_mode") is not None:
             raise ValueError("render_mode: HexCPGSB3VecEnv does not render; use a single HexCPGEnv")
-        self.envs = [HexCPGEnv(**env_kwargs) for _ in range(int(num_envs))]
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
-        self._threads = int(threads)
-        super().__init__(int(num_envs), self.envs[0].observation_space, self.envs[0].action_space)
+        self.envs = [HexCPGEnv(**env_kwargs) for _ in range(num_envs)]
+        self.max_episode_steps = max_episode_steps
+        self._threads = threads
+        super().__init__(num_envs, self.envs[0].observation_space, self.envs[0].action_space)
         self._batch: _core.BatchHandle | None = None
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._actions: np.ndarray | None = None

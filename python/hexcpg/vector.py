@@ -10,7 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from .env import HexCPGEnv, _integer, check_action, check_seeds
+from .env import HexCPGEnv, check_action, check_batch_args, check_seeds
 
 INFO_KEYS = ("reward_line_integral", "fell", "reached_goal", "cross_track", "roughness", "curvature_cmd",
              "sim_time", "ik_clamps", "progress")
@@ -30,10 +30,7 @@ class HexCPGVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, threads: int = 0, **kwargs):
-        num_envs = _integer("num_envs", num_envs, 1, _core.MAX_BATCH_EPISODES)
-        if max_episode_steps is not None:
-            max_episode_steps = _integer("max_episode_steps", max_episode_steps, 1, 2**31 - 1)
-        threads = _integer("threads", threads, 0, _core.MAX_THREADS)
+        num_envs, max_episode_steps, threads = check_batch_args(num_envs, max_episode_steps, threads)
         if kwargs.get("render_mode") is not None:
             raise ValueError("the native vector env does not render; use a single HexCPGEnv")
         self.num_envs = num_envs
