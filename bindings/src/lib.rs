@@ -11,6 +11,7 @@ use std::sync::{Mutex, MutexGuard};
 mod controllers;
 mod ga;
 mod pgm;
+mod render;
 
 use hexcpg_env::batch::BatchEpisodes;
 use hexcpg_env::obs_layout::{OBS_CURVATURE, OBS_MODEL, OBS_ROUGHNESS};
@@ -74,7 +75,7 @@ fn _panic_for_tests(py: Python<'_>, message: String) -> PyResult<()> {
 }
 
 /// A `ValueError` with the message of `e`.
-fn verr(e: impl std::fmt::Display) -> PyErr {
+pub(crate) fn verr(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
@@ -198,8 +199,8 @@ fn action_slice(a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
 
 /// One episode of the simulator.
 #[pyclass(module = "hexcpg._core")]
-struct EpisodeHandle {
-    inner: Mutex<Episode>,
+pub(crate) struct EpisodeHandle {
+    pub(crate) inner: Mutex<Episode>,
 }
 
 #[pymethods]
@@ -281,6 +282,18 @@ impl EpisodeHandle {
     fn config_json(&self) -> PyResult<String> {
         let ep = lock(&self.inner)?;
         serde_json::to_string(ep.config()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// Starts recording the robot every `1 / fps` s of simulated time (the first frame now), for
+    /// `Renderer.render_recorded`; `fps` in (0, 1000].
+    fn record_frames(&self, fps: f64) -> PyResult<()> {
+        lock(&self.inner)?.record_frames(fps).map_err(verr)
+    }
+
+    /// Stops recording frames.
+    fn stop_recording(&self) -> PyResult<()> {
+        lock(&self.inner)?.stop_recording();
+        Ok(())
     }
 
     /// Whole-episode summary as JSON text.
@@ -499,6 +512,8 @@ fn validate_config(config_json: &str) -> PyResult<()> {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<EpisodeHandle>()?;
     m.add_class::<BatchHandle>()?;
+    m.add_class::<render::RendererHandle>()?;
+    m.add_function(wrap_pyfunction!(render::check_render, m)?)?;
     m.add_function(wrap_pyfunction!(action_to_params, m)?)?;
     m.add_function(wrap_pyfunction!(params_to_action, m)?)?;
     m.add_function(wrap_pyfunction!(gait_params, m)?)?;
@@ -536,6 +551,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NUM_EVALUATION_PATHS", NUM_EVALUATION_PATHS)?;
     m.add("OBS_BOUND", hexcpg_env::OBS_BOUND)?;
     m.add("MAX_THREADS", hexcpg_env::batch::MAX_THREADS)?;
+    m.add("RENDER_SIDE_RANGE", hexcpg_env::render::RENDER_SIDE_RANGE)?;
+    m.add("MAX_RENDER_FPS", hexcpg_env::render::MAX_RENDER_FPS)?;
+    m.add(
+        "CAMERAS",
+        PyTuple::new(py, hexcpg_env::render::CameraKind::NAMES)?,
+    )?;
     m.add("MAX_BATCH_EPISODES", hexcpg_env::batch::MAX_BATCH_EPISODES)?;
     m.add("MAX_WAYPOINTS", hexcpg_env::path::MAX_WAYPOINTS)?;
     m.add("MAX_PATH_LENGTH_M", hexcpg_env::path::MAX_PATH_LENGTH_M)?;

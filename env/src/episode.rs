@@ -18,6 +18,8 @@ use crate::cpg::{wrap_pi, Cpg};
 use crate::error::ConfigError;
 use crate::params::{CpgParams, Gait, NUM_LEGS};
 use crate::path::{heading_error, CurvatureField, PathTracker, Polyline, V2};
+use crate::render::snapshot::FrameRecorder;
+use crate::render::{check_fps, RobotSnapshot};
 use crate::robot::Hexapod;
 use crate::sensing::{HeightMap, RayScene};
 use crate::terrain::Terrain;
@@ -318,6 +320,8 @@ pub struct Episode {
     /// The body's pose after the last physics step whose state was sane: where a blow-up
     /// ([`FallCause::Physics`]) puts the body back.
     last_sane_pose: Pose,
+    /// Frames being recorded ([`Episode::record_frames`]); `None` (the default) records none.
+    recorder: Option<FrameRecorder>,
 }
 
 /// Blend of two parameter sets for the parameter ramp ([`EpisodeConfig::param_ramp_seconds`]):
@@ -445,6 +449,7 @@ impl Episode {
             start_phase,
             profile: None,
             last_sane_pose: spawn_pose,
+            recorder: None,
         };
         // Settle holding the feet where the (tripod, phase 0) CPG puts them, so that the first
         // step starts without a jump; IK clamps while settling are not counted.
@@ -520,6 +525,71 @@ impl Episode {
             roll,
             pitch,
             yaw,
+        }
+    }
+
+    /// The robot now, read from the rapier bodies: body pose, both ends of every link, which
+    /// feet touch the terrain (what a rendered frame shows).
+    pub fn snapshot(&self) -> RobotSnapshot {
+        let bodies = &self.world.bodies;
+        let rb = &bodies[self.robot.body];
+        let t = rb.translation();
+        let q = rb.rotation();
+        let links = std::array::from_fn(|i| {
+            std::array::from_fn(|k| {
+                let pose = bodies[self.robot.links[i][k]].position();
+                self.robot.link_ends[i][k].map(|e| {
+                    let w = pose * e;
+                    [w.x, w.y, w.z]
+                })
+            })
+        });
+        let stance = std::array::from_fn(|i| {
+            self.world
+                .narrow_phase
+                .contact_pairs_with(self.robot.feet[i])
+                .any(|c| c.has_any_active_contact())
+        });
+        RobotSnapshot {
+            time: self.sim_time(),
+            body_translation: [t.x, t.y, t.z],
+            body_rotation: [q.x, q.y, q.z, q.w],
+            links,
+            stance,
+            fell: self.fell,
+        }
+    }
+
+    /// Starts recording a [`RobotSnapshot`] every `1 / fps` s of simulated time while the
+    /// episode steps (the first one now), replacing any frames not yet taken. `fps` in
+    /// `(0, 1000]`; the error names `render_fps`.
+    pub fn record_frames(&mut self, fps: f64) -> Result<(), ConfigError> {
+        check_fps(fps)?;
+        let interval = 1.0 / fps;
+        let per_period = (self.config.control_period * fps).ceil() as usize + 1;
+        let mut frames = Vec::with_capacity(per_period.max(2));
+        frames.push(self.snapshot());
+        self.recorder = Some(FrameRecorder {
+            interval,
+            next: self.sim_time() + interval,
+            frames,
+        });
+        Ok(())
+    }
+
+    /// Stops recording frames (those not yet taken are dropped).
+    pub fn stop_recording(&mut self) {
+        self.recorder = None;
+    }
+
+    /// The frames recorded since the last call (empty when not recording), oldest first.
+    pub fn take_frames(&mut self) -> Vec<RobotSnapshot> {
+        match &mut self.recorder {
+            Some(r) => {
+                let cap = r.frames.capacity();
+                std::mem::replace(&mut r.frames, Vec::with_capacity(cap))
+            }
+            None => Vec::new(),
         }
     }
 
@@ -648,7 +718,9 @@ impl Episode {
             p.physics_s += t1.elapsed().as_secs_f64();
         }
         self.physics_steps += 1;
-        if !self.check_physics() {
+        let sane = self.check_physics();
+        self.record_frame_if_due();
+        if !sane {
             return;
         }
 
@@ -695,6 +767,21 @@ impl Episode {
             }
             if err > self.max_joint_error {
                 self.max_joint_error = err;
+            }
+        }
+    }
+
+    /// Takes a snapshot if frames are being recorded and the next one is due.
+    fn record_frame_if_due(&mut self) {
+        let due = match &self.recorder {
+            Some(r) => self.sim_time() + 1e-9 >= r.next,
+            None => false,
+        };
+        if due {
+            let snap = self.snapshot();
+            if let Some(r) = &mut self.recorder {
+                r.frames.push(snap);
+                r.next += r.interval;
             }
         }
     }

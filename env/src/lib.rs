@@ -15,6 +15,7 @@ pub mod ik;
 pub mod obs_layout;
 pub mod params;
 pub mod path;
+pub mod render;
 pub mod robot;
 pub mod sensing;
 pub mod terrain;

@@ -316,6 +316,9 @@ pub struct Hexapod {
     pub links: [[RigidBodyHandle; 3]; NUM_LEGS],
     /// Per-leg setup.
     pub legs: [LegSetup; NUM_LEGS],
+    /// Each link's two ends in the link's own frame, `[coxa, femur, tibia]` per leg: hip to
+    /// femur joint, femur joint to knee, knee to foot centre (what the renderer draws).
+    pub link_ends: [[[Vector; 2]; 3]; NUM_LEGS],
     joints: Vec<JointRef>,
     /// Each joint's two bodies and its anchor in each body's frame, in joint order: what
     /// [`Hexapod::max_joint_error`] compares, without looking the joints up.
@@ -412,6 +415,7 @@ impl Hexapod {
         let mut joint_anchors = Vec::with_capacity(18);
         let mut links = [[body; 3]; NUM_LEGS];
         let mut feet = [body_collider; NUM_LEGS];
+        let mut link_ends = [[[Vector::ZERO; 2]; 3]; NUM_LEGS];
         for (i, leg) in legs.iter().enumerate() {
             let (so, co) = leg.yaw.sin_cos();
             let o = [co, so, 0.0];
@@ -437,6 +441,14 @@ impl Hexapod {
                 add(knee, tibia_dir, l.tibia / 2.0),
             ];
             let lens = [l.coxa.max(0.02), l.femur, l.tibia];
+            let ends = [(hip, femur_joint), (femur_joint, knee), (knee, foot)];
+            for k in 0..3 {
+                let (c, (a, b)) = (centres[k], ends[k]);
+                link_ends[i][k] = [
+                    v3(a[0] - c[0], a[1] - c[1], a[2] - c[2]),
+                    v3(b[0] - c[0], b[1] - c[1], b[2] - c[2]),
+                ];
+            }
             for k in 0..3 {
                 let c = centres[k];
                 links[i][k] = bodies.insert(
@@ -534,6 +546,7 @@ impl Hexapod {
             feet,
             links,
             legs,
+            link_ends,
             joints,
             anchors: joint_anchors,
             joint_kind,

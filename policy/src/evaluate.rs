@@ -39,6 +39,7 @@ use crate::controller::{
 use crate::dataset::Dataset;
 use crate::metrics::{periods_per_sample, EpisodeMeter};
 use crate::pgm::PgmModel;
+use crate::video::{EpisodeVideo, VideoSettings};
 
 mod report;
 
@@ -344,9 +345,49 @@ pub fn run_episode(
 pub fn run_episode_with(
     spec: &EpisodeSpec,
     controller: &mut dyn Controller,
+    on_period: impl FnMut(&Observation, &PgmParams),
+) -> Result<EpisodeResult, ConfigError> {
+    run_episode_inner(spec, controller, on_period, |_| Ok(()))
+}
+
+/// [`run_episode`] with a video of the episode written to `path` (the same episode and result:
+/// recording frames does not change the simulation).
+pub fn run_episode_video(
+    spec: &EpisodeSpec,
+    controller: &mut dyn Controller,
+    path: &Path,
+    video: &VideoSettings,
+) -> Result<(EpisodeResult, u64), String> {
+    let mut v = EpisodeVideo::create(path, video)?;
+    let mut failure = None;
+    let mut started = false;
+    let r = run_episode_inner(
+        spec,
+        controller,
+        |_, _| {},
+        |ep| {
+            let done = if started { v.flush(ep) } else { v.begin(ep) };
+            started = true;
+            done.map_err(|e| {
+                failure = Some(e.clone());
+                ConfigError::invalid("--video", e)
+            })
+        },
+    );
+    let r = r.map_err(|e| failure.take().unwrap_or_else(|| e.to_string()))?;
+    Ok((r, v.finish()?))
+}
+
+/// The body of [`run_episode_with`]; `on_episode` sees the episode after the reset and after
+/// every step.
+fn run_episode_inner(
+    spec: &EpisodeSpec,
+    controller: &mut dyn Controller,
     mut on_period: impl FnMut(&Observation, &PgmParams),
+    mut on_episode: impl FnMut(&mut Episode) -> Result<(), ConfigError>,
 ) -> Result<EpisodeResult, ConfigError> {
     let (mut ep, mut obs) = Episode::reset(spec.episode_seed, &spec.config)?;
+    on_episode(&mut ep)?;
     controller.reset();
     let path = Polyline::new(&spec.config.task_waypoints())?;
     let per_sample = periods_per_sample(spec.config.control_period);
@@ -364,6 +405,7 @@ pub fn run_episode_with(
         }
         last_k = Some(pgm.k);
         let r = ep.step(&pgm.expand())?;
+        on_episode(&mut ep)?;
         meter.record(&obs, &r);
         obs = r.observation;
         done = r.terminated;
@@ -660,6 +702,43 @@ pub fn run_jobs<'a, J: Sync>(
     })
 }
 
+/// Makes the controllers of an evaluation's settings (the oracle built once from the dataset).
+struct ControllerFactory<'a> {
+    settings: &'a EvalSettings,
+    model: Option<&'a PgmModel>,
+    oracle: Option<OracleController<'a>>,
+}
+
+impl<'a> ControllerFactory<'a> {
+    fn new(
+        settings: &'a EvalSettings,
+        model: Option<&'a PgmModel>,
+        dataset: Option<&'a Dataset>,
+    ) -> Result<Self, String> {
+        let oracle = match dataset {
+            Some(d) => Some(OracleController::new(d)?),
+            None => None,
+        };
+        Ok(ControllerFactory {
+            settings,
+            model,
+            oracle,
+        })
+    }
+
+    fn make(&self, kind: ControllerKind) -> Result<Box<dyn Controller + 'a>, String> {
+        let s = self.settings;
+        kind.controller(
+            self.model,
+            self.oracle.as_ref(),
+            s.tuned_tripod.as_ref(),
+            s.beam_width,
+            s.switch_margin,
+            s.pgm_stuck,
+        )
+    }
+}
+
 /// Runs the evaluation on a pool of `threads` threads (0 = rayon's default), with an indicatif
 /// progress bar on stderr when `progress` is true.
 pub fn evaluate(
@@ -670,20 +749,8 @@ pub fn evaluate(
     threads: usize,
     progress: bool,
 ) -> Result<EvalReport, String> {
-    let oracle = match dataset {
-        Some(d) => Some(OracleController::new(d)?),
-        None => None,
-    };
-    let controller = |kind: ControllerKind| {
-        kind.controller(
-            model,
-            oracle.as_ref(),
-            settings.tuned_tripod.as_ref(),
-            settings.beam_width,
-            settings.switch_margin,
-            settings.pgm_stuck,
-        )
-    };
+    let factory = ControllerFactory::new(settings, model, dataset)?;
+    let controller = |kind: ControllerKind| factory.make(kind);
     for &c in &settings.controllers {
         controller(c)?;
     }
@@ -735,6 +802,139 @@ pub fn evaluate(
         results: rows,
         episodes,
     })
+}
+
+/// Which of an evaluation's episodes `hexcpg evaluate --video` films.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VideoChoice {
+    /// The episodes that did not reach the path's end (falls and time-outs).
+    Failures,
+    /// Every episode.
+    All,
+}
+
+impl VideoChoice {
+    /// Parses `failures` or `all`.
+    pub fn parse(s: &str) -> Result<VideoChoice, ConfigError> {
+        match s {
+            "failures" => Ok(VideoChoice::Failures),
+            "all" => Ok(VideoChoice::All),
+            _ => Err(ConfigError::invalid(
+                "--video-episodes",
+                format!("must be failures or all, got {s:?}"),
+            )),
+        }
+    }
+}
+
+/// One video written by [`record_videos`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VideoRecord {
+    /// File name inside the video folder.
+    pub file: String,
+    /// Controller name.
+    pub controller: String,
+    /// Terrain.
+    pub terrain: EvalTerrain,
+    /// Path id.
+    pub path: usize,
+    /// Evaluation seed.
+    pub seed: u64,
+    /// Run index.
+    pub run: usize,
+    /// Episode seed.
+    pub episode_seed: u64,
+    /// `success`, `fall` or `timeout`.
+    pub outcome: String,
+    /// Frames in the video.
+    pub frames: u64,
+}
+
+/// Films up to `max` of `report`'s episodes chosen by `choice` (in report order) into `dir`,
+/// one MP4 each, replaying them with the same controllers (an episode replays bit for bit: a
+/// replay that ends differently is an error). Videos are made on a pool of `threads` threads.
+#[allow(clippy::too_many_arguments)]
+pub fn record_videos(
+    specs: &[EpisodeSpec],
+    report: &EvalReport,
+    model: Option<&PgmModel>,
+    dataset: Option<&Dataset>,
+    choice: VideoChoice,
+    max: usize,
+    dir: &Path,
+    video: &VideoSettings,
+    threads: usize,
+    progress: bool,
+) -> Result<Vec<VideoRecord>, String> {
+    let factory = ControllerFactory::new(&report.settings, model, dataset)?;
+    let chosen: Vec<(&EpisodeResult, usize, ControllerKind)> = report
+        .episodes
+        .iter()
+        .filter(|e| choice == VideoChoice::All || !e.success)
+        .take(max)
+        .map(|e| {
+            let i = specs
+                .iter()
+                .position(|s| {
+                    s.terrain == e.terrain && s.path == e.path && s.seed == e.seed && s.run == e.run
+                })
+                .ok_or_else(|| {
+                    format!(
+                        "no episode spec for {} path {} run {}",
+                        e.terrain.name(),
+                        e.path,
+                        e.run
+                    )
+                })?;
+            let kind = ControllerKind::parse(&e.controller).map_err(|e| e.to_string())?;
+            Ok((e, i, kind))
+        })
+        .collect::<Result<_, String>>()?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("--video {}: {e}", dir.display()))?;
+    let pb = progress_bar("videos", chosen.len(), progress);
+    let out = thread_pool(threads)?.install(|| {
+        chosen
+            .par_iter()
+            .map(|(e, i, kind)| {
+                let mut c = factory.make(*kind)?;
+                let outcome = if e.success {
+                    "success"
+                } else if e.fell {
+                    "fall"
+                } else {
+                    "timeout"
+                };
+                let file = format!(
+                    "{}_{}_path{}_seed{}_run{}_{outcome}.mp4",
+                    e.controller,
+                    e.terrain.name(),
+                    e.path,
+                    e.seed,
+                    e.run
+                );
+                let (r, frames) = run_episode_video(&specs[*i], c.as_mut(), &dir.join(&file), video)?;
+                if (r.success, r.fell, r.time_s) != (e.success, e.fell, e.time_s) {
+                    return Err(format!(
+                        "the replay of {file} ended differently from the evaluation (a bug: episodes must replay bit for bit)"
+                    ));
+                }
+                pb.inc(1);
+                Ok(VideoRecord {
+                    file,
+                    controller: e.controller.clone(),
+                    terrain: e.terrain,
+                    path: e.path,
+                    seed: e.seed,
+                    run: e.run,
+                    episode_seed: e.episode_seed,
+                    outcome: outcome.into(),
+                    frames,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()
+    });
+    pb.finish_and_clear();
+    out
 }
 
 #[cfg(test)]

@@ -21,3 +21,4 @@ pub mod stats;
 pub mod sweep;
 pub mod tune;
 pub mod validate;
+pub mod video;

@@ -193,12 +193,28 @@ class HexCPGEnv(gym.Env):
     | ``control_period`` | ``0.5`` | seconds per step, in [1 / rate, 10] (one physics step to 10 s) |
     | ``joints`` | ``"impulse"`` | ``"impulse"`` (fast) or ``"multibody"`` (exact, several times slower: docs/design.md section 1a) |
     | ``config`` | ``None`` | dict of overrides of the full Rust ``EpisodeConfig`` (see ``hexcpg._core.default_config_json()``) |
-    | ``render_mode`` | ``None`` | ``"rgb_array"``: a top-down picture of terrain, path, robot and trail |
+    | ``render_mode`` | ``None`` | ``"rgb_array"`` (``render()`` returns the frame now) or ``"rgb_array_list"`` (the frames since the last ``render()`` or ``reset()``, ``render_fps`` per simulated second); see "Rendering" |
+    | ``width``, ``height`` | ``480``, ``480`` | frame size in pixels, each in [16, 4096] |
+    | ``camera`` | ``"chase"`` | ``"chase"`` (behind and above, turning with the robot), ``"side"`` (from its left at body height) or ``"top"`` (the map, straight down, 5 m across) |
+    | ``render_fps`` | ``30`` | frames per simulated second of ``"rgb_array_list"``, in (0, 1000] |
 
     A bad argument or option raises ``ValueError`` or ``TypeError`` naming it and its allowed
     range, before any work is done (docs/python.md, "Input bounds"); ``step`` before ``reset``
     raises ``gymnasium.error.ResetNeeded``. One env may be shared between threads: its steps are
     serialised (each is atomic); separate envs step in parallel with the GIL released.
+
+    ## Rendering
+    A software rasteriser in Rust draws the frames (no display or OpenGL needed, so it runs in CI
+    and over SSH): the body (magenta once the episode has fallen, a dark head at its front), every
+    link of the six legs, the feet (green in stance, i.e. touching the terrain; white in swing),
+    the terrain's boxes shaded by height, the desired path (blue), the trail (red) and the
+    robot's shadow. Every frame is read from the rapier bodies at that instant (not a replay of
+    the CPG). ``metadata["render_fps"]`` is ``1 / control_period`` (one frame per step) with
+    ``"rgb_array"`` and ``render_fps`` with ``"rgb_array_list"``, so Gymnasium's ``RecordVideo``
+    plays ``"rgb_array"`` videos in real time; for smooth video take the list of
+    ``"rgb_array_list"`` to ``gymnasium.utils.save_video.save_video(frames, ..., fps=30)``
+    (``RecordVideo`` keeps one frame of each list). ``hexcpg rollout --video`` and
+    ``hexcpg evaluate --video`` write MP4 files from the same renderer.
 
     ``reset(seed=..., options=...)`` accepts the options ``curvature``, ``path``, ``terrain``,
     ``obstacle_height``, ``density`` and ``robot`` for that episode only, and two that replay an
@@ -212,7 +228,7 @@ class HexCPGEnv(gym.Env):
         # ... then step at most ep["max_steps"] times
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    metadata = {"render_modes": ["rgb_array", "rgb_array_list"], "render_fps": 30}
 
     def __init__(
         self,
@@ -227,11 +243,15 @@ class HexCPGEnv(gym.Env):
         joints: str = "impulse",
         config: dict | None = None,
         render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+        camera: str = "chase",
+        render_fps: float = 30,
     ):
         if not isinstance(task, str) or task not in TASKS:
             raise ValueError(f"task must be one of {TASKS}, got {task!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+            raise ValueError(f"render_mode must be None, 'rgb_array' or 'rgb_array_list', got {render_mode!r}")
         if not isinstance(joints, str) or joints not in ("impulse", "multibody"):
             raise ValueError(f"joints must be 'impulse' or 'multibody', got {joints!r}")
         if config is not None and not isinstance(config, dict):
@@ -247,7 +267,16 @@ class HexCPGEnv(gym.Env):
         # Validate the whole configuration once, now, so a bad argument fails at construction
         # (before anything is computed from it).
         self._episode_spec(dict(self._defaults), np.random.default_rng(0))
-        self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / self._base["control_period"])))
+        self._size = (_integer("width", width, 0, 2**32), _integer("height", height, 0, 2**32))
+        if not isinstance(camera, str):
+            raise TypeError(f"camera must be one of {_core.CAMERAS}, got {type(camera).__name__}")
+        fps = _real("render_fps", render_fps)
+        _core.check_render(*self._size, camera, fps)
+        self.camera = camera
+        self._render_fps = fps
+        self._renderer = _core.RendererHandle(*self._size, camera) if render_mode is not None else None
+        per_step = max(1, round(1.0 / self._base["control_period"]))
+        self.metadata = dict(self.metadata, render_fps=fps if render_mode == "rgb_array_list" else per_step)
         self.action_space = spaces.Box(-1.0, 1.0, (18,), np.float32)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (_core.OBS_DIM,), np.float32)
         self._ep: _core.EpisodeHandle | None = None
@@ -337,7 +366,8 @@ class HexCPGEnv(gym.Env):
         super().reset(seed=seed)
         ep_seed, cfg = self._episode_spec(opts, self.np_random)
         self._ep = _core.EpisodeHandle(ep_seed, cfg)
-        self._body_size = tuple(json.loads(self._ep.config_json())["geometry"]["body_size"][:2])
+        if self.render_mode == "rgb_array_list":
+            self._ep.record_frames(self._render_fps)
         self._last_params = None
         obs = self._ep.observe()
         return obs, {"episode_seed": ep_seed}
@@ -368,11 +398,14 @@ class HexCPGEnv(gym.Env):
         return json.loads(self._ep.summary_json())
 
     def render(self):
-        if self.render_mode != "rgb_array" or self._ep is None:
+        """The frame now (``"rgb_array"``: ``(height, width, 3)`` uint8) or the list of frames
+        since the last call (``"rgb_array_list"``); ``None`` without a render mode or (``[]``
+        for a list) before ``reset``."""
+        if self._renderer is None:
             return None
-        from .render import draw_top_down
-
-        return draw_top_down(self._ep.obstacles(), self._ep.path_points(), self._ep.trajectory(), self._body_size)
+        if self.render_mode == "rgb_array_list":
+            return [] if self._ep is None else list(self._renderer.render_recorded(self._ep))
+        return None if self._ep is None else self._renderer.render(self._ep)
 
     def close(self):
         self._ep = None

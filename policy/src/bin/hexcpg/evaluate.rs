@@ -9,14 +9,15 @@ use hexcpg_env::{Episode, TaskConfig};
 use hexcpg_policy::controller::{StuckEvidence, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
 use hexcpg_policy::dataset::{probe_writable, write_atomic};
 use hexcpg_policy::evaluate::{
-    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings, PathSpec,
-    DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS, ROUGHNESS_RADIUS_RANGE,
+    evaluate, evaluation_episodes, record_videos, ControllerKind, EpisodeSpec, EvalReport,
+    EvalSettings, PathSpec, VideoChoice, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
+    ROUGHNESS_RADIUS_RANGE,
 };
 use serde_json::json;
 
 use crate::flags::{
     check_flag, load_dataset, load_model, load_tuned_tripod, parse_list, parse_paths, parse_seeds,
-    parse_terrains, seeds_text, JsonFlag, RobotFlag, ThreadsFlag,
+    parse_terrains, seeds_text, JsonFlag, RobotFlag, ThreadsFlag, VideoLookFlags,
 };
 use crate::output::{emit, to_value};
 
@@ -98,6 +99,18 @@ pub struct EvaluateArgs {
     /// Write results.json (per-episode 1 Hz trajectories) and the plots here.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Write MP4 videos of chosen episodes into this folder (one per episode, replayed after
+    /// the evaluation, with videos.json listing them); see --video-episodes and --camera.
+    #[arg(long)]
+    video: Option<PathBuf>,
+    /// Which episodes --video films: failures (falls and time-outs) or all.
+    #[arg(long, default_value = "failures")]
+    video_episodes: String,
+    /// At most this many videos (the first chosen episodes in report order), in [1, 10000].
+    #[arg(long, default_value_t = 10)]
+    video_max: usize,
+    #[command(flatten)]
+    look: VideoLookFlags,
 }
 
 /// `hexcpg evaluate`.
@@ -192,6 +205,16 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         pgm_stuck,
         tilt_only_falls,
     };
+    let video = match &a.video {
+        Some(dir) => {
+            check("--video-max", a.video_max as f64, 1.0, 10000.0)?;
+            let choice = VideoChoice::parse(&a.video_episodes).map_err(|e| e.to_string())?;
+            std::fs::create_dir_all(dir).map_err(|e| format!("--video {}: {e}", dir.display()))?;
+            probe_writable(&dir.join("videos.json"))?;
+            Some((dir, choice, a.look.settings()?))
+        }
+        None => None,
+    };
     let report = evaluate(
         &specs,
         &settings,
@@ -230,6 +253,31 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     })?;
     if let Some(out) = &a.out {
         write_results(out, &report, &specs)?;
+    }
+    if let Some((dir, choice, settings)) = video {
+        let videos = record_videos(
+            &specs,
+            &report,
+            model.as_ref(),
+            dataset.as_ref(),
+            choice,
+            a.video_max,
+            dir,
+            &settings,
+            a.threads.threads,
+            true,
+        )?;
+        let index = json!({"camera": a.look.camera, "width": a.look.width, "height": a.look.height,
+                           "fps": a.look.fps, "videos": videos});
+        write_atomic(
+            &dir.join("videos.json"),
+            &serde_json::to_string_pretty(&index).map_err(|e| e.to_string())?,
+        )?;
+        eprintln!(
+            "wrote {} videos and videos.json in {}",
+            videos.len(),
+            dir.display()
+        );
     }
     Ok(())
 }

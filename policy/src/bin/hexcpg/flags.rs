@@ -20,6 +20,35 @@ pub struct JsonFlag {
     pub json: bool,
 }
 
+/// How `--video` films: `--camera`, `--width`, `--height`, `--fps`.
+#[derive(clap::Args, Clone)]
+pub struct VideoLookFlags {
+    /// Camera of the videos: chase (behind and above), side (from the left) or top (the map).
+    #[arg(long, default_value = "chase")]
+    pub camera: String,
+    /// Video width in pixels (even, in [16, 4096]).
+    #[arg(long, default_value_t = 480)]
+    pub width: usize,
+    /// Video height in pixels (even, in [16, 4096]).
+    #[arg(long, default_value_t = 480)]
+    pub height: usize,
+    /// Video frames per simulated second (the video plays in real time), in (0, 1000].
+    #[arg(long, default_value_t = 30.0, allow_hyphen_values = true)]
+    pub fps: f64,
+}
+
+impl VideoLookFlags {
+    /// The settings; the error names the flag.
+    pub fn settings(&self) -> Result<hexcpg_policy::video::VideoSettings, String> {
+        hexcpg_policy::video::VideoSettings::from_flags(
+            &self.camera,
+            self.width,
+            self.height,
+            self.fps,
+        )
+    }
+}
+
 /// `--threads` of a thread pool.
 #[derive(clap::Args, Clone)]
 pub struct ThreadsFlag {

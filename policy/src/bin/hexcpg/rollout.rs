@@ -4,11 +4,12 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use hexcpg_env::params::Gait;
-use hexcpg_env::ConfigError;
+use hexcpg_env::{ConfigError, Episode};
+use hexcpg_policy::video::EpisodeVideo;
 use hexcpg_policy::{dataset, params_file};
 use serde_json::json;
 
-use crate::flags::{JsonFlag, SimArgs};
+use crate::flags::{JsonFlag, SimArgs, VideoLookFlags};
 use crate::output::{emit, to_value};
 
 /// `hexcpg rollout`'s flags.
@@ -36,6 +37,11 @@ pub struct RolloutArgs {
     /// Write the trajectory, terrain and path as JSON here (for plots).
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Write an MP4 video of the run here (3D, software-rendered; see --camera).
+    #[arg(long)]
+    video: Option<PathBuf>,
+    #[command(flatten)]
+    look: VideoLookFlags,
 }
 
 /// `hexcpg rollout`.
@@ -55,8 +61,31 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
             (g.default_params().expand(), Some(g.default_params()))
         }
     };
+    let video = match &a.video {
+        Some(path) => Some((path, a.look.settings()?)),
+        None => None,
+    };
     let t0 = Instant::now();
-    let ep = hexcpg_env::rollout(a.seed, &cfg, &p, a.seconds).map_err(|e| e.to_string())?;
+    let mut frames = None;
+    let ep = match video {
+        None => hexcpg_env::rollout(a.seed, &cfg, &p, a.seconds).map_err(|e| e.to_string())?,
+        Some((path, settings)) => {
+            // The same periods as `rollout`, each followed by its frames.
+            let (mut ep, _) = Episode::reset(a.seed, &cfg).map_err(|e| e.to_string())?;
+            let mut v = EpisodeVideo::create(path, &settings)?;
+            v.begin(&mut ep)?;
+            let periods = (a.seconds / cfg.control_period).round() as usize;
+            for _ in 0..periods {
+                ep.step(&p).map_err(|e| e.to_string())?;
+                v.flush(&mut ep)?;
+                if ep.is_terminated() {
+                    break;
+                }
+            }
+            frames = Some(v.finish()?);
+            ep
+        }
+    };
     let wall = t0.elapsed().as_secs_f64();
     let s = ep.summary();
     let mut out = to_value(&s)?;
@@ -67,6 +96,10 @@ pub fn run(a: &RolloutArgs) -> Result<(), String> {
     out["cpg"] = json!(p.to_vec());
     if let Some(pgm) = pgm {
         out["pgm"] = to_value(&pgm)?;
+    }
+    if let (Some(path), Some(n)) = (&a.video, frames) {
+        out["video"] = json!({"file": path.display().to_string(), "frames": n});
+        eprintln!("wrote {} ({n} frames)", path.display());
     }
     if let Some(path) = &a.trace {
         let tr = json!({
