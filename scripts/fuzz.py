@@ -115,7 +115,11 @@ env_kwargs = st.fixed_dictionaries({}, optional={
     "control_period": _or_junk(st.floats(-1, 3) | st.sampled_from([0.5, 1e-3, 0.0, 11.0])),
     "joints": _or_junk(st.sampled_from(["impulse", "multibody"])),
     "config": st.none() | config,
-    "render_mode": st.sampled_from([None, None, "rgb_array", "human", 3]),
+    "render_mode": st.sampled_from([None, None, "rgb_array", "rgb_array_list", "human", 3]),
+    "width": _or_junk(st.integers(-5, 5000) | st.sampled_from([16, 64])),
+    "height": _or_junk(st.integers(-5, 5000) | st.sampled_from([16, 48])),
+    "camera": _or_junk(st.sampled_from(["chase", "side", "top", "front"])),
+    "render_fps": _or_junk(st.floats(-1, 2000) | st.sampled_from([30, 1e-3])),
 })
 #: Constructor arguments that an env accepts cheaply (for the targets that need a working env).
 plain_kwargs = st.fixed_dictionaries({}, optional={
@@ -203,10 +207,15 @@ def run_env(case: dict) -> None:
         _check_info(info, "step")
         if term:
             break
-    if case["render"] and env.render_mode == "rgb_array":
-        frame = env.render()
-        if frame is None or frame.ndim != 3:
-            raise OutOfSpace("render: no frame")
+    if case["render"] and env.render_mode is not None:
+        # Frames are drawn at the env's size (hypothesis may ask for 4096 x 4096: keep those to
+        # the constructor's checks).
+        w, h = env.unwrapped._size
+        if w * h <= 256 * 256:
+            out = env.render()
+            frames = out if env.render_mode == "rgb_array_list" else [out]
+            if not frames or any(f is None or f.shape != (h, w, 3) for f in frames):
+                raise OutOfSpace("render: no frame of the env's size")
 
 
 def run_step_before_reset(case: dict) -> None:

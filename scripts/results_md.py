@@ -41,6 +41,7 @@ INPUTS = {
     "headroom_control": ("docs/headroom_control.json",
                          f"{HEXCPG} headroom --base 0.08,0.06,0.20 --b 0.04,0.08 --h 0.20 "
                          "--control-successes --json > docs/headroom_control.json"),
+    "bench_render": ("docs/bench_render.json", f"{HEXCPG} bench --render --json > docs/bench_render.json"),
     "bench_env": ("docs/bench_env.json",
                   f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --json > docs/bench_env.json"),
     "bench_ga": ("docs/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --json > docs/bench_ga.json"),
@@ -429,6 +430,23 @@ def env_bench_section(e) -> list[str]:
     return out + [source("bench_env"), ""]
 
 
+def render_bench_section(r) -> list[str]:
+    out = ["### Rendering (3D, software rasteriser, one thread)", ""]
+    if r is None:
+        return out + missing("bench_render")
+    rows = [[f"`{c['camera']}` camera, {r['width']} x {r['height']}", f"{c['frames_per_s']:.0f} frames/s "
+             f"({c['ms_per_frame']:.2f} ms; {c['ratio_to_target']:.1f}x the {r['target_frames_per_s']:.0f} frames/s target)"]
+            for c in r["cameras"]]
+    rows += [["H.264/MP4 encoding of the chase frames", f"{r['encode_frames_per_s']:.0f} frames/s"],
+             ["the same walk simulated alone (the run's baseline)", f"{r['physics_real_time_factor']:.1f}x real time"],
+             ["simulated with 30 snapshots per simulated second", f"{r['recording_real_time_factor']:.1f}x real time"],
+             ["filmed end to end (simulation, chase frames at 30 frames/s, encoding)",
+              f"{r['filmed_real_time_factor']:.1f}x real time"]]
+    out += [f"{r['frames']} frames of a tripod walking 10 s of evaluation path 1 over the course, every camera.", ""]
+    out += table(["what", "figure"], rows)
+    return out + [source("bench_render"), ""]
+
+
 def ga_bench_section(g) -> list[str]:
     out = ["### GA throughput", ""]
     if g is None:
@@ -682,6 +700,7 @@ def results_md() -> str:
     out += physics_section(load("bench"), load("bench_multibody"), load("mujoco"))
     out += pgm_bench_section(load("bench_pgm"))
     out += env_bench_section(load("bench_env"))
+    out += render_bench_section(load("bench_render"))
     out += ga_bench_section(load("bench_ga"))
     out += sb3_bench_section(load("bench_sb3"))
     out += headroom_section(load("headroom"), load("headroom_control"))

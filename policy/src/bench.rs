@@ -275,3 +275,147 @@ pub fn pgm(model: &PgmModel) -> Result<PgmBench, String> {
         beam_width: k,
     })
 }
+
+/// Figures of one camera in [`render`].
+#[derive(Debug, Clone, Serialize)]
+pub struct CameraFigures {
+    /// Camera name.
+    pub camera: String,
+    /// Frames drawn per wall second on one thread (the fastest repeat).
+    pub frames_per_s: f64,
+    /// Wall time per frame (ms).
+    pub ms_per_frame: f64,
+    /// `frames_per_s` over the target, [`RENDER_TARGET_FPS`].
+    pub ratio_to_target: f64,
+}
+
+/// The rendering target of the benchmark (frames per second at 480 x 480 on one core).
+pub const RENDER_TARGET_FPS: f64 = 30.0;
+
+/// What `hexcpg bench --render` measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct RenderBench {
+    /// Frame size (pixels).
+    pub width: usize,
+    /// Frame size (pixels).
+    pub height: usize,
+    /// Frames drawn per camera and repeat: every 1/30 s of a tripod walk over the course.
+    pub frames: usize,
+    /// Target frames per second.
+    pub target_frames_per_s: f64,
+    /// Per camera.
+    pub cameras: Vec<CameraFigures>,
+    /// H.264 encoding of the chase frames into an MP4 (frames per wall second, one thread).
+    pub encode_frames_per_s: f64,
+    /// The same walk simulated without recording: simulated seconds per wall second (the
+    /// baseline of this run).
+    pub physics_real_time_factor: f64,
+    /// Simulated with the snapshots recorded (30 per simulated second).
+    pub recording_real_time_factor: f64,
+    /// A filmed episode end to end (simulation, snapshots, chase frames, encoding):
+    /// simulated seconds per wall second.
+    pub filmed_real_time_factor: f64,
+}
+
+/// Times the renderer on one thread: a tripod walks 10 s of evaluation path 1 over the
+/// course, its snapshots at 30 frames/s are drawn by every camera at `width` x `height`, and
+/// the chase frames are encoded; the fastest of `repeats` runs of each part.
+pub fn render(width: usize, height: usize, repeats: usize) -> Result<RenderBench, String> {
+    use crate::video::VideoWriter;
+    use hexcpg_env::render::{CameraKind, RenderConfig, Renderer};
+
+    let fps = 30.0;
+    let seconds = 10.0;
+    let wp = hexcpg_env::path::evaluation_path(1).map_err(|e| e.to_string())?;
+    let cfg = evaluation_config(
+        EvalTerrain::Nonflat,
+        &wp,
+        &RobotModel::standard(),
+        DEFAULT_PARAM_RAMP,
+        DEFAULT_ROUGHNESS_RADIUS,
+    )
+    .map_err(|e| e.to_string())?;
+    let tripod = Gait::Tripod.default_params().expand();
+    let periods = (seconds / cfg.control_period).round() as usize;
+    let walk = |record: bool| -> Result<(Episode, f64), String> {
+        let t0 = Instant::now();
+        let (mut ep, _) = Episode::reset(0, &cfg).map_err(|e| e.to_string())?;
+        if record {
+            ep.record_frames(fps).map_err(|e| e.to_string())?;
+        }
+        for _ in 0..periods {
+            ep.step(&tripod).map_err(|e| e.to_string())?;
+        }
+        Ok((ep, t0.elapsed().as_secs_f64()))
+    };
+    let repeats = repeats.max(1);
+    let mut plain_s = f64::INFINITY;
+    let mut rec_s = f64::INFINITY;
+    let mut recorded = None;
+    for _ in 0..repeats {
+        plain_s = plain_s.min(walk(false)?.1);
+        let (mut ep, s) = walk(true)?;
+        rec_s = rec_s.min(s);
+        let frames = ep.take_frames();
+        recorded = Some((ep, frames));
+    }
+    let (ep, frames) = recorded.expect("at least one repeat");
+    let sim_s = ep.sim_time();
+    let mut cameras = Vec::new();
+    let mut chase_frames: Vec<Vec<u8>> = Vec::new();
+    let mut chase_s = 0.0;
+    for camera in [CameraKind::Chase, CameraKind::Side, CameraKind::Top] {
+        let mut r = Renderer::new(RenderConfig {
+            width,
+            height,
+            camera,
+        })
+        .map_err(|e| e.to_string())?;
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats {
+            let t0 = Instant::now();
+            let mut checksum = 0u64;
+            for f in &frames {
+                let img = r.render(&ep, f);
+                checksum = checksum.wrapping_add(img[img.len() / 2] as u64);
+            }
+            std::hint::black_box(checksum);
+            best = best.min(t0.elapsed().as_secs_f64());
+        }
+        if camera == CameraKind::Chase {
+            chase_s = best;
+            chase_frames = frames.iter().map(|f| r.render(&ep, f).to_vec()).collect();
+        }
+        let fps = frames.len() as f64 / best;
+        cameras.push(CameraFigures {
+            camera: camera.name().into(),
+            frames_per_s: fps,
+            ms_per_frame: 1000.0 / fps,
+            ratio_to_target: fps / RENDER_TARGET_FPS,
+        });
+    }
+    let dir = std::env::temp_dir().join(format!("hexcpg-bench-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let mut encode_s = f64::INFINITY;
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        let mut v = VideoWriter::create(&dir.join("bench.mp4"), width, height, fps)?;
+        for f in &chase_frames {
+            v.push(f)?;
+        }
+        v.finish()?;
+        encode_s = encode_s.min(t0.elapsed().as_secs_f64());
+    }
+    std::fs::remove_dir_all(&dir).map_err(|e| e.to_string())?;
+    Ok(RenderBench {
+        width,
+        height,
+        frames: frames.len(),
+        target_frames_per_s: RENDER_TARGET_FPS,
+        cameras,
+        encode_frames_per_s: chase_frames.len() as f64 / encode_s,
+        physics_real_time_factor: sim_s / plain_s,
+        recording_real_time_factor: sim_s / rec_s,
+        filmed_real_time_factor: sim_s / (rec_s + chase_s + encode_s),
+    })
+}

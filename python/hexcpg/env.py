@@ -274,7 +274,7 @@ class HexCPGEnv(gym.Env):
         _core.check_render(*self._size, camera, fps)
         self.camera = camera
         self._render_fps = fps
-        self._renderer = _core.RendererHandle(*self._size, camera) if render_mode is not None else None
+        self._renderer: _core.RendererHandle | None = None  # made at the first render()
         per_step = max(1, round(1.0 / self._base["control_period"]))
         self.metadata = dict(self.metadata, render_fps=fps if render_mode == "rgb_array_list" else per_step)
         self.action_space = spaces.Box(-1.0, 1.0, (18,), np.float32)
@@ -401,8 +401,10 @@ class HexCPGEnv(gym.Env):
         """The frame now (``"rgb_array"``: ``(height, width, 3)`` uint8) or the list of frames
         since the last call (``"rgb_array_list"``); ``None`` without a render mode or (``[]``
         for a list) before ``reset``."""
-        if self._renderer is None:
+        if self.render_mode is None:
             return None
+        if self._renderer is None and self._ep is not None:
+            self._renderer = _core.RendererHandle(*self._size, self.camera)
         if self.render_mode == "rgb_array_list":
             return [] if self._ep is None else list(self._renderer.render_recorded(self._ep))
         return None if self._ep is None else self._renderer.render(self._ep)

@@ -6,7 +6,7 @@ use hexcpg_env::robot::JointKind;
 use hexcpg_env::EpisodeConfig;
 use hexcpg_policy::bench;
 
-use crate::flags::{load_model, JointsFlag, JsonFlag};
+use crate::flags::{check_flag, load_model, JointsFlag, JsonFlag};
 use crate::output::emit;
 
 /// `hexcpg bench`'s flags.
@@ -34,12 +34,21 @@ pub struct BenchArgs {
     /// PGM model for --pgm (default: the embedded shipped model).
     #[arg(long)]
     model: Option<PathBuf>,
+    /// Time the 3D renderer instead, on one thread: every camera on 10 s of a tripod walk over
+    /// the course at 30 frames/s, the MP4 encoding, and the simulation alone as the baseline.
+    #[arg(long, conflicts_with = "pgm")]
+    render: bool,
+    /// Frame width and height of --render (pixels, even, in [16, 4096]).
+    #[arg(long, default_value_t = 480)]
+    size: usize,
 }
 
 /// `hexcpg bench` and `hexcpg bench --pgm`.
 pub fn run(a: &BenchArgs) -> Result<(), String> {
     if a.pgm {
         run_pgm(a)
+    } else if a.render {
+        run_render(a)
     } else {
         run_physics(a)
     }
@@ -64,6 +73,35 @@ fn run_physics(a: &BenchArgs) -> Result<(), String> {
             r.physics_steps_per_s, r.real_time_factor, r.joints, r.rate_hz, r.max_joint_error_mm,
             r.batched.envs, r.batched.threads, r.batched.physics_steps_per_s, r.batched.scaling
         )
+    })
+}
+
+/// The renderer on one thread.
+fn run_render(a: &BenchArgs) -> Result<(), String> {
+    hexcpg_policy::video::VideoSettings::from_flags("chase", a.size, a.size, 30.0).map_err(
+        |e| {
+            e.replace("--width and --height", "--size")
+                .replace("--width", "--size")
+        },
+    )?;
+    check_flag("--repeats", a.repeats as f64, 1.0, 100.0)?;
+    let r = bench::render(a.size, a.size, a.repeats)?;
+    emit(a.json.json, &r, || {
+        let mut s = format!(
+            "renderer, one thread, {} x {}, {} frames of a tripod on the course (target {} frames/s):\n",
+            r.width, r.height, r.frames, r.target_frames_per_s
+        );
+        for c in &r.cameras {
+            s += &format!(
+                "  {:>5}: {:.0} frames/s ({:.2} ms a frame, {:.1}x the target)\n",
+                c.camera, c.frames_per_s, c.ms_per_frame, c.ratio_to_target
+            );
+        }
+        s += &format!(
+            "  MP4 encoding: {:.0} frames/s\n  simulation alone: {:.1}x real time; with snapshots: {:.1}x; filmed end to end: {:.1}x\n",
+            r.encode_frames_per_s, r.physics_real_time_factor, r.recording_real_time_factor, r.filmed_real_time_factor
+        );
+        s
     })
 }
 
