@@ -447,8 +447,8 @@ def main(argv=None):
     ap.add_argument("--ga-report", default=None, help="`hexcpg ga --json` output of the dataset (its wall "
                     "seconds and threads, for the cost table)")
     ap.add_argument("--pgm-train-report", default=None, help="`hexcpg train --json` output of the model (cost table)")
-    ap.add_argument("--ppo-model", default="results/rl/ppo/model.zip")
-    ap.add_argument("--sac-model", default="results/rl/sac/model.zip")
+    ap.add_argument("--ppo-model", default="results/rl/ppo-seed0/model.zip")
+    ap.add_argument("--sac-model", default="results/rl/sac-seed0/model.zip")
     ap.add_argument("--train", action="store_true", help="train PPO and SAC first (scripts/train_rl.py budget)")
     ap.add_argument("--ppo-steps", type=int, default=None)
     ap.add_argument("--sac-steps", type=int, default=None)

@@ -38,8 +38,8 @@ def test_smoke_benchmark_runs_all_controllers_and_writes_json_and_png(tmp_path):
         assert f"| {name} |" in r.stdout
     for algo in ("ppo", "sac"):
         assert res["rl_training"][algo]["env_steps"] >= 128
-        assert (tmp_path / "rl" / algo / "model.zip").is_file()
-        assert (tmp_path / "rl" / algo / "progress.csv").is_file()
+        assert (tmp_path / "rl" / f"{algo}-seed0" / "model.zip").is_file()
+        assert (tmp_path / "rl" / f"{algo}-seed0" / "progress.csv").is_file()
     assert (tmp_path / "benchmark.png").stat().st_size > 5000
     for title in ("mean cross-track error", "successes", "time to goal", "falls", "cost"):
         assert title in r.stdout

@@ -12,6 +12,7 @@ mod controllers;
 mod ga;
 mod pgm;
 mod render;
+mod stats;
 
 use hexcpg_env::batch::BatchEpisodes;
 use hexcpg_env::obs_layout::{OBS_CURVATURE, OBS_MODEL, OBS_ROUGHNESS};
@@ -514,6 +515,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BatchHandle>()?;
     m.add_class::<render::RendererHandle>()?;
     m.add_function(wrap_pyfunction!(render::check_render, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::wilson, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::mcnemar, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::paired_mean_difference, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::paired_ratio_of_means, m)?)?;
     m.add_function(wrap_pyfunction!(action_to_params, m)?)?;
     m.add_function(wrap_pyfunction!(params_to_action, m)?)?;
     m.add_function(wrap_pyfunction!(gait_params, m)?)?;

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import time
 from typing import Any, Protocol
 
@@ -140,10 +141,19 @@ class SB3Policy:
         self.algo = algo
         self.model = classes[algo].load(path, device="cpu")
         self.path = path
+        # Observation normalisation of training (SB3's VecNormalize, saved beside the model as
+        # ``<model>.vecnormalize.pkl`` by scripts/train_rl.py): applied before the network.
+        self.normalizer = None
+        stats = path[:-4] + ".vecnormalize.pkl" if path.endswith(".zip") else None
+        if stats is not None and os.path.isfile(stats):
+            import pickle
+
+            with open(stats, "rb") as f:
+                self.normalizer = pickle.load(f)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        return self.model.predict(observation, state=state, episode_start=episode_start,
-                                  deterministic=deterministic)
+        obs = observation if self.normalizer is None else self.normalizer.normalize_obs(np.asarray(observation))
+        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
 
 
 class OracleLookup:
@@ -201,8 +211,6 @@ def load_policy(spec: str) -> Policy:
     if kind == "oracle" and arg:
         return OracleLookup(arg)
     if kind == "sb3" and arg:
-        import os
-
         if not os.path.isfile(arg):
             raise ValueError(f"policy {spec!r}: no such model file {arg!r}")
         return SB3Policy(arg)
