@@ -47,7 +47,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
-CONTROLLERS = ("pgm", "ppo", "sac", "tripod", "oracle")
+CONTROLLERS = ("pgm", "ppo", "sac", "tripod", "tuned-tripod", "oracle")
 METRICS = {
     "mean_cross_track_m": ("mean cross-track error (m), mean over runs", "{:.3f}"),
     "successes": ("successes (reached the path's end) / runs", "{}"),
@@ -66,7 +66,7 @@ def _int_list(name, text, lo, hi):
     return vals
 
 
-RUST_CONTROLLERS = ("pgm", "tripod", "oracle")
+RUST_CONTROLLERS = ("pgm", "tripod", "tuned-tripod", "oracle")
 HEXCPG = ROOT / "target" / "release" / "hexcpg"
 DEFAULT_DATASET = ROOT / "policy" / "data" / "ga_dataset.json"
 DEFAULT_MODEL = ROOT / "policy" / "data" / "pgm_model.json"
@@ -89,8 +89,13 @@ def smoke_data(args, out: Path):
         args.pgm_model = str(model)
 
 
-def protocol_episodes(seed: int, paths: list[int], terrains: list[str], runs: int, robot: str = "standard"):
-    """The episodes of ``hexcpg evaluate`` as ``EpisodeSpec``s (meta: terrain, path, run)."""
+def protocol_episodes(seed, paths: list[int], terrains: list[str], runs: int, robot: str = "standard"):
+    """The episodes of ``hexcpg evaluate`` as ``EpisodeSpec``s (meta: terrain, path, seed, run): of
+    ``seed`` (an int, a list of seeds, or a dict terrain -> list of seeds), terrain by terrain."""
+    if isinstance(seed, dict):
+        return [s for t in terrains for s in protocol_episodes(seed[t], paths, [t], runs, robot)]
+    if isinstance(seed, (list, tuple)):
+        return [s for x in seed for s in protocol_episodes(int(x), paths, terrains, runs, robot)]
     from hexcpg import _core
     from hexcpg.benchmarking import EpisodeSpec
 
@@ -99,7 +104,7 @@ def protocol_episodes(seed: int, paths: list[int], terrains: list[str], runs: in
                          "(.venv/bin/python -m pip install --no-build-isolation -e .)")
     rows = _core.evaluation_episodes(seed, paths, terrains, runs, robot=robot)
     return [EpisodeSpec(int(r["episode_seed"]), r["config_json"], int(r["max_steps"]),
-                        {"terrain": r["terrain"], "path": int(r["path"]), "run": int(r["run"]),
+                        {"terrain": r["terrain"], "path": int(r["path"]), "seed": int(seed), "run": int(r["run"]),
                          "episode_seed": int(r["episode_seed"])}) for r in rows]
 
 
@@ -113,41 +118,51 @@ def hexcpg(*args: str, capture=True) -> subprocess.CompletedProcess:
 
 
 def run_rust_controllers(names: list[str], args, specs, out: Path) -> tuple[dict[str, list[dict]], dict]:
-    """``hexcpg evaluate`` for the Rust controllers; its per-episode rows, checked against ``specs``."""
+    """``hexcpg evaluate`` for the Rust controllers (once per distinct seed list of the terrains);
+    its per-episode rows, checked against ``specs``."""
     out.mkdir(parents=True, exist_ok=True)
-    cmd = ["evaluate", "--controllers", ",".join(names), "--paths", ",".join(map(str, args.paths)),
-           "--terrains", ",".join(args.terrains), "--runs", str(args.runs), "--seed", str(args.seed),
-           "--robot", args.robot, "--threads", str(args.threads), "--json", "--out", str(out)]
-    # The files themselves (not the build's embedded copies), so that Rust and the Python side
-    # (oracle wrapper, cost table) read the same ones.
     model = args.pgm_model or (str(DEFAULT_MODEL) if DEFAULT_MODEL.is_file() else None)
     dataset = args.dataset or (str(DEFAULT_DATASET) if DEFAULT_DATASET.is_file() else None)
-    if model and "pgm" in names:
-        cmd += ["--model", model]
-    if dataset and "oracle" in names:
-        cmd += ["--dataset", dataset]
-    t0, c0 = time.perf_counter(), _children_cpu()
-    hexcpg(*cmd)
-    wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
-    report = json.loads((out / "results.json").read_text())
-    want = {(s.meta["terrain"], s.meta["path"], s.meta["run"]): s.episode_seed for s in specs}
+    groups: dict[tuple, list[str]] = {}
+    for t in args.terrains:
+        groups.setdefault(tuple(args.seeds_of[t]), []).append(t)
+    want = {(s.meta["terrain"], s.meta["path"], s.meta["seed"], s.meta["run"]): s.episode_seed for s in specs}
     rows: dict[str, list[dict]] = {n: [] for n in names}
-    for e in report["episodes"]:
-        key = (e["terrain"], int(e["path"]), int(e["run"]))
-        if want.get(key) != int(e["episode_seed"]):
-            raise SystemExit(f"error: hexcpg evaluate's episode {key} has seed {e['episode_seed']}, "
-                             f"_core.evaluation_episodes says {want.get(key)}")
-        rows[e["controller"]].append({
-            "terrain": e["terrain"], "path": int(e["path"]), "run": int(e["run"]),
-            "episode_seed": int(e["episode_seed"]), "success": bool(e["success"]), "fell": bool(e["fell"]),
-            "sim_time": float(e["time_s"]), "time_to_goal": float(e["time_s"]) if e["success"] else None,
-            "mean_cross_track": float(e["mean_cross_track_m"]), "progress": float(e["progress"]),
-        })
+    commands, wall, cpu = [], 0.0, 0.0
+    for k, (seeds, terrains) in enumerate(groups.items()):
+        sub = out / f"group{k}"
+        sub.mkdir(parents=True, exist_ok=True)
+        cmd = ["evaluate", "--controllers", ",".join(names), "--paths", ",".join(map(str, args.paths)),
+               "--terrains", ",".join(terrains), "--runs", str(args.runs), "--seeds", ",".join(map(str, seeds)),
+               "--robot", args.robot, "--threads", str(args.threads), "--json", "--out", str(sub)]
+        # The files themselves (not the build's embedded copies), so that Rust and the Python side
+        # (oracle wrapper, cost table) read the same ones.
+        if model and "pgm" in names:
+            cmd += ["--model", model]
+        if dataset and "oracle" in names:
+            cmd += ["--dataset", dataset]
+        t0, c0 = time.perf_counter(), _children_cpu()
+        hexcpg(*cmd)
+        wall, cpu = wall + time.perf_counter() - t0, cpu + _children_cpu() - c0
+        commands.append("hexcpg " + " ".join(cmd))
+        report = json.loads((sub / "results.json").read_text())
+        for e in report["episodes"]:
+            key = (e["terrain"], int(e["path"]), int(e["seed"]), int(e["run"]))
+            if want.get(key) != int(e["episode_seed"]):
+                raise SystemExit(f"error: hexcpg evaluate's episode {key} has seed {e['episode_seed']}, "
+                                 f"_core.evaluation_episodes says {want.get(key)}")
+            rows[e["controller"]].append({
+                "terrain": e["terrain"], "path": int(e["path"]), "seed": int(e["seed"]), "run": int(e["run"]),
+                "episode_seed": int(e["episode_seed"]), "success": bool(e["success"]), "fell": bool(e["fell"]),
+                "sim_time": float(e["time_s"]), "time_to_goal": float(e["time_s"]) if e["success"] else None,
+                "mean_cross_track": float(e["mean_cross_track_m"]), "progress": float(e["progress"]),
+            })
+    order = {key: i for i, key in enumerate(want)}
     for n in names:
-        rows[n].sort(key=lambda r: (args.terrains.index(r["terrain"]), args.paths.index(r["path"]), r["run"]))
+        rows[n].sort(key=lambda r: order[(r["terrain"], r["path"], r["seed"], r["run"])])
         if len(rows[n]) != len(specs):
             raise SystemExit(f"error: hexcpg evaluate returned {len(rows[n])} episodes for {n}, expected {len(specs)}")
-    return rows, {"wall_s": wall, "cpu_s": cpu, "command": "hexcpg " + " ".join(cmd)}
+    return rows, {"wall_s": wall, "cpu_s": cpu, "command": " ; ".join(commands)}
 
 
 def _children_cpu() -> float:
@@ -162,13 +177,14 @@ def make_policy(name: str, args):
     controllers (used for their online latency)."""
     from hexcpg.benchmarking import load_policy
 
-    if name in ("ppo", "sac"):
-        path = getattr(args, f"{name}_model")
+    if name in args.rl_models:
+        path = args.rl_models[name]
         if not os.path.isfile(path):
-            raise SystemExit(f"error: --{name}-model {path}: no such file; run scripts/train_rl.py first or pass --train")
+            algo = name.split("-")[0]
+            raise SystemExit(f"error: --{algo}-model {path}: no such file; run scripts/train_rl.py first or pass --train")
         return load_policy("sb3:" + path)
-    if name == "tripod":
-        return load_policy("tripod")
+    if name in ("tripod", "tuned-tripod"):
+        return load_policy(name)
     if name == "oracle":
         path = args.dataset or (str(DEFAULT_DATASET) if DEFAULT_DATASET.is_file() else None)
         return load_policy("oracle:" + path) if path else None
@@ -185,6 +201,45 @@ def aggregate(rows: list[dict]) -> dict:
         "time_to_goal_s": float(np.mean([r["time_to_goal"] for r in succ])) if succ else None,
         "falls": sum(1 for r in rows if r["fell"]),
     }
+
+
+def compare(rows_of: dict[str, list[dict]], names: list[str], terrains: list[str]) -> dict:
+    """Per terrain: every controller's successes with their Wilson 95 % interval, falls,
+    time-outs and mean cross-track error; and against the PGM on the same episodes (paired by
+    path, seed and run): McNemar's exact test of the successes (``b`` only the PGM, ``c`` only
+    the other) and the paired mean cross-track difference (other - PGM) with its 95 % t interval.
+    The statistics are ``hexcpg evaluate``'s (``policy/src/stats.rs`` through ``_core``)."""
+    from hexcpg import _core
+
+    key = lambda r: (r["path"], r["seed"], r["run"])  # noqa: E731
+    out = {}
+    for t in terrains:
+        per = {n: {key(r): r for r in rows_of[n] if r["terrain"] == t} for n in names}
+        summary = {}
+        for n in names:
+            rows = list(per[n].values())
+            k = sum(r["success"] for r in rows)
+            lo, hi = _core.wilson(k, len(rows))
+            ct = [r["mean_cross_track"] for r in rows]
+            summary[n] = {"episodes": len(rows), "successes": k, "success_ci95": [lo, hi],
+                          "falls": sum(r["fell"] for r in rows),
+                          "timeouts": sum(not r["success"] and not r["fell"] for r in rows),
+                          "mean_cross_track_m": float(np.mean(ct)) if ct else None}
+        vs = {}
+        if "pgm" in names:
+            for n in names:
+                if n == "pgm":
+                    continue
+                both = [k for k in per["pgm"] if k in per[n]]
+                b = sum(per["pgm"][k]["success"] and not per[n][k]["success"] for k in both)
+                c = sum(per[n][k]["success"] and not per["pgm"][k]["success"] for k in both)
+                p, mid = _core.mcnemar(b, c)
+                d = _core.paired_mean_difference([per[n][k]["mean_cross_track"] for k in both],
+                                                 [per["pgm"][k]["mean_cross_track"] for k in both])
+                vs[n] = {"episodes": len(both), "pgm_only": b, "other_only": c, "mcnemar_p": p, "mcnemar_mid_p": mid,
+                         "cross_track_difference_m": {"value": d[0], "ci95": [d[1], d[2]]}}
+        out[t] = {"summary": summary, "vs_pgm": vs}
+    return out
 
 
 def cells_of(specs):
@@ -226,6 +281,23 @@ def render_tables(result: dict) -> str:
                 else:
                     vals.append(fmt.format(v))
             lines.append(f"| {name} | " + " | ".join(vals) + " |")
+    for t, comp in (result.get("comparison") or {}).items():
+        lines.append(f"\n{t}: successes with Wilson 95 % intervals, and each controller against the PGM on the same "
+                     "episodes (b = only the PGM succeeded, c = only the other; McNemar's exact p; cross-track "
+                     "difference other - PGM with its paired 95 % t interval):\n")
+        lines.append("| controller | successes | 95 % CI | falls | time-outs | mean cross-track (m) | b | c | p "
+                     "| cross-track difference (m) |")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|")
+        for name in names:
+            sm = comp["summary"][name]
+            v = comp["vs_pgm"].get(name)
+            ct = "n/a" if sm["mean_cross_track_m"] is None else f"{sm['mean_cross_track_m']:.3f}"
+            tail = "| - | - | - | - |" if v is None else (
+                f"| {v['pgm_only']} | {v['other_only']} | {v['mcnemar_p']:.2g} | "
+                f"{v['cross_track_difference_m']['value']:+.3f} [{v['cross_track_difference_m']['ci95'][0]:+.3f}, "
+                f"{v['cross_track_difference_m']['ci95'][1]:+.3f}] |")
+            lines.append(f"| {name} | {sm['successes']}/{sm['episodes']} | [{sm['success_ci95'][0]:.3f}, "
+                         f"{sm['success_ci95'][1]:.3f}] | {sm['falls']} | {sm['timeouts']} | {ct} " + tail)
     lines.append("\ncost (offline: compute to build the controller; online: per 0.5 s control step):\n")
     lines.append("| controller | offline work | offline simulated s | offline wall s | offline CPU s "
                  "| online ms / step | % of period |")
@@ -282,7 +354,7 @@ def offline_cost(name: str, args, rl_meta: dict) -> dict:
     rollouts (dataset) with the wall seconds of ``hexcpg ga --json`` (``--ga-report``; CPU seconds
     from its ``cpu_seconds`` when present, else wall x threads) and, for the PGM, those of
     ``hexcpg train --json`` (``--pgm-train-report``)."""
-    if name in ("ppo", "sac"):
+    if name in args.rl_models:
         m = rl_meta.get(name) or {}
         steps = m.get("env_steps")
         return {"offline_work": f"{steps} RL env steps" if steps else "RL training (unrecorded)",
@@ -291,6 +363,11 @@ def offline_cost(name: str, args, rl_meta: dict) -> dict:
     if name == "tripod":
         return {"offline_work": "none (hand-set gait)", "offline_sim_s": 0.0, "offline_wall_s": 0.0,
                 "offline_cpu_s": 0.0}
+    if name == "tuned-tripod":
+        t = json.loads((ROOT / "policy/data/tuned_tripod.json").read_text())
+        n = sum(int(p.get("episodes", 0)) for p in t.get("points", []))
+        return {"offline_work": f"grid search, {n} selection episodes" if n else "grid search",
+                "offline_sim_s": None, "offline_wall_s": None, "offline_cpu_s": None}
     ga = ga_cost(args)
     rep = _json_file(args.ga_report)
     work = f"{ga['rollouts']} GA rollouts" if ga.get("rollouts") is not None else "GA dataset (size unrecorded)"
@@ -367,14 +444,28 @@ def run(args) -> dict:
                                       checkpoint_every=0 if args.smoke else 10_000,
                                       max_episode_steps=args.rl_max_episode_steps, hyper=tiny)
                 setattr(args, f"{algo}_model", meta["model"])
-    for algo in ("ppo", "sac"):
-        meta_path = Path(getattr(args, f"{algo}_model")).with_suffix(".json")
-        if algo in args.controllers and meta_path.is_file():
-            rl_meta[algo] = json.loads(meta_path.read_text())
+    # Every RL model: the first of each algorithm is named after it (`ppo`), the others after
+    # their training seed (`ppo-seed1`).
+    args.rl_models = {}
+    controllers = []
+    for name in args.controllers:
+        if name not in ("ppo", "sac"):
+            controllers.append(name)
+            continue
+        for k, path in enumerate(p for p in getattr(args, f"{name}_model").split(",") if p):
+            meta_path = Path(path).with_suffix(".json")
+            meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+            rl_name = name if k == 0 else f"{name}-seed{meta.get('seed', k)}"
+            args.rl_models[rl_name] = path
+            controllers.append(rl_name)
+            if meta:
+                rl_meta[rl_name] = meta
+    args.controllers = controllers
 
-    specs = protocol_episodes(args.seed, args.paths, args.terrains, args.runs, args.robot)
+    specs = protocol_episodes(args.seeds_of, args.paths, args.terrains, args.runs, args.robot)
     cells = cells_of(specs)
-    result = {"protocol": {"seed": args.seed, "paths": args.paths, "terrains": args.terrains, "runs": args.runs,
+    result = {"protocol": {"seed": args.seed, "seeds": args.seeds_of, "paths": args.paths, "terrains": args.terrains,
+                           "runs": args.runs,
                            "robot": args.robot, "episodes": len(specs),
                            "source": "hexcpg._core.evaluation_episodes = hexcpg evaluate's episodes"},
               "controllers": list(args.controllers), "cells": [list(c) for c in cells],
@@ -401,7 +492,7 @@ def run(args) -> dict:
         rows = []
         for r in res:
             d = r.to_dict()
-            rows.append({k: d[k] for k in ("terrain", "path", "run", "episode_seed", "success", "fell", "sim_time",
+            rows.append({k: d[k] for k in ("terrain", "path", "seed", "run", "episode_seed", "success", "fell", "sim_time",
                                            "time_to_goal", "mean_cross_track", "steps", "return")})
         rows_of[name] = rows
         result.setdefault("python_eval_wall_s", {})[name] = time.perf_counter() - t0
@@ -428,6 +519,7 @@ def run(args) -> dict:
                 src = "predict on one observation (Python)" + (" wrapper of the Rust controller" if name in rust else "")
         cost.update(online_ms=ms, online_source=src, control_period_s=0.5)
         result["cost"][name] = cost
+    result["comparison"] = compare(rows_of, args.controllers, args.terrains)
     result["wall_seconds"] = time.perf_counter() - t_start
     return result
 
@@ -439,6 +531,11 @@ def main(argv=None):
     ap.add_argument("--terrains", default="flat,nonflat")
     ap.add_argument("--runs", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", default=None, help="evaluation seeds of every terrain instead of --seed, "
+                    "comma-separated numbers or ranges (100-107)")
+    ap.add_argument("--flat-seeds", default=None, help="the flat terrain's seeds instead of --seeds")
+    ap.add_argument("--heldout", action="store_true", help="the protocol's held-out report (docs/protocol.md): "
+                    "course seeds 100-107, flat seeds 100-103, 30 runs, paths 1-3")
     ap.add_argument("--threads", type=int, default=0, help="Rust threads (0 = one per core)")
     ap.add_argument("--robot", default="standard", help="robot model of every episode: standard or weak-leg")
     ap.add_argument("--pgm-model", default=None, help="PGM model JSON (default: the shipped model)")
@@ -447,8 +544,9 @@ def main(argv=None):
     ap.add_argument("--ga-report", default=None, help="`hexcpg ga --json` output of the dataset (its wall "
                     "seconds and threads, for the cost table)")
     ap.add_argument("--pgm-train-report", default=None, help="`hexcpg train --json` output of the model (cost table)")
-    ap.add_argument("--ppo-model", default="results/rl/ppo-seed0/model.zip")
-    ap.add_argument("--sac-model", default="results/rl/sac-seed0/model.zip")
+    ap.add_argument("--ppo-model", default="results/rl/ppo-seed0/model.zip",
+                    help="PPO model(s), comma-separated: the first is the row `ppo`, the others `ppo-seed<N>`")
+    ap.add_argument("--sac-model", default="results/rl/sac-seed0/model.zip", help="SAC model(s), as --ppo-model")
     ap.add_argument("--train", action="store_true", help="train PPO and SAC first (scripts/train_rl.py budget)")
     ap.add_argument("--ppo-steps", type=int, default=None)
     ap.add_argument("--sac-steps", type=int, default=None)
@@ -479,6 +577,24 @@ def main(argv=None):
         ap.error("--terrains: give at least one terrain")
     if args.robot not in _core.ROBOT_PRESETS:
         ap.error(f"--robot must be one of {', '.join(_core.ROBOT_PRESETS)}, got {args.robot!r}")
+    def seed_list(name, text):
+        out = []
+        for part in text.split(","):
+            a, _, b = part.strip().partition("-")
+            try:
+                lo, hi = int(a), int(b or a)
+            except ValueError:
+                ap.error(f"{name}: expected numbers or ranges like 100-107, got {text!r}")
+            if lo < 0 or hi < lo or hi - lo > 10_000:
+                ap.error(f"{name}: bad range {part!r}")
+            out += list(range(lo, hi + 1))
+        return out
+
+    if args.heldout:
+        args.seeds, args.flat_seeds, args.runs, args.paths = "100-107", "100-103", 30, [1, 2, 3]
+    seeds = seed_list("--seeds", args.seeds) if args.seeds else [args.seed]
+    flat = seed_list("--flat-seeds", args.flat_seeds) if args.flat_seeds else seeds
+    args.seeds_of = {t: (flat if t == "flat" else seeds) for t in args.terrains}
     if args.runs < 1 or args.runs > 1000:
         ap.error(f"--runs must be in [1, 1000], got {args.runs}")
     if args.smoke:

@@ -129,20 +129,17 @@ def run_folder(out: str | Path, algo: str, seed: int) -> Path:
     return Path(out) / f"{algo}-seed{seed}"
 
 
-def latest_checkpoint(folder: Path) -> dict | None:
-    """The newest checkpoint's record (``checkpoints/step<N>.json``), or None."""
-    best = None
-    for p in (folder / "checkpoints").glob("step*.json"):
-        rec = json.loads(p.read_text())
-        if best is None or rec["env_steps"] > best["env_steps"]:
-            best = rec
-    return best
-
-
 def checkpoints(folder: Path) -> list[dict]:
-    """Every checkpoint record of a run, by env steps."""
-    recs = [json.loads(p.read_text()) for p in (folder / "checkpoints").glob("step*.json")]
+    """Every checkpoint record of a run (``checkpoints/step<N>.json``), by env steps."""
+    recs = [json.loads(p.read_text()) for p in (folder / "checkpoints").glob("step*.json")
+            if p.name.count(".") == 1]
     return sorted(recs, key=lambda r: r["env_steps"])
+
+
+def latest_checkpoint(folder: Path) -> dict | None:
+    """The newest checkpoint's record, or None."""
+    recs = checkpoints(folder)
+    return recs[-1] if recs else None
 
 
 def _budget_callback(*, cpu_budget, step_budget, cpu_offset, wall_offset, checkpoint_cpu, checkpoint_steps, save,

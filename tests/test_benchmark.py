@@ -26,7 +26,7 @@ def test_smoke_benchmark_runs_all_controllers_and_writes_json_and_png(tmp_path):
                        capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-4000:]
     res = json.loads((tmp_path / "benchmark.json").read_text())
-    assert res["controllers"] == ["pgm", "ppo", "sac", "tripod", "oracle"]
+    assert res["controllers"] == ["pgm", "ppo", "sac", "tripod", "tuned-tripod", "oracle"]
     assert res["protocol"]["episodes"] == 2 and res["cells"] == [["flat", 1], ["nonflat", 1]]
     for name in res["controllers"]:
         rows = res["episodes"][name]
@@ -44,6 +44,17 @@ def test_smoke_benchmark_runs_all_controllers_and_writes_json_and_png(tmp_path):
     for title in ("mean cross-track error", "successes", "time to goal", "falls", "cost"):
         assert title in r.stdout
     assert res["tables"] in r.stdout
+    # The comparison against the PGM: every controller's interval, every other one paired with it
+    # on the same episodes (one per terrain here).
+    for t in ("flat", "nonflat"):
+        comp = res["comparison"][t]
+        assert set(comp["summary"]) == set(res["controllers"])
+        assert set(comp["vs_pgm"]) == set(res["controllers"]) - {"pgm"}
+        for name, v in comp["vs_pgm"].items():
+            assert v["episodes"] == 1 and v["pgm_only"] + v["other_only"] <= 1
+            assert 0 < v["mcnemar_p"] <= 1
+        lo, hi = comp["summary"]["pgm"]["success_ci95"]
+        assert 0 <= lo <= hi <= 1
 
 
 def test_bad_arguments_are_clear_errors(tmp_path):
