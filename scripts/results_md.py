@@ -49,6 +49,10 @@ INPUTS = {
     "fuzz": ("docs/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/fuzz.json"),
     "soak": ("docs/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/soak.json"),
     "benchmark": ("docs/benchmark.json", None),  # the file records its own command
+    "benchmark_heldout": ("docs/benchmark_heldout.json", None),  # the file records its own command
+    "rl_curves": ("docs/rl_curves.json", f"{PY} scripts/rl_curves.py --runs results/rl --json docs/rl_curves.json "
+                  "--png docs/rl_curves.png"),
+    "bench_rllib": ("docs/bench_rllib.json", f"{PY} scripts/bench_rllib.py --json docs/bench_rllib.json"),
     "benchmark_weakleg": ("docs/benchmark_weakleg.json", None),
     "robot_axis": ("docs/robot_axis.csv", None),
     "ga_report": ("docs/ga_report.json", None),
@@ -447,6 +451,78 @@ def render_bench_section(r) -> list[str]:
     return out + [source("bench_render"), ""]
 
 
+def rl_curves_section(c) -> list[str]:
+    out = ["## RL at equal compute: learning curves", ""]
+    if c is None:
+        return out + missing("rl_curves")
+    v, pg, tr = c["validation"], c["pgm"], c["tripod"]
+    out += [f"Every checkpoint of every RL run on {v['episodes']} validation course episodes (selection seed "
+            f"{v['seed']}, paths 1-3, {v['runs']} runs each), against the CPU seconds it had used; the PGM "
+            f"pipeline (GA {thousands(pg['cpu_seconds_parts']['ga'])} + validation "
+            f"{thousands(pg['cpu_seconds_parts']['validate'])} + training {thousands(pg['cpu_seconds_parts']['train'])} "
+            f"= {thousands(pg['cpu_seconds'])} CPU s) and the fixed tripod on the same episodes. "
+            "![learning curves](rl_curves.png)", ""]
+    rows = [["PGM (shipped)", thousands(pg["cpu_seconds"]), f"{thousands(pg['env_steps_equivalent'])} (simulated s / 0.5)",
+             f"{pg['successes']}/{pg['episodes']}", f3(pg["mean_cross_track_m"])],
+            ["fixed tripod", "0", "0", f"{tr['successes']}/{tr['episodes']}", f3(tr["mean_cross_track_m"])]]
+    for r in c["runs"]:
+        if not r["points"]:
+            continue
+        last = r["points"][-1]
+        best = max(r["points"], key=lambda p: (p["successes"], -p["mean_cross_track_m"]))
+        status = "" if r["finished"] else " (running)"
+        rows.append([f"{r['algo'].upper()} seed {r['seed']}{status}: last checkpoint", thousands(last["cpu_seconds"]),
+                     thousands(last["env_steps"]), f"{last['successes']}/{last['episodes']}",
+                     f3(last["mean_cross_track_m"])])
+        rows.append([f"{r['algo'].upper()} seed {r['seed']}: best checkpoint (chosen on these episodes)",
+                     thousands(best["cpu_seconds"]), thousands(best["env_steps"]),
+                     f"{best['successes']}/{best['episodes']}", f3(best["mean_cross_track_m"])])
+    out += table(["controller", "CPU s", "env steps", "successes", "mean cross-track (m)"], rows)
+    return out + [source("rl_curves"), ""]
+
+
+def rllib_section(r) -> list[str]:
+    out = ["### RLlib sampling (PPO, local Ray)", ""]
+    if r is None:
+        return out + missing("bench_rllib")
+    rows = [[str(x["env_runners"]), f"{x['env_steps_per_s']:.0f}", ", ".join(f"{v:.0f}" for v in x["per_iteration"])]
+            for x in r["runs"]]
+    out += table(["env runners", "env steps/s (iterations after the first)", "per iteration"], rows)
+    if "two_over_one" in r:
+        out += [f"2 env runners give {r['two_over_one']:.2f}x the steps/s of one (Ray "
+                f"{r['runs'][0]['ray']}, {r['iterations']} iterations of {r['batch']} env steps).", ""]
+    return out + [source("bench_rllib"), ""]
+
+
+def heldout_section(b) -> list[str]:
+    out = ["## Held-out comparison (docs/protocol.md)", ""]
+    if b is None:
+        return out + missing("benchmark_heldout")
+    seeds = b["protocol"]["seeds"]
+    out += [f"Every controller on the protocol's held-out episodes ({b['protocol']['runs']} runs x paths "
+            f"{', '.join(map(str, b['protocol']['paths']))}; seeds "
+            + "; ".join(f"{t} {min(v)}-{max(v)}" for t, v in seeds.items()) + f", robot {b['protocol']['robot']}). "
+            "b = episodes only the PGM succeeded in, c = only the other controller; McNemar's exact p; the "
+            "cross-track difference is the other's minus the PGM's, with its paired 95 % interval.", ""]
+    for t, comp in b["comparison"].items():
+        rows = []
+        for name in b["controllers"]:
+            sm, v = comp["summary"][name], comp["vs_pgm"].get(name)
+            cost = b["cost"][name]
+            ctd = "-" if v is None else (f"{v['cross_track_difference_m']['value']:+.3f} "
+                                         f"[{v['cross_track_difference_m']['ci95'][0]:+.3f}, "
+                                         f"{v['cross_track_difference_m']['ci95'][1]:+.3f}]")
+            rows.append([BENCH_CONTROLLER.get(name, name), f"{sm['successes']}/{sm['episodes']}",
+                         f"[{sm['success_ci95'][0]:.3f}, {sm['success_ci95'][1]:.3f}]", str(sm["falls"]),
+                         str(sm["timeouts"]), f3(sm["mean_cross_track_m"]),
+                         "-" if v is None else f"{v['pgm_only']} / {v['other_only']}",
+                         "-" if v is None else f"{v['mcnemar_p']:.2g}", ctd, thousands(cost.get("offline_cpu_s"))])
+        out += [f"**{t}**", ""]
+        out += table(["controller", "successes", "95 % CI", "falls", "time-outs", "cross-track (m)", "b / c", "p",
+                      "cross-track difference (m)", "offline CPU s"], rows)
+    return out + [f"_From `docs/benchmark_heldout.json`, written by `{PY} {b['command']}`._", ""]
+
+
 def ga_bench_section(g) -> list[str]:
     out = ["### GA throughput", ""]
     if g is None:
@@ -705,6 +781,9 @@ def results_md() -> str:
     out += sb3_bench_section(load("bench_sb3"))
     out += headroom_section(load("headroom"), load("headroom_control"))
     out += robustness_section(load("fuzz"), load("soak"))
+    out += heldout_section(load("benchmark_heldout"))
+    out += rl_curves_section(load("rl_curves"))
+    out += rllib_section(load("bench_rllib"))
     out += benchmark_section(load("benchmark"), ev, load("ga_report"), load("pgm_train_report"))
     out += weakleg_section(load("benchmark_weakleg"), load("robot_axis"))
     while out and out[-1] == "":
