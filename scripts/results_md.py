@@ -523,6 +523,26 @@ def heldout_section(b) -> list[str]:
     return out + [f"_From `docs/benchmark_heldout.json`, written by `{PY} {b['command']}`._", ""]
 
 
+def heldout_headline(b) -> list[str]:
+    """The README's lines on the held-out comparison at equal compute (none before it is run)."""
+    if b is None:
+        return []
+    out = ["", "**At equal compute, on the held-out episodes** (docs/protocol.md; RL trained for the PGM "
+           "pipeline's CPU seconds; successes with Wilson 95 % intervals, McNemar's p against the PGM):", ""]
+    rows = []
+    for name in b["controllers"]:
+        cells = []
+        for t in b["comparison"]:
+            sm, v = b["comparison"][t]["summary"][name], b["comparison"][t]["vs_pgm"].get(name)
+            cell = f"{sm['successes']}/{sm['episodes']} [{sm['success_ci95'][0]:.2f}, {sm['success_ci95'][1]:.2f}]"
+            if v is not None:
+                cell += f", p {v['mcnemar_p']:.2g}"
+            cells.append(cell)
+        rows.append([BENCH_CONTROLLER.get(name, name), *cells])
+    out += table(["controller", *list(b["comparison"])], rows)
+    return out + ["_From `docs/benchmark_heldout.json`; the full tables: docs/results.md._"]
+
+
 def ga_bench_section(g) -> list[str]:
     out = ["### GA throughput", ""]
     if g is None:
@@ -798,6 +818,7 @@ def readme_with_block(readme: str) -> str:
     head, rest = readme.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
     block = headline(ev) if ev is not None else missing("evaluation")[:1]
+    block += heldout_headline(load("benchmark_heldout"))
     return head + BEGIN + "\n" + "\n".join(block).rstrip("\n") + "\n" + END + tail
 
 
