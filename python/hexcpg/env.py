@@ -226,6 +226,11 @@ class HexCPGEnv(gym.Env):
         ep = hexcpg._core.evaluation_episodes(0, [2], ["nonflat"], 10)[3]
         obs, info = env.reset(options={"episode_seed": ep["episode_seed"], "config_json": ep["config_json"]})
         # ... then step at most ep["max_steps"] times
+
+    ## Version history
+    | version | what |
+    |---|---|
+    | ``v0`` | the environment as documented here; rendering options (cameras, sizes, ``"rgb_array_list"``) are additions that change no observation, reward or dynamics |
     """
 
     metadata = {"render_modes": ["rgb_array", "rgb_array_list"], "render_fps": 30}
