@@ -101,7 +101,10 @@ def run_curves(runs_dir: Path, val_runs: int, threads: int, progress: bool) -> d
         meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
         points = []
         for c in train_rl.checkpoints(f):
-            ev = json.loads((f / "checkpoints" / f"step{c['env_steps']}.eval.json").read_text())
+            ev_path = f / "checkpoints" / f"step{c['env_steps']}.eval.json"
+            if not ev_path.is_file():  # written while the others were evaluated
+                ev_path.write_text(json.dumps(evaluate_checkpoint(Path(c["model"]), specs, threads)) + "\n")
+            ev = json.loads(ev_path.read_text())
             points.append(dict(env_steps=c["env_steps"], cpu_seconds=c["cpu_seconds"], wall_seconds=c["wall_seconds"],
                                **ev))
         out_runs.append({"algo": algo, "seed": int(seed), "engine": meta.get("engine", "sb3"),
@@ -136,6 +139,8 @@ def plot(res: dict, path: Path):
             ax.axhline(res["tripod"][metric], color="grey", ls="--", label="fixed tripod (no training)")
             ax.set_xlabel(xlabel + ("" if x == "cpu_seconds" else " (PGM: simulated s / 0.5 s)"))
             ax.set_ylabel(label)
+            if metric == "mean_cross_track_m":
+                ax.set_yscale("log")
             ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7, loc="best")
     v = res["validation"]
