@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""RLlib's sampling throughput on HexCPG-v0: PPO (``scripts/rllib_train.py``) with 1 and then 2 env
+"""RLlib's training throughput on HexCPG-v0 (env steps per wall second of an iteration: sampling and update): PPO (``scripts/rllib_train.py``) with 1 and then 2 env
 runners on a local Ray, ``--iterations`` iterations of ``--batch`` env steps each; the env steps
 per wall second of the iterations after the first (which starts the runners), both in one run.
 

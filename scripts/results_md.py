@@ -482,12 +482,12 @@ def rl_curves_section(c) -> list[str]:
 
 
 def rllib_section(r) -> list[str]:
-    out = ["### RLlib sampling (PPO, local Ray)", ""]
+    out = ["### RLlib throughput (PPO, local Ray)", ""]
     if r is None:
         return out + missing("bench_rllib")
     rows = [[str(x["env_runners"]), f"{x['env_steps_per_s']:.0f}", ", ".join(f"{v:.0f}" for v in x["per_iteration"])]
             for x in r["runs"]]
-    out += table(["env runners", "env steps/s (iterations after the first)", "per iteration"], rows)
+    out += table(["env runners", "env steps per wall second of a training iteration (sampling + update; after the first)", "per iteration"], rows)
     if "two_over_one" in r:
         out += [f"2 env runners give {r['two_over_one']:.2f}x the steps/s of one (Ray "
                 f"{r['runs'][0]['ray']}, {r['iterations']} iterations of {r['batch']} env steps).", ""]
