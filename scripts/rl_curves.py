@@ -86,14 +86,9 @@ def run_curves(runs_dir: Path, val_runs: int, threads: int, progress: bool) -> d
 
     specs = validation_specs(val_runs)
     folders = sorted(p for p in runs_dir.glob("*-seed*") if (p / "checkpoints").is_dir())
-    todo = [(f, c) for f in folders for c in train_rl.checkpoints(f)
-            if not (f / "checkpoints" / f"step{c['env_steps']}.eval.json").is_file()]
-    bar = tqdm(total=len(todo), desc="checkpoints", disable=not progress, file=sys.stderr)
-    for f, c in todo:
-        ev = evaluate_checkpoint(Path(c["model"]), specs, threads)
-        (f / "checkpoints" / f"step{c['env_steps']}.eval.json").write_text(json.dumps(ev) + "\n")
-        bar.update(1)
-    bar.close()
+    missing = sum(not (f / "checkpoints" / f"step{c['env_steps']}.eval.json").is_file()
+                  for f in folders for c in train_rl.checkpoints(f))
+    bar = tqdm(total=missing, desc="checkpoints", disable=not progress, file=sys.stderr)
     out_runs = []
     for f in folders:
         algo, seed = f.name.rsplit("-seed", 1)
@@ -102,13 +97,15 @@ def run_curves(runs_dir: Path, val_runs: int, threads: int, progress: bool) -> d
         points = []
         for c in train_rl.checkpoints(f):
             ev_path = f / "checkpoints" / f"step{c['env_steps']}.eval.json"
-            if not ev_path.is_file():  # written while the others were evaluated
+            if not ev_path.is_file():
                 ev_path.write_text(json.dumps(evaluate_checkpoint(Path(c["model"]), specs, threads)) + "\n")
+                bar.update(1)
             ev = json.loads(ev_path.read_text())
             points.append(dict(env_steps=c["env_steps"], cpu_seconds=c["cpu_seconds"], wall_seconds=c["wall_seconds"],
                                **ev))
         out_runs.append({"algo": algo, "seed": int(seed), "engine": meta.get("engine", "sb3"),
                          "cpu_budget": meta.get("cpu_budget"), "finished": bool(meta), "points": points})
+    bar.close()
     fixed = rust_point("pgm,tripod", val_runs, threads)
     return {"validation": {"seed": VALIDATION_SEED, "paths": [1, 2, 3], "terrain": "nonflat", "runs": val_runs,
                            "episodes": len(specs)},

@@ -20,13 +20,7 @@ impl RendererHandle {
     /// `side` or `top`.
     #[new]
     fn new(width: usize, height: usize, camera: &str) -> PyResult<Self> {
-        let camera = CameraKind::parse(camera).map_err(verr)?;
-        let r = Renderer::new(RenderConfig {
-            width,
-            height,
-            camera,
-        })
-        .map_err(verr)?;
+        let r = Renderer::new(render_config(width, height, camera)?).map_err(verr)?;
         Ok(RendererHandle {
             inner: Mutex::new(r),
         })
@@ -79,13 +73,17 @@ pub(crate) fn check_render(
     camera: &str,
     render_fps: f64,
 ) -> PyResult<()> {
-    let camera = CameraKind::parse(camera).map_err(verr)?;
-    RenderConfig {
+    render_config(width, height, camera)?
+        .validate()
+        .map_err(verr)?;
+    check_fps(render_fps).map_err(verr)
+}
+
+/// The configuration of the arguments (the camera name parsed; sizes checked by its users).
+fn render_config(width: usize, height: usize, camera: &str) -> PyResult<RenderConfig> {
+    Ok(RenderConfig {
         width,
         height,
-        camera,
-    }
-    .validate()
-    .map_err(verr)?;
-    check_fps(render_fps).map_err(verr)
+        camera: CameraKind::parse(camera).map_err(verr)?,
+    })
 }

@@ -16,6 +16,17 @@ use openh264::encoder::{
 use openh264::formats::{RgbSliceU8, YUVBuffer};
 use openh264::OpenH264API;
 
+/// Checks what a video adds to a frame's own bounds: even sizes (YUV 4:2:0) and a frame rate
+/// in (0, 1000]; the error names the flags.
+pub fn check_video(width: usize, height: usize, fps: f64) -> Result<(), String> {
+    if width % 2 != 0 || height % 2 != 0 {
+        return Err(format!(
+            "--width and --height: a video needs even sizes, got {width} x {height}"
+        ));
+    }
+    check_fps(fps).map_err(|_| format!("--fps: must be in (0, 1000] frames per second, got {fps}"))
+}
+
 /// Time units per second of the video track.
 const TRACK_TIMESCALE: u32 = 90_000;
 
@@ -71,14 +82,7 @@ impl VideoWriter {
         height: usize,
         fps: f64,
     ) -> Result<VideoWriter, String> {
-        if width % 2 != 0 || height % 2 != 0 {
-            return Err(format!(
-                "--width and --height: a video needs even sizes, got {width} x {height}"
-            ));
-        }
-        if !(fps > 0.0 && fps <= 1000.0) {
-            return Err(format!("--fps: must be in (0, 1000], got {fps}"));
-        }
+        check_video(width, height, fps)?;
         // Constant quality (no rate control, so no frame is ever skipped): flat-shaded frames
         // compress well at QP 24-30.
         let config = EncoderConfig::new()
@@ -219,13 +223,7 @@ impl VideoSettings {
             camera,
         };
         render.validate().map_err(|e| format!("--{e}"))?;
-        check_fps(fps)
-            .map_err(|_| format!("--fps: must be in (0, 1000] frames per second, got {fps}"))?;
-        if width % 2 != 0 || height % 2 != 0 {
-            return Err(format!(
-                "--width and --height: a video needs even sizes, got {width} x {height}"
-            ));
-        }
+        check_video(width, height, fps)?;
         Ok(VideoSettings { render, fps })
     }
 }

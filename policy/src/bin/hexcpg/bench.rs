@@ -78,12 +78,10 @@ fn run_physics(a: &BenchArgs) -> Result<(), String> {
 
 /// The renderer on one thread.
 fn run_render(a: &BenchArgs) -> Result<(), String> {
-    hexcpg_policy::video::VideoSettings::from_flags("chase", a.size, a.size, 30.0).map_err(
-        |e| {
-            e.replace("--width and --height", "--size")
-                .replace("--width", "--size")
-        },
-    )?;
+    let (lo, hi) = hexcpg_env::render::RENDER_SIDE_RANGE;
+    check_flag("--size", a.size as f64, lo as f64, hi as f64)?;
+    hexcpg_policy::video::check_video(a.size, a.size, 30.0)
+        .map_err(|e| e.replace("--width and --height", "--size"))?;
     check_flag("--repeats", a.repeats as f64, 1.0, 100.0)?;
     let r = bench::render(a.size, a.size, a.repeats)?;
     emit(a.json.json, &r, || {
