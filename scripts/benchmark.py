@@ -207,7 +207,8 @@ def compare(rows_of: dict[str, list[dict]], names: list[str], terrains: list[str
     """Per terrain: every controller's successes with their Wilson 95 % interval, falls,
     time-outs and mean cross-track error; and against the PGM on the same episodes (paired by
     path, seed and run): McNemar's exact test of the successes (``b`` only the PGM, ``c`` only
-    the other) and the paired mean cross-track difference (other - PGM) with its 95 % t interval.
+    the other), the paired success-rate difference and the paired mean cross-track difference
+    (both other - PGM) with their 95 % t intervals.
     The statistics are ``hexcpg evaluate``'s (``policy/src/stats.rs`` through ``_core``)."""
     from hexcpg import _core
 
@@ -236,7 +237,12 @@ def compare(rows_of: dict[str, list[dict]], names: list[str], terrains: list[str
                 p, mid = _core.mcnemar(b, c)
                 d = _core.paired_mean_difference([per[n][k]["mean_cross_track"] for k in both],
                                                  [per["pgm"][k]["mean_cross_track"] for k in both])
+                # The success-rate difference (other - PGM): the mean of the paired differences of
+                # the 0/1 outcomes, (c - b) / n, with its paired 95 % t interval.
+                s = _core.paired_mean_difference([float(per[n][k]["success"]) for k in both],
+                                                 [float(per["pgm"][k]["success"]) for k in both])
                 vs[n] = {"episodes": len(both), "pgm_only": b, "other_only": c, "mcnemar_p": p, "mcnemar_mid_p": mid,
+                         "success_difference": {"value": s[0], "ci95": [s[1], s[2]]},
                          "cross_track_difference_m": {"value": d[0], "ci95": [d[1], d[2]]}}
         out[t] = {"summary": summary, "vs_pgm": vs}
     return out
@@ -284,10 +290,12 @@ def render_tables(result: dict) -> str:
     for t, comp in (result.get("comparison") or {}).items():
         lines.append(f"\n{t}: successes with Wilson 95 % intervals, and each controller against the PGM on the same "
                      "episodes (b = only the PGM succeeded, c = only the other; McNemar's exact p; cross-track "
-                     "difference other - PGM with its paired 95 % t interval):\n")
+                     "difference other - PGM with its paired 95 % t interval; the success-rate difference, "
+                     "likewise, where recorded):\n")
+        rate = any("success_difference" in v for v in comp["vs_pgm"].values())
         lines.append("| controller | successes | 95 % CI | falls | time-outs | mean cross-track (m) | b | c | p "
-                     "| cross-track difference (m) |")
-        lines.append("|---|---|---|---|---|---|---|---|---|---|")
+                     "| cross-track difference (m) |" + (" success-rate difference |" if rate else ""))
+        lines.append("|---|---|---|---|---|---|---|---|---|---|" + ("---|" if rate else ""))
         for name in names:
             sm = comp["summary"][name]
             v = comp["vs_pgm"].get(name)
@@ -296,6 +304,10 @@ def render_tables(result: dict) -> str:
                 f"| {v['pgm_only']} | {v['other_only']} | {v['mcnemar_p']:.2g} | "
                 f"{v['cross_track_difference_m']['value']:+.3f} [{v['cross_track_difference_m']['ci95'][0]:+.3f}, "
                 f"{v['cross_track_difference_m']['ci95'][1]:+.3f}] |")
+            if rate:
+                sd = None if v is None else v.get("success_difference")
+                tail += " - |" if sd is None else (f" {sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, "
+                                                   f"{sd['ci95'][1]:+.3f}] |")
             lines.append(f"| {name} | {sm['successes']}/{sm['episodes']} | [{sm['success_ci95'][0]:.3f}, "
                          f"{sm['success_ci95'][1]:.3f}] | {sm['falls']} | {sm['timeouts']} | {ct} " + tail)
     lines.append("\ncost (offline: compute to build the controller; online: per 0.5 s control step):\n")
@@ -524,6 +536,27 @@ def run(args) -> dict:
     return result
 
 
+def rescore(path: Path, docs: str | None, ap) -> None:
+    """`--rescore`: the comparison and tables of `path` recomputed from its per-episode rows."""
+    try:
+        result = json.loads(path.read_text())
+        rows_of, names, terrains = result["episodes"], result["controllers"], result["protocol"]["terrains"]
+        result["comparison"] = compare(rows_of, names, terrains)
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        ap.error(f"--rescore: {path} is not a benchmark.json with per-episode rows of (path, seed, run) "
+                 f"({type(e).__name__}: {e})")
+    result["tables"] = render_tables(result)
+    path.write_text(json.dumps(result, indent=1) + "\n")
+    print(result["tables"])
+    print(f"rescored {path}")
+    if docs:
+        import results_md
+
+        (results_md.ROOT / docs).write_text(path.read_text())
+        print(f"wrote {docs}")
+        results_md.main([])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--controllers", default=",".join(CONTROLLERS), help=f"subset of {','.join(CONTROLLERS)}")
@@ -555,9 +588,27 @@ def main(argv=None):
     ap.add_argument("--out", default="results/benchmark")
     ap.add_argument("--smoke", action="store_true", help="tiny version: PPO and SAC trained on 128 env steps, path 1, 1 run per terrain")
     ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--rescore", default=None, metavar="BENCHMARK.json",
+                    help="run nothing: recompute the comparison and the tables of a benchmark.json from its "
+                         "stored per-episode rows (after a change to the statistics) and write it back; with "
+                         "--docs, the docs' copy too")
+    ap.add_argument("--docs", default=None, metavar="FILE.json",
+                    help="also write benchmark.json to FILE.json (docs/benchmark.json, docs/benchmark_heldout.json, "
+                         "docs/benchmark_heldout_weakleg.json) and regenerate docs/results.md and the README's "
+                         "results block from it (scripts/results_md.py)")
     args = ap.parse_args(argv)
     import train_rl
 
+    if args.docs is not None:
+        import results_md
+
+        known = {v[0] for k, v in results_md.INPUTS.items() if k.startswith("benchmark")}
+        if args.docs not in known:
+            ap.error(f"--docs must be one of {', '.join(sorted(known))} (the files docs/results.md reads), "
+                     f"got {args.docs!r}")
+
+    if args.rescore is not None:
+        return rescore(Path(args.rescore), args.docs, ap)
     args.controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     bad = [c for c in args.controllers if c not in CONTROLLERS]
     if bad or not args.controllers:
@@ -618,6 +669,12 @@ def main(argv=None):
     (out / "benchmark.json").write_text(json.dumps(result, indent=1) + "\n")
     plot(result, out / "benchmark.png")
     print(f"\nwall time {result['wall_seconds']:.1f} s; wrote {out / 'benchmark.json'} and {out / 'benchmark.png'}")
+    if args.docs:
+        import results_md
+
+        (results_md.ROOT / args.docs).write_text((out / "benchmark.json").read_text())
+        print(f"wrote {args.docs}")
+        results_md.main([])
 
 
 if __name__ == "__main__":

@@ -50,6 +50,7 @@ INPUTS = {
     "soak": ("docs/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/soak.json"),
     "benchmark": ("docs/benchmark.json", None),  # the file records its own command
     "benchmark_heldout": ("docs/benchmark_heldout.json", None),  # the file records its own command
+    "benchmark_heldout_weakleg": ("docs/benchmark_heldout_weakleg.json", None),  # the same, --robot weak-leg
     "rl_curves": ("docs/rl_curves.json", f"{PY} scripts/rl_curves.py --runs results/rl --json docs/rl_curves.json "
                   "--png docs/rl_curves.png"),
     "bench_rllib": ("docs/bench_rllib.json", f"{PY} scripts/bench_rllib.py --json docs/bench_rllib.json"),
@@ -74,7 +75,15 @@ TERRAIN = {"flat": "flat", "nonflat": "non-flat"}
 CONTROLLER = {"pgm": "PGM", "tripod": "tripod", "tuned-tripod": "tuned tripod", "oracle": "oracle", "ppo": "PPO",
               "sac": "SAC"}
 BENCH_CONTROLLER = {"pgm": "PGM", "ppo": "PPO", "sac": "SAC", "tripod": "tripod + Pure Pursuit",
-                    "oracle": "GA-lookup oracle"}
+                    "tuned-tripod": "tuned tripod", "oracle": "GA-lookup oracle"}
+
+
+def bench_label(name: str) -> str:
+    """A benchmark row's name for a table: `ppo-seed1` is "PPO seed 1" (the first model, `ppo`, is seed 0)."""
+    base, sep, seed = name.partition("-seed")
+    if sep and base in BENCH_CONTROLLER:
+        return f"{BENCH_CONTROLLER[base]} seed {seed}"
+    return BENCH_CONTROLLER.get(name, name)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -115,7 +124,7 @@ def f3(x) -> str:
 
 
 def thousands(x, digits: int = 0) -> str:
-    return f"{x:,.{digits}f}"
+    return "n/a" if x is None else f"{x:,.{digits}f}"
 
 
 def table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -494,10 +503,11 @@ def rllib_section(r) -> list[str]:
     return out + [source("bench_rllib"), ""]
 
 
-def heldout_section(b) -> list[str]:
-    out = ["## Held-out comparison (docs/protocol.md)", ""]
+def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out comparison (docs/protocol.md)") \
+        -> list[str]:
+    out = [title, ""]
     if b is None:
-        return out + missing("benchmark_heldout")
+        return out + missing(key)
     seeds = b["protocol"]["seeds"]
     out += [f"Every controller on the protocol's held-out episodes ({b['protocol']['runs']} runs x paths "
             f"{', '.join(map(str, b['protocol']['paths']))}; seeds "
@@ -512,15 +522,50 @@ def heldout_section(b) -> list[str]:
             ctd = "-" if v is None else (f"{v['cross_track_difference_m']['value']:+.3f} "
                                          f"[{v['cross_track_difference_m']['ci95'][0]:+.3f}, "
                                          f"{v['cross_track_difference_m']['ci95'][1]:+.3f}]")
-            rows.append([BENCH_CONTROLLER.get(name, name), f"{sm['successes']}/{sm['episodes']}",
+            sd = None if v is None else v.get("success_difference")
+            sdt = "-" if sd is None else f"{sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, {sd['ci95'][1]:+.3f}]"
+            rows.append([bench_label(name), f"{sm['successes']}/{sm['episodes']}",
                          f"[{sm['success_ci95'][0]:.3f}, {sm['success_ci95'][1]:.3f}]", str(sm["falls"]),
                          str(sm["timeouts"]), f3(sm["mean_cross_track_m"]),
                          "-" if v is None else f"{v['pgm_only']} / {v['other_only']}",
-                         "-" if v is None else f"{v['mcnemar_p']:.2g}", ctd, thousands(cost.get("offline_cpu_s"))])
-        out += [f"**{t}**", ""]
+                         "-" if v is None else f"{v['mcnemar_p']:.2g}", sdt, ctd, thousands(cost.get("offline_cpu_s"))])
+        out += [f"**{TERRAIN.get(t, t)}** ({b['protocol']['runs']} runs x {len(b['protocol']['paths'])} paths x "
+                f"{len(seeds[t])} seeds)", ""]
         out += table(["controller", "successes", "95 % CI", "falls", "time-outs", "cross-track (m)", "b / c", "p",
-                      "cross-track difference (m)", "offline CPU s"], rows)
-    return out + [f"_From `docs/benchmark_heldout.json`, written by `{PY} {b['command']}`._", ""]
+                      "success-rate difference", "cross-track difference (m)", "offline CPU s"], rows)
+        out += heldout_verdict(t, comp, b["controllers"])
+    return out + [f"_From `{INPUTS[key][0]}`, written by `{PY} {b['command']}`._", ""]
+
+
+def heldout_verdict(terrain: str, comp: dict, names: list[str]) -> list[str]:
+    """One generated sentence per terrain: who has the most successes, and the PGM against each RL
+    algorithm's full-budget run (`ppo`, `sac`) on the same episodes."""
+    sm = comp["summary"]
+    top = max(sm[n]["successes"] for n in names)
+    best = [n for n in names if sm[n]["successes"] == top]
+    pgm = sm.get("pgm")
+    words = [f"Most successes on {TERRAIN.get(terrain, terrain)}: "
+             + ", ".join(bench_label(n) for n in best) + f" ({top}/{sm[best[0]]['episodes']}"
+             + (" each)" if len(best) > 1 else ")")]
+    if pgm is not None and "pgm" not in best:
+        for n in best:
+            v = comp["vs_pgm"][n]
+            sd = v.get("success_difference")
+            words[0] += (f"; {bench_label(n)} against the PGM's {pgm['successes']}: "
+                         + (f"success rate {sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, {sd['ci95'][1]:+.3f}], " if sd else "")
+                         + f"McNemar p {v['mcnemar_p']:.2g}")
+    words[0] += "."
+    for rl in ("ppo", "sac"):
+        v = comp["vs_pgm"].get(rl)
+        if v is None or pgm is None:
+            continue
+        sd, ct = v.get("success_difference"), v["cross_track_difference_m"]
+        words.append(f"{bench_label(rl)} (seed 0, the full budget) against the PGM: {sm[rl]['successes']} vs "
+                     f"{pgm['successes']} successes"
+                     + (f", success rate {sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, {sd['ci95'][1]:+.3f}]" if sd else "")
+                     + f", p {v['mcnemar_p']:.2g}; cross-track {ct['value']:+.3f} m "
+                     f"[{ct['ci95'][0]:+.3f}, {ct['ci95'][1]:+.3f}].")
+    return [" ".join(words), ""]
 
 
 def heldout_headline(b) -> list[str]:
@@ -528,7 +573,8 @@ def heldout_headline(b) -> list[str]:
     if b is None:
         return []
     out = ["", "**At equal compute, on the held-out episodes** (docs/protocol.md; RL trained for the PGM "
-           "pipeline's CPU seconds; successes with Wilson 95 % intervals, McNemar's p against the PGM):", ""]
+           "pipeline's CPU seconds; successes with Wilson 95 % intervals, McNemar's p against the PGM; mean "
+           "cross-track error):", ""]
     rows = []
     for name in b["controllers"]:
         cells = []
@@ -537,9 +583,10 @@ def heldout_headline(b) -> list[str]:
             cell = f"{sm['successes']}/{sm['episodes']} [{sm['success_ci95'][0]:.2f}, {sm['success_ci95'][1]:.2f}]"
             if v is not None:
                 cell += f", p {v['mcnemar_p']:.2g}"
+            cell += f"; {f3(sm['mean_cross_track_m'])} m"
             cells.append(cell)
-        rows.append([BENCH_CONTROLLER.get(name, name), *cells])
-    out += table(["controller", *list(b["comparison"])], rows)
+        rows.append([bench_label(name), *cells])
+    out += table(["controller", *[TERRAIN.get(t, t) for t in b["comparison"]]], rows)
     return out + ["_From `docs/benchmark_heldout.json`; the full tables: docs/results.md._"]
 
 
@@ -802,6 +849,8 @@ def results_md() -> str:
     out += headroom_section(load("headroom"), load("headroom_control"))
     out += robustness_section(load("fuzz"), load("soak"))
     out += heldout_section(load("benchmark_heldout"))
+    out += heldout_section(load("benchmark_heldout_weakleg"), "benchmark_heldout_weakleg",
+                           "### The same on the weak-leg robot (`--robot weak-leg`)")
     out += rl_curves_section(load("rl_curves"))
     out += rllib_section(load("bench_rllib"))
     out += benchmark_section(load("benchmark"), ev, load("ga_report"), load("pgm_train_report"))
