@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import os
 import subprocess
 import sys
@@ -364,8 +365,9 @@ def _json_file(path):
 def offline_cost(name: str, args, rl_meta: dict) -> dict:
     """Offline compute: RL env steps with wall and CPU seconds (``model.json``), or the GA's
     rollouts (dataset) with the wall seconds of ``hexcpg ga --json`` (``--ga-report``; CPU seconds
-    from its ``cpu_seconds`` when present, else wall x threads) and, for the PGM, those of
-    ``hexcpg train --json`` (``--pgm-train-report``)."""
+    from its ``cpu_seconds`` when present, else wall x threads), those of the dataset's validation
+    (``--validate-report``) and, for the PGM, those of ``hexcpg train --json``
+    (``--pgm-train-report``)."""
     if name in args.rl_models:
         m = rl_meta.get(name) or {}
         steps = m.get("env_steps")
@@ -387,6 +389,11 @@ def offline_cost(name: str, args, rl_meta: dict) -> dict:
     # CPU seconds when the report has them (added from `time`), else wall x threads (an upper bound).
     cpu = rep.get("cpu_seconds", wall * rep.get("threads", 1) if wall is not None else None)
     note = None if "cpu_seconds" in rep or cpu is None else "wall x threads (upper bound)"
+    val = _json_file(getattr(args, "validate_report", None))
+    if val and cpu is not None and val.get("cpu_seconds") is not None:
+        work += f" + validation ({val.get('rollouts', '?')} rollouts)"
+        cpu += val["cpu_seconds"]
+        wall = wall + val["wall_seconds"] if wall is not None and val.get("wall_seconds") is not None else None
     if name == "pgm":
         tr = _json_file(args.pgm_train_report)
         work += " + PGM training"
@@ -536,24 +543,34 @@ def run(args) -> dict:
     return result
 
 
-def rescore(path: Path, docs: str | None, ap) -> None:
-    """`--rescore`: the comparison and tables of `path` recomputed from its per-episode rows."""
+def rescore(path: Path, args, ap) -> None:
+    """`--rescore`: the comparison and tables of `path` recomputed from its per-episode rows, and
+    its offline costs from the reports its own command named (plus this call's
+    ``--validate-report``); the measured online latencies are kept."""
     try:
         result = json.loads(path.read_text())
         rows_of, names, terrains = result["episodes"], result["controllers"], result["protocol"]["terrains"]
         result["comparison"] = compare(rows_of, names, terrains)
+        old = ap.parse_args(shlex.split(result["command"])[1:])
+        rl_meta = result.get("rl_training") or {}
     except (OSError, ValueError, KeyError, TypeError) as e:
         ap.error(f"--rescore: {path} is not a benchmark.json with per-episode rows of (path, seed, run) "
                  f"({type(e).__name__}: {e})")
+    old.validate_report = args.validate_report or old.validate_report
+    old.rl_models = {n: None for n in names if n.partition("-seed")[0] in ("ppo", "sac")}
+    for name in names:
+        online = {k: v for k, v in result["cost"][name].items() if k.startswith("online") or k == "control_period_s"}
+        result["cost"][name] = {**offline_cost(name, old, rl_meta), **online}
     result["tables"] = render_tables(result)
+    result["rescore_command"] = " ".join(["scripts/benchmark.py"] + (args.argv if args.argv is not None else sys.argv[1:]))
     path.write_text(json.dumps(result, indent=1) + "\n")
     print(result["tables"])
     print(f"rescored {path}")
-    if docs:
+    if args.docs:
         import results_md
 
-        (results_md.ROOT / docs).write_text(path.read_text())
-        print(f"wrote {docs}")
+        (results_md.ROOT / args.docs).write_text(path.read_text())
+        print(f"wrote {args.docs}")
         results_md.main([])
 
 
@@ -577,6 +594,9 @@ def main(argv=None):
     ap.add_argument("--ga-report", default=None, help="`hexcpg ga --json` output of the dataset (its wall "
                     "seconds and threads, for the cost table)")
     ap.add_argument("--pgm-train-report", default=None, help="`hexcpg train --json` output of the model (cost table)")
+    ap.add_argument("--validate-report", default=None,
+                    help="`scripts/cpu_time.py ... hexcpg validate` output for the dataset "
+                         "(docs/validate_report.json): its CPU seconds join the PGM's and the oracle's offline cost")
     ap.add_argument("--ppo-model", default="results/rl/ppo-seed0/model.zip",
                     help="PPO model(s), comma-separated: the first is the row `ppo`, the others `ppo-seed<N>`")
     ap.add_argument("--sac-model", default="results/rl/sac-seed0/model.zip", help="SAC model(s), as --ppo-model")
@@ -607,8 +627,9 @@ def main(argv=None):
             ap.error(f"--docs must be one of {', '.join(sorted(known))} (the files docs/results.md reads), "
                      f"got {args.docs!r}")
 
+    args.argv = argv
     if args.rescore is not None:
-        return rescore(Path(args.rescore), args.docs, ap)
+        return rescore(Path(args.rescore), args, ap)
     args.controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     bad = [c for c in args.controllers if c not in CONTROLLERS]
     if bad or not args.controllers:

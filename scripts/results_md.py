@@ -534,7 +534,9 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
         out += table(["controller", "successes", "95 % CI", "falls", "time-outs", "cross-track (m)", "b / c", "p",
                       "success-rate difference", "cross-track difference (m)", "offline CPU s"], rows)
         out += heldout_verdict(t, comp, b["controllers"])
-    return out + [f"_From `{INPUTS[key][0]}`, written by `{PY} {b['command']}`._", ""]
+    again = (f"; its comparison and costs recomputed from the stored rows by `{PY} {b['rescore_command']}`"
+             if b.get("rescore_command") else "")
+    return out + [f"_From `{INPUTS[key][0]}`, written by `{PY} {b['command']}`{again}._", ""]
 
 
 def heldout_verdict(terrain: str, comp: dict, names: list[str]) -> list[str]:

@@ -53,13 +53,48 @@ def test_smoke_benchmark_runs_all_controllers_and_writes_json_and_png(tmp_path):
         for name, v in comp["vs_pgm"].items():
             assert v["episodes"] == 1 and v["pgm_only"] + v["other_only"] <= 1
             assert 0 < v["mcnemar_p"] <= 1
+            # the paired success-rate difference is (c - b) / n
+            assert v["success_difference"]["value"] == (v["other_only"] - v["pgm_only"]) / v["episodes"]
         lo, hi = comp["summary"]["pgm"]["success_ci95"]
         assert 0 <= lo <= hi <= 1
 
 
+def test_rescore_recomputes_the_comparison_from_the_stored_rows(tmp_path):
+    import benchmark
+
+    src = json.loads((ROOT / "docs" / "benchmark_heldout.json").read_text())
+    # a small file of the same format: the first 40 rows of each terrain of three controllers
+    names = ["pgm", "tripod", "ppo"]
+    rows = {n: [r for t in src["protocol"]["terrains"] for r in src["episodes"][n] if r["terrain"] == t][:40]
+            for n in names}
+    res = {**src, "controllers": names, "episodes": rows, "comparison": {}, "tables": "stale"}
+    res["aggregates"] = {n: src["aggregates"][n] for n in names}
+    res["cost"] = {n: src["cost"][n] for n in names}
+    path = tmp_path / "benchmark.json"
+    path.write_text(json.dumps(res))
+    r = subprocess.run([sys.executable, str(SCRIPT), "--rescore", str(path)], capture_output=True, text=True,
+                       timeout=120, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    got = json.loads(path.read_text())
+    assert got["comparison"] == json.loads(json.dumps(benchmark.compare(rows, names, src["protocol"]["terrains"])))
+    assert got["tables"] == benchmark.render_tables(got) and got["tables"] in r.stdout
+    flat = got["comparison"]["flat"]["vs_pgm"]["tripod"]
+    assert flat["episodes"] == 40
+    key = lambda r: (r["path"], r["seed"], r["run"])  # noqa: E731
+    tripod = {key(r): r["success"] for r in rows["tripod"] if r["terrain"] == "flat"}
+    b = sum(r["success"] and not tripod[key(r)] for r in rows["pgm"] if r["terrain"] == "flat" and key(r) in tripod)
+    assert flat["pgm_only"] == b
+    # a file without per-episode rows is a clear error
+    (tmp_path / "bad.json").write_text("{}")
+    r = subprocess.run([sys.executable, str(SCRIPT), "--rescore", str(tmp_path / "bad.json")], capture_output=True,
+                       text=True, timeout=120, cwd=ROOT)
+    assert r.returncode == 2 and "--rescore" in r.stderr and "Traceback" not in r.stderr
+
+
 def test_bad_arguments_are_clear_errors(tmp_path):
     for bad, match in [(["--controllers", "dqn"], "--controllers"), (["--paths", "4"], "--paths"),
-                       (["--terrains", "moon"], "--terrains"), (["--runs", "0"], "--runs")]:
+                       (["--terrains", "moon"], "--terrains"), (["--runs", "0"], "--runs"),
+                       (["--docs", "README.md"], "--docs")]:
         r = subprocess.run([sys.executable, str(SCRIPT), *bad, "--out", str(tmp_path)], capture_output=True,
                            text=True, timeout=120, cwd=ROOT)
         assert r.returncode == 2 and match in r.stderr and "Traceback" not in r.stderr, (bad, r.stderr)
@@ -82,3 +117,33 @@ def test_shipped_results_match_their_printed_tables(name):
     printed = shipped.with_suffix(".txt")
     if printed.exists():  # the command's output, as shipped beside the JSON
         assert res["tables"] in printed.read_text()
+
+
+@pytest.mark.parametrize("name,robot", [("benchmark_heldout.json", "standard")])
+def test_shipped_heldout_results_are_the_protocols_and_recompute(name, robot):
+    """The held-out reports: every controller on the protocol's 720 course and 360 flat episodes,
+    the same episodes for all of them, and the comparison and tables a pure function of the rows."""
+    import benchmark
+    from hexcpg import _core
+
+    res = json.loads((ROOT / "docs" / name).read_text())
+    proto = res["protocol"]
+    assert proto["robot"] == robot and proto["runs"] == 30 and proto["paths"] == [1, 2, 3]
+    assert proto["seeds"] == {"flat": list(range(100, 104)), "nonflat": list(range(100, 108))}
+    assert {"pgm", "ppo", "sac", "tripod", "tuned-tripod", "oracle"} <= set(res["controllers"])
+    want = {(e["terrain"], e["path"], e["seed"], e["run"]): e["episode_seed"]
+            for t, seeds in proto["seeds"].items() for s in seeds
+            for e in _core.evaluation_episodes(s, [1, 2, 3], [t], 30, robot=robot)}
+    assert len(want) == 1080
+    for c in res["controllers"]:
+        got = {(r["terrain"], r["path"], r["seed"], r["run"]): r["episode_seed"] for r in res["episodes"][c]}
+        assert got == want, c
+        assert benchmark.aggregate(res["episodes"][c]) == res["aggregates"][c]["all"]
+    assert json.loads(json.dumps(benchmark.compare(res["episodes"], res["controllers"], proto["terrains"]))) \
+        == res["comparison"]
+    assert benchmark.render_tables(res) == res["tables"]
+    # the RL rows were trained at the PGM pipeline's budget (seed 0) or a quarter of it
+    for c in res["controllers"]:
+        if c.split("-")[0] in ("ppo", "sac"):
+            meta = res["rl_training"][c]
+            assert meta["cpu_budget"] > 0 and meta["cpu_seconds"] >= meta["cpu_budget"] * 0.99, c
