@@ -346,9 +346,63 @@ def plot(result: dict, path: Path):
         ax.grid(axis="y", alpha=0.3)
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=len(names), fontsize=9)
-    fig.suptitle(f"HexCPG benchmark ({result['protocol']['runs']} runs per cell, seed {result['protocol']['seed']}, "
+    fig.suptitle(f"HexCPG benchmark ({_episodes_text(result['protocol'])}, "
                  f"robot {result['protocol'].get('robot', 'standard')})")
     fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def _episodes_text(proto: dict) -> str:
+    seeds = proto.get("seeds") or {}
+    if any(len(v) > 1 for v in seeds.values()):
+        return f"{proto['runs']} runs x seeds " + ", ".join(f"{t} {min(v)}-{max(v)}" for t, v in seeds.items())
+    return f"{proto['runs']} runs per cell, seed {proto['seed']}"
+
+
+def plot_comparison(result: dict, path: Path):
+    """The comparison per terrain: each controller's success rate with its Wilson 95 % interval,
+    and its mean cross-track error with the paired 95 % interval of its difference to the PGM's
+    (drawn around its own mean)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    comp, names = result["comparison"], result["controllers"]
+    fig, axes = plt.subplots(2, len(comp), figsize=(6.5 * len(comp), 7.5), squeeze=False)
+    y = np.arange(len(names))[::-1]
+    colors = ["tab:blue" if n == "pgm" else "tab:orange" if n.startswith(("ppo", "sac")) else "tab:gray"
+              for n in names]
+    for j, (t, c) in enumerate(comp.items()):
+        sm = c["summary"]
+        rate = np.array([sm[n]["successes"] / sm[n]["episodes"] if sm[n]["episodes"] else np.nan for n in names])
+        lo = np.array([sm[n]["success_ci95"][0] for n in names])
+        hi = np.array([sm[n]["success_ci95"][1] for n in names])
+        ax = axes[0, j]
+        ax.barh(y, rate, color=colors, xerr=np.maximum(0.0, [rate - lo, hi - rate]), capsize=3)
+        ax.set_yticks(y, [f"{n} ({sm[n]['successes']}/{sm[n]['episodes']})" for n in names], fontsize=8)
+        ax.set_xlim(0, 1.02)
+        ax.set_title(f"{t}: success rate, Wilson 95 % interval", fontsize=10)
+        ax.grid(axis="x", alpha=0.3)
+        ax = axes[1, j]
+        ct = np.array([np.nan if sm[n]["mean_cross_track_m"] is None else sm[n]["mean_cross_track_m"] for n in names])
+        err = []
+        for n in names:
+            v = c["vs_pgm"].get(n)
+            d = None if v is None else v["cross_track_difference_m"]
+            err.append([0.0, 0.0] if d is None or not np.all(np.isfinite(d["ci95"]))
+                       else [d["value"] - d["ci95"][0], d["ci95"][1] - d["value"]])
+        err = np.maximum(0.0, np.array(err).T)
+        ax.barh(y, ct, color=colors, xerr=err, capsize=3)
+        ax.set_yticks(y, names, fontsize=8)
+        ax.set_xscale("log")
+        ax.set_title(f"{t}: mean cross-track error (m); whiskers: paired 95 % CI of the difference to the PGM",
+                     fontsize=8)
+        ax.grid(axis="x", alpha=0.3)
+    fig.suptitle(f"HexCPG: every controller on the same episodes ({_episodes_text(result['protocol'])}, "
+                 f"robot {result['protocol'].get('robot', 'standard')}); blue PGM, orange RL, gray baselines")
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     fig.savefig(path, dpi=80)
     plt.close(fig)
 
@@ -565,13 +619,11 @@ def rescore(path: Path, args, ap) -> None:
     result["rescore_command"] = " ".join(["scripts/benchmark.py"] + (args.argv if args.argv is not None else sys.argv[1:]))
     path.write_text(json.dumps(result, indent=1) + "\n")
     print(result["tables"])
-    print(f"rescored {path}")
+    png = path.with_name("comparison.png")
+    plot_comparison(result, png)
+    print(f"rescored {path}; wrote {png}")
     if args.docs:
-        import results_md
-
-        (results_md.ROOT / args.docs).write_text(path.read_text())
-        print(f"wrote {args.docs}")
-        results_md.main([])
+        write_docs(path, png, args.docs)
 
 
 def main(argv=None):
@@ -689,13 +741,25 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     (out / "benchmark.json").write_text(json.dumps(result, indent=1) + "\n")
     plot(result, out / "benchmark.png")
-    print(f"\nwall time {result['wall_seconds']:.1f} s; wrote {out / 'benchmark.json'} and {out / 'benchmark.png'}")
+    plot_comparison(result, out / "comparison.png")
+    print(f"\nwall time {result['wall_seconds']:.1f} s; wrote {out / 'benchmark.json'}, {out / 'benchmark.png'} "
+          f"and {out / 'comparison.png'}")
     if args.docs:
-        import results_md
+        write_docs(out / "benchmark.json", out / "comparison.png", args.docs)
 
-        (results_md.ROOT / args.docs).write_text((out / "benchmark.json").read_text())
-        print(f"wrote {args.docs}")
-        results_md.main([])
+
+def write_docs(json_path: Path, png: Path, docs: str) -> None:
+    """`--docs`: the docs' copy of a result (and its comparison figure beside it, same stem), then
+    docs/results.md and the README's block regenerated."""
+    import shutil
+
+    import results_md
+
+    dest = results_md.ROOT / docs
+    dest.write_text(json_path.read_text())
+    shutil.copyfile(png, dest.with_suffix(".png"))
+    print(f"wrote {docs} and {dest.with_suffix('.png').relative_to(results_md.ROOT)}")
+    results_md.main([])
 
 
 if __name__ == "__main__":

@@ -514,6 +514,9 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
             + "; ".join(f"{t} {min(v)}-{max(v)}" for t, v in seeds.items()) + f", robot {b['protocol']['robot']}). "
             "b = episodes only the PGM succeeded in, c = only the other controller; McNemar's exact p; the "
             "cross-track difference is the other's minus the PGM's, with its paired 95 % interval.", ""]
+    png = (ROOT / INPUTS[key][0]).with_suffix(".png")
+    if png.exists():
+        out += [f"![{key}]({png.name})", ""]
     for t, comp in b["comparison"].items():
         rows = []
         for name in b["controllers"]:

@@ -41,6 +41,7 @@ def test_smoke_benchmark_runs_all_controllers_and_writes_json_and_png(tmp_path):
         assert (tmp_path / "rl" / f"{algo}-seed0" / "model.zip").is_file()
         assert (tmp_path / "rl" / f"{algo}-seed0" / "progress.csv").is_file()
     assert (tmp_path / "benchmark.png").stat().st_size > 5000
+    assert (tmp_path / "comparison.png").stat().st_size > 5000
     for title in ("mean cross-track error", "successes", "time to goal", "falls", "cost"):
         assert title in r.stdout
     assert res["tables"] in r.stdout
@@ -65,7 +66,7 @@ def test_rescore_recomputes_the_comparison_from_the_stored_rows(tmp_path):
     src = json.loads((ROOT / "docs" / "benchmark_heldout.json").read_text())
     # a small file of the same format: the first 40 rows of each terrain of three controllers
     names = ["pgm", "tripod", "ppo"]
-    rows = {n: [r for t in src["protocol"]["terrains"] for r in src["episodes"][n] if r["terrain"] == t][:40]
+    rows = {n: [r for t in src["protocol"]["terrains"] for r in [r for r in src["episodes"][n] if r["terrain"] == t][:40]]
             for n in names}
     res = {**src, "controllers": names, "episodes": rows, "comparison": {}, "tables": "stale"}
     res["aggregates"] = {n: src["aggregates"][n] for n in names}
@@ -78,6 +79,8 @@ def test_rescore_recomputes_the_comparison_from_the_stored_rows(tmp_path):
     got = json.loads(path.read_text())
     assert got["comparison"] == json.loads(json.dumps(benchmark.compare(rows, names, src["protocol"]["terrains"])))
     assert got["tables"] == benchmark.render_tables(got) and got["tables"] in r.stdout
+    assert got["rescore_command"].startswith("scripts/benchmark.py --rescore")
+    assert (tmp_path / "comparison.png").stat().st_size > 5000
     flat = got["comparison"]["flat"]["vs_pgm"]["tripod"]
     assert flat["episodes"] == 40
     key = lambda r: (r["path"], r["seed"], r["run"])  # noqa: E731
