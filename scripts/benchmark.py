@@ -28,7 +28,12 @@ oracle through ``hexcpg.benchmarking``'s wrappers of the same Rust controllers),
 control period.
 
 Outputs under ``--out`` (default ``results/benchmark``): ``benchmark.json`` (everything the
-tables print, plus per-episode rows) and ``benchmark.png`` (bar charts). ``--smoke`` runs a tiny
+tables print, plus per-episode rows), ``benchmark.png`` (bar charts per cell) and
+``comparison.png`` (per terrain: success rates with their Wilson intervals, cross-track errors
+with the paired interval of the difference to the PGM). ``--docs docs/NAME.json`` also writes
+the docs' copy (and ``docs/NAME.png``) and regenerates docs/results.md and the README's block;
+``--rescore FILE`` recomputes a stored result's comparison, tables and offline costs from its
+rows and the reports its command named, running no episode. ``--smoke`` runs a tiny
 version (tiny RL budgets trained on the spot, 1 path, 1 run per terrain) for the test suite.
 """
 
