@@ -448,11 +448,15 @@ def offline_cost(name: str, args, rl_meta: dict) -> dict:
     # CPU seconds when the report has them (added from `time`), else wall x threads (an upper bound).
     cpu = rep.get("cpu_seconds", wall * rep.get("threads", 1) if wall is not None else None)
     note = None if "cpu_seconds" in rep or cpu is None else "wall x threads (upper bound)"
+    sim = ga.get("sim_s")
     val = _json_file(getattr(args, "validate_report", None))
     if val and cpu is not None and val.get("cpu_seconds") is not None:
         work += f" + validation ({val.get('rollouts', '?')} rollouts)"
         cpu += val["cpu_seconds"]
         wall = wall + val["wall_seconds"] if wall is not None and val.get("wall_seconds") is not None else None
+        words = shlex.split(val.get("command", ""))
+        secs = words[words.index("--seconds") + 1] if "--seconds" in words[:-1] else None
+        sim = sim + int(val.get("rollouts", 0)) * float(secs) if sim is not None and secs else None
     if name == "pgm":
         tr = _json_file(args.pgm_train_report)
         work += " + PGM training"
@@ -461,7 +465,7 @@ def offline_cost(name: str, args, rl_meta: dict) -> dict:
             cpu += tr.get("cpu_seconds", tr["wall_seconds"])
         else:
             wall = cpu = None
-    return {"offline_work": work, "offline_sim_s": ga.get("sim_s"), "offline_wall_s": wall,
+    return {"offline_work": work, "offline_sim_s": sim, "offline_wall_s": wall,
             "offline_cpu_s": cpu, "offline_cpu_note": note}
 
 
