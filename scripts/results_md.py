@@ -514,6 +514,16 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
             + "; ".join(f"{t} {min(v)}-{max(v)}" for t, v in seeds.items()) + f", robot {b['protocol']['robot']}). "
             "b = episodes only the PGM succeeded in, c = only the other controller; McNemar's exact p; the "
             "cross-track difference is the other's minus the PGM's, with its paired 95 % interval.", ""]
+    trained = sorted({(m.get("env_kwargs") or {}).get("robot", "standard") for m in (b.get("rl_training") or {}).values()})
+    if trained and trained != [b["protocol"]["robot"]]:
+        out += [f"The RL models were trained on the {', '.join(trained)} robot only (their `model.json`), so on "
+                f"the {b['protocol']['robot']} robot their rows measure transfer: the robot model `M` is in their "
+                "observation, but it never changed while they trained.", ""]
+        ds = load("dataset")
+        robots = sorted({str(r.get("robot")) for r in ds["records"]}) if ds else []
+        if robots and b["protocol"]["robot"] not in robots:
+            out[-2] += (f" The shipped GA library behind the PGM and the oracle has {', '.join(robots)} records only "
+                        "(`hexcpg ga --robots` makes one with both).")
     png = (ROOT / INPUTS[key][0]).with_suffix(".png")
     if png.exists():
         out += [f"![{key}]({png.name})", ""]

@@ -122,7 +122,8 @@ def test_shipped_results_match_their_printed_tables(name):
         assert res["tables"] in printed.read_text()
 
 
-@pytest.mark.parametrize("name,robot", [("benchmark_heldout.json", "standard")])
+@pytest.mark.parametrize("name,robot", [("benchmark_heldout.json", "standard"),
+                                        ("benchmark_heldout_weakleg.json", "weak-leg")])
 def test_shipped_heldout_results_are_the_protocols_and_recompute(name, robot):
     """The held-out reports: every controller on the protocol's 720 course and 360 flat episodes,
     the same episodes for all of them, and the comparison and tables a pure function of the rows."""
