@@ -33,7 +33,9 @@ tables print, plus per-episode rows), ``benchmark.png`` (bar charts per cell) an
 with the paired interval of the difference to the PGM). ``--docs docs/NAME.json`` also writes
 the docs' copy (and ``docs/NAME.png``) and regenerates docs/results.md and the README's block;
 ``--rescore FILE`` recomputes a stored result's comparison, tables and offline costs from its
-rows and the reports its command named, running no episode. ``--smoke`` runs a tiny
+rows and the reports its command named, running no episode; ``--merge BASE.json`` adds this
+run's controllers to a result on the same episodes (a retrained model's rows replace its old
+ones; identical rows are reported as reproduced). ``--smoke`` runs a tiny
 version (tiny RL budgets trained on the spot, 1 path, 1 run per terrain) for the test suite.
 """
 
@@ -673,6 +675,10 @@ def main(argv=None):
                     help="run nothing: recompute the comparison and the tables of a benchmark.json from its "
                          "stored per-episode rows (after a change to the statistics) and write it back; with "
                          "--docs, the docs' copy too")
+    ap.add_argument("--merge", default=None, metavar="BASE.json",
+                    help="after the run, merge its controllers into BASE.json (a result on the same episodes; "
+                         "rewritten in place): identical rows are reported as reproduced, differing rows (a "
+                         "retrained model) replace the base's; with --docs, the docs' copy is the merged result")
     ap.add_argument("--docs", default=None, metavar="FILE.json",
                     help="also write benchmark.json to FILE.json (docs/benchmark.json, docs/benchmark_heldout.json, "
                          "docs/benchmark_heldout_weakleg.json) and regenerate docs/results.md and the README's "
@@ -691,6 +697,8 @@ def main(argv=None):
     args.argv = argv
     if args.rescore is not None:
         return rescore(Path(args.rescore), args, ap)
+    if args.merge is not None and not Path(args.merge).is_file():
+        ap.error(f"--merge: {args.merge} is not a file")
     args.controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
     bad = [c for c in args.controllers if c not in CONTROLLERS]
     if bad or not args.controllers:
@@ -753,8 +761,49 @@ def main(argv=None):
     plot_comparison(result, out / "comparison.png")
     print(f"\nwall time {result['wall_seconds']:.1f} s; wrote {out / 'benchmark.json'}, {out / 'benchmark.png'} "
           f"and {out / 'comparison.png'}")
-    if args.docs:
+    if args.merge:
+        base_path = Path(args.merge)
+        merged = merge(json.loads(base_path.read_text()), result)
+        base_path.write_text(json.dumps(merged, indent=1) + "\n")
+        plot_comparison(merged, base_path.with_name("comparison.png"))
+        m = merged["merged"][-1]
+        print(f"merged into {base_path}: reproduced {m['reproduced']}, replaced {m['replaced']}, added {m['added']}")
+        if args.docs:
+            write_docs(base_path, base_path.with_name("comparison.png"), args.docs)
+    elif args.docs:
         write_docs(out / "benchmark.json", out / "comparison.png", args.docs)
+
+
+def merge(base: dict, new: dict) -> dict:
+    """`--merge`: `base` with the controllers of `new` (a run on the same episodes) in it. A
+    controller in both whose rows are identical is *reproduced* (the base's rows stay: a check of
+    determinism); one whose rows differ (a retrained model) is *replaced* by the new rows, costs
+    and training record; one only in `new` is *added*. The comparison and tables are recomputed."""
+    keys = ("seeds", "paths", "terrains", "runs", "robot", "episodes")
+    if any(base["protocol"].get(k) != new["protocol"].get(k) for k in keys):
+        raise SystemExit("error: --merge: the base result's protocol differs from this run's "
+                         f"({ {k: base['protocol'].get(k) for k in keys} } vs { {k: new['protocol'].get(k) for k in keys} })")
+    out = json.loads(json.dumps(base))
+    done = {"command": new["command"], "reproduced": [], "replaced": [], "added": []}
+    for name in new["controllers"]:
+        if name in out["controllers"]:
+            if out["episodes"][name] == new["episodes"][name]:
+                done["reproduced"].append(name)
+                continue
+            done["replaced"].append(name)
+        else:
+            done["added"].append(name)
+            out["controllers"].append(name)
+        for part in ("episodes", "aggregates", "cost"):
+            out[part][name] = new[part][name]
+        if name in (new.get("rl_training") or {}):
+            out.setdefault("rl_training", {})[name] = new["rl_training"][name]
+        if name in (new.get("python_eval_wall_s") or {}):
+            out.setdefault("python_eval_wall_s", {})[name] = new["python_eval_wall_s"][name]
+    out["comparison"] = compare(out["episodes"], out["controllers"], out["protocol"]["terrains"])
+    out.setdefault("merged", []).append(done)
+    out["tables"] = render_tables(out)
+    return out
 
 
 def write_docs(json_path: Path, png: Path, docs: str) -> None:

@@ -94,6 +94,38 @@ def test_rescore_recomputes_the_comparison_from_the_stored_rows(tmp_path):
     assert r.returncode == 2 and "--rescore" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_merge_adds_replaces_and_reproduces_controllers():
+    import benchmark
+
+    src = json.loads((ROOT / "docs" / "benchmark_heldout.json").read_text())
+
+    def part(names, **changed):
+        out = {**src, "controllers": list(names), "command": "scripts/benchmark.py --new"}
+        for key in ("episodes", "aggregates", "cost"):
+            out[key] = {n: changed.get(key, {}).get(n, src[key][n]) for n in names}
+        out["rl_training"] = {n: src["rl_training"][n] for n in names if n in src["rl_training"]}
+        return out
+
+    base = part(["pgm", "tripod"])
+    flipped = [dict(r, success=not r["success"]) for r in src["episodes"]["tripod"]]
+    new = part(["pgm", "tripod", "ppo"], episodes={"tripod": flipped})
+    got = benchmark.merge(base, new)
+    assert got["merged"][-1] == {"command": "scripts/benchmark.py --new", "reproduced": ["pgm"],
+                                 "replaced": ["tripod"], "added": ["ppo"]}
+    assert got["controllers"] == ["pgm", "tripod", "ppo"] and got["episodes"]["tripod"] == flipped
+    assert got["comparison"] == benchmark.compare(got["episodes"], got["controllers"], src["protocol"]["terrains"])
+    assert got["tables"] == benchmark.render_tables(got)
+    # flipping every tripod outcome: "only the PGM" becomes "both succeeded" in the original
+    key = lambda r: (r["terrain"], r["path"], r["seed"], r["run"])  # noqa: E731
+    tripod = {key(r): r["success"] for r in src["episodes"]["tripod"]}
+    both = sum(r["success"] and tripod[key(r)] for r in src["episodes"]["pgm"] if r["terrain"] == "nonflat")
+    assert got["comparison"]["nonflat"]["vs_pgm"]["tripod"]["pgm_only"] == both
+    assert base["controllers"] == ["pgm", "tripod"], "merge must not change its input"
+    other = {**new, "protocol": {**new["protocol"], "runs": 10}}
+    with pytest.raises(SystemExit, match="--merge"):
+        benchmark.merge(base, other)
+
+
 def test_bad_arguments_are_clear_errors(tmp_path):
     for bad, match in [(["--controllers", "dqn"], "--controllers"), (["--paths", "4"], "--paths"),
                        (["--terrains", "moon"], "--terrains"), (["--runs", "0"], "--runs"),
