@@ -590,8 +590,8 @@ def heldout_headline(b) -> list[str]:
     """The README's lines on the held-out comparison at equal compute (none before it is run)."""
     if b is None:
         return []
-    out = ["", "**At equal compute, on the held-out episodes** (docs/protocol.md; RL trained for the PGM "
-           "pipeline's CPU seconds; successes with Wilson 95 % intervals, McNemar's p against the PGM; mean "
+    out = ["", "**At equal compute, on the held-out episodes** (docs/protocol.md; each RL run trained for the PGM "
+           "pipeline's CPU seconds or, where the column says so, a quarter of them; successes with Wilson 95 % intervals, McNemar's p against the PGM; mean "
            "cross-track error):", ""]
     rows = []
     for name in b["controllers"]:
@@ -603,8 +603,8 @@ def heldout_headline(b) -> list[str]:
                 cell += f", p {v['mcnemar_p']:.2g}"
             cell += f"; {f3(sm['mean_cross_track_m'])} m"
             cells.append(cell)
-        rows.append([bench_label(name), *cells])
-    out += table(["controller", *[TERRAIN.get(t, t) for t in b["comparison"]]], rows)
+        rows.append([bench_label(name), thousands(b["cost"][name].get("offline_cpu_s")), *cells])
+    out += table(["controller", "offline CPU s", *[TERRAIN.get(t, t) for t in b["comparison"]]], rows)
     return out + ["_From `docs/benchmark_heldout.json`; the full tables: docs/results.md._"]
 
 
