@@ -546,7 +546,7 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
                 f"{len(seeds[t])} seeds)", ""]
         out += table(["controller", "successes", "95 % CI", "falls", "time-outs", "cross-track (m)", "b / c", "p",
                       "success-rate difference", "cross-track difference (m)", "offline CPU s"], rows)
-        out += heldout_verdict(t, comp, b["controllers"])
+        out += heldout_verdict(t, comp, b["controllers"], b["cost"])
     again = "".join(f"; merged with `{PY} {m['command']}` (rows reproduced bit for bit: "
                     f"{', '.join(m['reproduced']) or 'none'}; replaced: {', '.join(m['replaced']) or 'none'}; "
                     f"added: {', '.join(m['added']) or 'none'})" for m in b.get("merged", []))
@@ -555,7 +555,7 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
     return out + [f"_From `{INPUTS[key][0]}`, written by `{PY} {b['command']}`{again}._", ""]
 
 
-def heldout_verdict(terrain: str, comp: dict, names: list[str]) -> list[str]:
+def heldout_verdict(terrain: str, comp: dict, names: list[str], cost: dict | None = None) -> list[str]:
     """One generated sentence per terrain: who has the most successes, and the PGM against each RL
     algorithm's full-budget run (`ppo`, `sac`) on the same episodes."""
     sm = comp["summary"]
@@ -583,6 +583,15 @@ def heldout_verdict(terrain: str, comp: dict, names: list[str]) -> list[str]:
                      + (f", success rate {sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, {sd['ci95'][1]:+.3f}]" if sd else "")
                      + f", p {v['mcnemar_p']:.2g}; cross-track {ct['value']:+.3f} m "
                      f"[{ct['ci95'][0]:+.3f}, {ct['ci95'][1]:+.3f}].")
+    if cost:
+        budget = (cost.get("pgm") or {}).get("offline_cpu_s")
+        for rl in ("ppo", "sac"):
+            seeds = [n for n in names if n.partition("-seed")[0] == rl]
+            full = [n for n in seeds if budget and (cost[n].get("offline_cpu_s") or 0) >= 0.99 * budget]
+            if len(full) > 1:
+                k = [sm[n]["successes"] for n in full]
+                words.append(f"{BENCH_CONTROLLER[rl]}'s {len(full)} seeds at the full budget: {min(k)}-{max(k)} "
+                             f"successes (mean {sum(k) / len(k):.0f}) against the PGM's {pgm['successes']}.")
     return [" ".join(words), ""]
 
 
