@@ -547,11 +547,12 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
         out += table(["controller", "successes", "95 % CI", "falls", "time-outs", "cross-track (m)", "b / c", "p",
                       "success-rate difference", "cross-track difference (m)", "offline CPU s"], rows)
         out += heldout_verdict(t, comp, b["controllers"], b["cost"])
-    again = "".join(f"; merged with `{PY} {m['command']}` (rows reproduced bit for bit: "
-                    f"{', '.join(m['reproduced']) or 'none'}; replaced: {', '.join(m['replaced']) or 'none'}; "
-                    f"added: {', '.join(m['added']) or 'none'})" for m in b.get("merged", []))
-    again += (f"; its comparison and costs recomputed from the stored rows by `{PY} {b['rescore_command']}`"
-              if b.get("rescore_command") else "")
+    # in the order they were run: the rescore came before any merge (a merge recomputes too)
+    again = (f"; its comparison and costs recomputed from the stored rows by `{PY} {b['rescore_command']}`"
+             if b.get("rescore_command") else "")
+    again += "".join(f"; then merged with `{PY} {m['command']}` (rows reproduced bit for bit: "
+                     f"{', '.join(m['reproduced']) or 'none'}; replaced: {', '.join(m['replaced']) or 'none'}; "
+                     f"added: {', '.join(m['added']) or 'none'})" for m in b.get("merged", []))
     return out + [f"_From `{INPUTS[key][0]}`, written by `{PY} {b['command']}`{again}._", ""]
 
 
