@@ -43,8 +43,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import shlex
 import os
+import shlex
 import subprocess
 import sys
 import time
@@ -308,14 +308,12 @@ def render_tables(result: dict) -> str:
             sm = comp["summary"][name]
             v = comp["vs_pgm"].get(name)
             ct = "n/a" if sm["mean_cross_track_m"] is None else f"{sm['mean_cross_track_m']:.3f}"
+            est = lambda e: f"{e['value']:+.3f} [{e['ci95'][0]:+.3f}, {e['ci95'][1]:+.3f}]"  # noqa: E731
             tail = "| - | - | - | - |" if v is None else (
-                f"| {v['pgm_only']} | {v['other_only']} | {v['mcnemar_p']:.2g} | "
-                f"{v['cross_track_difference_m']['value']:+.3f} [{v['cross_track_difference_m']['ci95'][0]:+.3f}, "
-                f"{v['cross_track_difference_m']['ci95'][1]:+.3f}] |")
+                f"| {v['pgm_only']} | {v['other_only']} | {v['mcnemar_p']:.2g} | {est(v['cross_track_difference_m'])} |")
             if rate:
                 sd = None if v is None else v.get("success_difference")
-                tail += " - |" if sd is None else (f" {sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, "
-                                                   f"{sd['ci95'][1]:+.3f}] |")
+                tail += " - |" if sd is None else f" {est(sd)} |"
             lines.append(f"| {name} | {sm['successes']}/{sm['episodes']} | [{sm['success_ci95'][0]:.3f}, "
                          f"{sm['success_ci95'][1]:.3f}] | {sm['falls']} | {sm['timeouts']} | {ct} " + tail)
     lines.append("\ncost (offline: compute to build the controller; online: per 0.5 s control step):\n")

@@ -123,6 +123,11 @@ def f3(x) -> str:
     return "n/a" if x is None else f"{x:.3f}"
 
 
+def estimate(e: dict, unit: str = "") -> str:
+    """A signed estimate with its interval, `{"value": v, "ci95": [lo, hi]}`: "+0.050 [+0.047, +0.054]"."""
+    return f"{e['value']:+.3f}{unit} [{e['ci95'][0]:+.3f}, {e['ci95'][1]:+.3f}]"
+
+
 def thousands(x, digits: int = 0) -> str:
     return "n/a" if x is None else f"{x:,.{digits}f}"
 
@@ -532,11 +537,9 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
         for name in b["controllers"]:
             sm, v = comp["summary"][name], comp["vs_pgm"].get(name)
             cost = b["cost"][name]
-            ctd = "-" if v is None else (f"{v['cross_track_difference_m']['value']:+.3f} "
-                                         f"[{v['cross_track_difference_m']['ci95'][0]:+.3f}, "
-                                         f"{v['cross_track_difference_m']['ci95'][1]:+.3f}]")
+            ctd = "-" if v is None else estimate(v["cross_track_difference_m"])
             sd = None if v is None else v.get("success_difference")
-            sdt = "-" if sd is None else f"{sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, {sd['ci95'][1]:+.3f}]"
+            sdt = "-" if sd is None else estimate(sd)
             rows.append([bench_label(name), f"{sm['successes']}/{sm['episodes']}",
                          f"[{sm['success_ci95'][0]:.3f}, {sm['success_ci95'][1]:.3f}]", str(sm["falls"]),
                          str(sm["timeouts"]), f3(sm["mean_cross_track_m"]),
@@ -556,7 +559,7 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
     return out + [f"_From `{INPUTS[key][0]}`, written by `{PY} {b['command']}`{again}._", ""]
 
 
-def heldout_verdict(terrain: str, comp: dict, names: list[str], cost: dict | None = None) -> list[str]:
+def heldout_verdict(terrain: str, comp: dict, names: list[str], cost: dict) -> list[str]:
     """One generated sentence per terrain: who has the most successes, and the PGM against each RL
     algorithm's full-budget run (`ppo`, `sac`) on the same episodes."""
     sm = comp["summary"]
@@ -571,7 +574,7 @@ def heldout_verdict(terrain: str, comp: dict, names: list[str], cost: dict | Non
             v = comp["vs_pgm"][n]
             sd = v.get("success_difference")
             words[0] += (f"; {bench_label(n)} against the PGM's {pgm['successes']}: "
-                         + (f"success rate {sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, {sd['ci95'][1]:+.3f}], " if sd else "")
+                         + (f"success rate {estimate(sd)}, " if sd else "")
                          + f"McNemar p {v['mcnemar_p']:.2g}")
     words[0] += "."
     for rl in ("ppo", "sac"):
@@ -581,10 +584,9 @@ def heldout_verdict(terrain: str, comp: dict, names: list[str], cost: dict | Non
         sd, ct = v.get("success_difference"), v["cross_track_difference_m"]
         words.append(f"{bench_label(rl)} (seed 0, the full budget) against the PGM: {sm[rl]['successes']} vs "
                      f"{pgm['successes']} successes"
-                     + (f", success rate {sd['value']:+.3f} [{sd['ci95'][0]:+.3f}, {sd['ci95'][1]:+.3f}]" if sd else "")
-                     + f", p {v['mcnemar_p']:.2g}; cross-track {ct['value']:+.3f} m "
-                     f"[{ct['ci95'][0]:+.3f}, {ct['ci95'][1]:+.3f}].")
-    if cost:
+                     + (f", success rate {estimate(sd)}" if sd else "")
+                     + f", p {v['mcnemar_p']:.2g}; cross-track {estimate(ct, ' m')}.")
+    if pgm is not None:
         budget = (cost.get("pgm") or {}).get("offline_cpu_s")
         for rl in ("ppo", "sac"):
             seeds = [n for n in names if n.partition("-seed")[0] == rl]
