@@ -169,10 +169,37 @@ impl Ga {
     /// A new GA: validates the settings and draws the first population (tripod, ripple and
     /// wave first, then uniform random genomes).
     pub fn new(config: GaConfig, seed: u64) -> Result<Ga, ConfigError> {
+        Ga::seeded(config, seed, None)
+    }
+
+    /// A new GA whose first population starts from `warm` when given (the warm start): `warm`
+    /// itself, then mutants of it (the GA's mutation operator, each with at least one gene
+    /// changed) up to half the population, then the tripod, ripple and wave gaits and uniform
+    /// random genomes as in [`Ga::new`].
+    pub fn seeded(config: GaConfig, seed: u64, warm: Option<Genome>) -> Result<Ga, ConfigError> {
         config.validate()?;
         let mut rng = stream(seed, 0);
         let bounds = pgm_bounds();
         let mut population = Vec::with_capacity(config.population);
+        if let Some(mut base) = warm {
+            repair(&mut base);
+            population.push(base);
+            let sigma = config.mutation_sigma.max(0.02);
+            let p = config.mutation_prob.max(1.0 / NUM_PGM_PARAMS as f64);
+            while population.len() < config.population / 2 {
+                let mut g = base;
+                while g == base {
+                    for (i, x) in g.iter_mut().enumerate() {
+                        if rng.random::<f64>() < p {
+                            let z: f64 = StandardNormal.sample(&mut rng);
+                            *x += z * sigma * (bounds[i].1 - bounds[i].0);
+                        }
+                    }
+                    repair(&mut g);
+                }
+                population.push(g);
+            }
+        }
         for gait in [Gait::Tripod, Gait::Ripple, Gait::Wave] {
             if population.len() < config.population {
                 population.push(genome_of(&gait.default_params()));
@@ -443,5 +470,24 @@ mod tests {
         ga.tell(&[1.0, 2.0, 3.0, 4.0]).unwrap();
         assert!(ga.tell(&[1.0, 2.0, 3.0, 4.0]).is_err());
         assert_eq!(ga.ranked()[0].1, 4.0);
+    }
+    #[test]
+    fn a_warm_start_holds_the_gait_and_its_mutants() {
+        let base = genome_of(&Gait::Tripod.default_params());
+        let config = GaConfig {
+            population: 8,
+            generations: 1,
+            ..GaConfig::default()
+        };
+        let ga = Ga::seeded(config.clone(), 3, Some(base)).unwrap();
+        assert_eq!(ga.population.len(), 8);
+        assert_eq!(ga.population[0], base);
+        for g in &ga.population[1..4] {
+            assert_ne!(*g, base);
+            let changed = (0..NUM_PGM_PARAMS).filter(|&i| g[i] != base[i]).count();
+            assert!(changed >= 1 && changed < NUM_PGM_PARAMS, "{changed} genes changed");
+        }
+        assert_eq!(ga, Ga::seeded(config.clone(), 3, Some(base)).unwrap());
+        assert_eq!(Ga::seeded(config.clone(), 3, None).unwrap(), Ga::new(config, 3).unwrap());
     }
 }

@@ -216,6 +216,50 @@ pub fn student_t_quantile(p: f64, df: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
+/// `P(X <= k)` for `X ~ Poisson(mu)`, summed in log space so no term underflows.
+pub fn poisson_cdf(k: u64, mu: f64) -> f64 {
+    if mu <= 0.0 {
+        return 1.0;
+    }
+    let mut lp = -mu;
+    let mut terms = Vec::with_capacity(k as usize + 1);
+    terms.push(lp);
+    for i in 1..=k {
+        lp += mu.ln() - (i as f64).ln();
+        terms.push(lp);
+    }
+    let top = terms.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    (top.exp() * terms.iter().map(|l| (l - top).exp()).sum::<f64>()).min(1.0)
+}
+
+/// The exact (Garwood) two-sided `1 - alpha` interval `[lo, hi]` of a Poisson mean from `k`
+/// observed events: `lo` solves `P(X >= k; lo) = alpha / 2` (0 when `k = 0`) and `hi` solves
+/// `P(X <= k; hi) = alpha / 2`, each by bisection to a relative 1e-12.
+pub fn poisson_interval(k: u64, alpha: f64) -> [f64; 2] {
+    let half = alpha / 2.0;
+    // P(X <= k; mu) falls from 1 to 0 as mu grows: bisect mu where it crosses `target`.
+    let solve = |k: u64, target: f64| {
+        let (mut lo, mut hi) = (0.0_f64, 10.0 + 4.0 * k as f64);
+        while poisson_cdf(k, hi) > target {
+            hi *= 2.0;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if poisson_cdf(k, mid) > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo <= 1e-12 * hi.max(1e-300) {
+                break;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let lo = if k == 0 { 0.0 } else { solve(k - 1, 1.0 - half) };
+    [lo, solve(k, half)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -307,5 +351,21 @@ mod tests {
         // One pair: a value, no interval.
         let one = paired_mean_difference(&[0.3], &[0.1]);
         assert!((one.value - 0.2).abs() < 1e-15 && one.ci95[0].is_nan());
+    }
+    #[test]
+    fn the_poisson_interval_matches_reference_values() {
+        // Garwood's exact 95 % limits: closed forms for k = 0 and 1 (-ln 0.025, -ln 0.975, and
+        // the root of e^-mu (1 + mu) = 0.025), the published chi-square table values for 10.
+        for (k, lo, hi, tol) in [
+            (0u64, 0.0, 3.688_879_454_113_936, 1e-9),
+            (1, 0.025_317_807_984_289_9, 5.571_643_390_938_9, 1e-9),
+            (10, 4.7954, 18.3904, 1e-4),
+        ] {
+            let [l, h] = poisson_interval(k, 0.05);
+            assert!((l - lo).abs() < tol, "k {k}: lo {l} vs {lo}");
+            assert!((h - hi).abs() < tol, "k {k}: hi {h} vs {hi}");
+        }
+        // e^-2 (1 + 2 + 2 + 4/3)
+        assert!((poisson_cdf(3, 2.0) - 19.0 / 3.0 * (-2.0f64).exp()).abs() < 1e-12);
     }
 }

@@ -29,8 +29,10 @@ use hexcpg_env::terrain::TerrainConfig;
 use hexcpg_env::{ConfigError, Episode, EpisodeConfig, TaskConfig};
 use serde::{Deserialize, Serialize};
 
+use crate::controller::{TripodController, TripodGait};
 use crate::dataset::{Dataset, Provenance, Record, RunSummary, DATASET_FORMAT, DATASET_VERSION};
 use crate::ga::{genome_of, params_of, Ga, GaConfig, Genome};
+use crate::hazard::{Exposure, SurvivalConfig};
 
 /// Value of [`Checkpoint::format`].
 pub const CHECKPOINT_FORMAT: &str = "hexcpg-ga-checkpoint";
@@ -89,6 +91,52 @@ pub struct SweepConfig {
     /// 0.25 = the mean of the worst quarter (a risk-aware score). Missing: 1.
     #[serde(default = "default_risk_fraction")]
     pub risk_fraction: f64,
+    /// What an individual's rollouts are scored by: the line integral (the paper's, with the
+    /// fall penalty and `risk_fraction`) or the survival score of an evaluation-length walk
+    /// ([`crate::hazard::Exposure::survival`], with [`SweepConfig::survival`]'s horizon and
+    /// prior; stalls count as failures when the stall rule is on). Missing: line integral.
+    #[serde(default)]
+    pub objective: Objective,
+    /// The survival objective's horizon and prior. Missing: their defaults.
+    #[serde(default)]
+    pub survival: SurvivalConfig,
+    /// Score every individual on all the rollouts it was ever scored on (pooled over the
+    /// generations: an elite re-scored on fresh fields adds them), and keep the records ranked
+    /// on those pooled scores over every genome the run evaluated, not on the last
+    /// generation's. Without [`SweepConfig::fresh_fields`] a genome is scored once (the same
+    /// fields give the same rollouts). Needs `risk_fraction` 1. Missing: off.
+    #[serde(default)]
+    pub pooled: bool,
+    /// Warm start: the first population holds this tripod's parameters at the run's
+    /// curvature (its Pure Pursuit steering law, [`TripodController::params_for`]) and its
+    /// mutants ([`Ga::seeded`]). Missing: none (the paper's first population).
+    #[serde(default)]
+    pub warm_start: Option<TripodGait>,
+}
+
+/// What the GA's individuals are scored by ([`SweepConfig::objective`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Objective {
+    /// The mean line integral minus the fall penalty (the paper's, with its levers).
+    #[default]
+    LineIntegral,
+    /// The survival score of an evaluation-length walk (docs/design.md section 12).
+    Survival,
+}
+
+impl Objective {
+    /// Parses `line-integral` or `survival`; the error names the field.
+    pub fn parse(s: &str) -> Result<Objective, ConfigError> {
+        match s {
+            "line-integral" => Ok(Objective::LineIntegral),
+            "survival" => Ok(Objective::Survival),
+            other => Err(ConfigError::invalid(
+                "objective",
+                format!("{other:?} is not an objective: use line-integral or survival"),
+            )),
+        }
+    }
 }
 
 /// [`SweepConfig::stall_progress`]'s default (m): a walking gait gains 0.6-1.2 m of line
@@ -132,6 +180,10 @@ impl Default for SweepConfig {
             stall_seconds: 0.0,
             stall_progress: DEFAULT_STALL_PROGRESS,
             risk_fraction: 1.0,
+            objective: Objective::LineIntegral,
+            survival: SurvivalConfig::default(),
+            pooled: false,
+            warm_start: None,
         }
     }
 }
@@ -184,6 +236,27 @@ impl SweepConfig {
                 value: self.risk_fraction,
                 allowed: "(0, 1]".into(),
             });
+        }
+        self.survival.validate()?;
+        if self.pooled && self.risk_fraction < 1.0 {
+            return Err(ConfigError::invalid(
+                "pooled",
+                "pooled scores are means over every rollout: use risk_fraction 1",
+            ));
+        }
+        if let Some(g) = &self.warm_start {
+            g.validate().map_err(|e| match e {
+                ConfigError::OutOfRange {
+                    field,
+                    value,
+                    allowed,
+                } => ConfigError::OutOfRange {
+                    field: format!("warm_start.{field}"),
+                    value,
+                    allowed,
+                },
+                other => other,
+            })?;
         }
         if self.keep < 1 || self.keep > self.ga.population {
             return Err(ConfigError::OutOfRange {
@@ -344,6 +417,10 @@ pub struct Outcome {
     pub stalled: bool,
     /// Physics steps simulated.
     pub physics_steps: u64,
+    /// Simulated seconds walked: the control periods stepped times the control period (up to
+    /// the fall or stall that ended the rollout). Missing: 0.
+    #[serde(default)]
+    pub seconds: f64,
 }
 
 /// Range of a rollout's simulated seconds (`seconds` of the config and of a job).
@@ -418,6 +495,7 @@ pub fn run_job(job: &Job) -> Result<Outcome, ConfigError> {
         fell: s.fell,
         stalled,
         physics_steps: s.physics_steps,
+        seconds: n as f64 * cfg.control_period,
     })
 }
 
@@ -495,6 +573,68 @@ pub struct RunState {
     pub tripod: Option<Scored>,
     /// Rollouts spent.
     pub rollouts: u64,
+    /// Every genome the run evaluated with its pooled rollouts, in the order first seen
+    /// ([`SweepConfig::pooled`] only; empty otherwise). Missing: empty.
+    #[serde(default)]
+    pub pool: Vec<Pooled>,
+}
+
+/// One genome's rollouts pooled over the generations it was scored in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Pooled {
+    /// The genome.
+    pub genome: Genome,
+    /// The generation it was first scored in.
+    pub first_generation: usize,
+    /// The last generation its rollouts were pooled from.
+    pub last_generation: usize,
+    /// Seconds walked, falls, stalls and progress.
+    pub exposure: Exposure,
+    /// Sum of its rollout fitnesses ([`rollout_fitness`]).
+    pub fitness_sum: f64,
+    /// Sum of its rollouts' realized curvatures.
+    pub realized_curvature_sum: f64,
+    /// Sum of its rollouts' mean roughness.
+    pub roughness_sum: f64,
+}
+
+impl Pooled {
+    fn add(&mut self, outcomes: &[Outcome], fall_penalty: f64) {
+        for o in outcomes {
+            self.exposure.add(o);
+            self.fitness_sum += rollout_fitness(o, fall_penalty);
+            self.realized_curvature_sum += o.realized_curvature;
+            self.roughness_sum += o.roughness;
+        }
+    }
+
+    /// The pooled figures, the fitness by the sweep's objective.
+    pub fn scored(&self, config: &SweepConfig) -> Scored {
+        let e = &self.exposure;
+        let n = e.rollouts.max(1) as f64;
+        Scored {
+            fitness: match config.objective {
+                Objective::LineIntegral => self.fitness_sum / n,
+                Objective::Survival => e.survival(&config.survival),
+            },
+            realized_curvature: self.realized_curvature_sum / n,
+            roughness: self.roughness_sum / n,
+            fell_fraction: e.falls as f64 / n,
+            stalled_fraction: e.stalls as f64 / n,
+        }
+    }
+}
+
+impl SweepConfig {
+    /// The figures of one individual's rollouts of one generation, the fitness by the
+    /// objective.
+    pub fn scored(&self, outcomes: &[Outcome]) -> Scored {
+        let mut s = score(outcomes, self.fall_penalty, self.risk_fraction);
+        if self.objective == Objective::Survival {
+            s.fitness = Exposure::of(outcomes).survival(&self.survival);
+        }
+        s
+    }
 }
 
 /// The whole sweep: settings, every run's state and counters. Serialises to the checkpoint.
@@ -528,12 +668,16 @@ impl Sweep {
             .runs()
             .into_iter()
             .map(|spec| {
+                let warm = config
+                    .warm_start
+                    .map(|g| genome_of(&TripodController::tuned(g).params_for(spec.curvature)));
                 Ok(RunState {
-                    ga: Ga::new(config.ga.clone(), spec.seed)?,
+                    ga: Ga::seeded(config.ga.clone(), spec.seed, warm)?,
                     spec,
                     last: Vec::new(),
                     tripod: None,
                     rollouts: 0,
+                    pool: Vec::new(),
                 })
             })
             .collect::<Result<Vec<_>, ConfigError>>()?;
@@ -600,22 +744,52 @@ impl Sweep {
             ));
         }
         let fields = self.config.fields;
-        let penalty = self.config.fall_penalty;
-        let risk = self.config.risk_fraction;
+        let config = &self.config;
         let mut k = 0;
         for run in &mut self.runs {
             if run.tripod.is_none() {
-                run.tripod = Some(score(&outcomes[k..k + fields], penalty, risk));
+                run.tripod = Some(config.scored(&outcomes[k..k + fields]));
                 run.rollouts += fields as u64;
                 k += fields;
             }
-            let n = run.ga.ask().len();
-            let mut scored = Vec::with_capacity(n);
-            for _ in 0..n {
-                scored.push(score(&outcomes[k..k + fields], penalty, risk));
+            let generation = run.ga.generation;
+            let population: Vec<Genome> = run.ga.ask().to_vec();
+            let mut scored = Vec::with_capacity(population.len());
+            for g in &population {
+                let chunk = &outcomes[k..k + fields];
                 k += fields;
+                if !config.pooled {
+                    scored.push(config.scored(chunk));
+                    continue;
+                }
+                let at = match run.pool.iter().position(|p| p.genome == *g) {
+                    Some(i) => {
+                        // The same genome on the same fields gives the same rollouts: pool them
+                        // only when the fields are new.
+                        if config.fresh_fields && run.pool[i].last_generation != generation {
+                            run.pool[i].add(chunk, config.fall_penalty);
+                            run.pool[i].last_generation = generation;
+                        }
+                        i
+                    }
+                    None => {
+                        let mut p = Pooled {
+                            genome: *g,
+                            first_generation: generation,
+                            last_generation: generation,
+                            exposure: Exposure::default(),
+                            fitness_sum: 0.0,
+                            realized_curvature_sum: 0.0,
+                            roughness_sum: 0.0,
+                        };
+                        p.add(chunk, config.fall_penalty);
+                        run.pool.push(p);
+                        run.pool.len() - 1
+                    }
+                };
+                scored.push(run.pool[at].scored(config));
             }
-            run.rollouts += (n * fields) as u64;
+            run.rollouts += (population.len() * fields) as u64;
             let fit: Vec<f64> = scored.iter().map(|s| s.fitness).collect();
             run.ga.tell(&fit)?;
             run.last = scored;
@@ -638,6 +812,29 @@ impl Sweep {
         Some((best / n, mean / n))
     }
 
+    /// A run's candidates for the dataset, best first, each with its figures and the
+    /// generation it comes from: the last evaluated generation by its scores, or with
+    /// [`SweepConfig::pooled`] every genome the run evaluated by its pooled score (ties: the
+    /// first seen first).
+    pub fn ranked(&self, run: &RunState) -> Vec<(Genome, Scored, usize)> {
+        if self.config.pooled {
+            let mut all: Vec<(Genome, Scored, usize)> = run
+                .pool
+                .iter()
+                .map(|p| (p.genome, p.scored(&self.config), p.first_generation))
+                .collect();
+            // A stable sort keeps the first-seen order among equal scores.
+            all.sort_by(|a, b| b.1.fitness.total_cmp(&a.1.fitness));
+            return all;
+        }
+        let generation = run.ga.generation.saturating_sub(1);
+        run.ga
+            .ranking()
+            .into_iter()
+            .map(|i| (run.ga.evaluated[i], run.last[i], generation))
+            .collect()
+    }
+
     /// The dataset of a finished sweep: each run's best `keep` distinct individuals, plus the
     /// mirror images for symmetric robots and `c > 0`.
     pub fn dataset(&self) -> Result<Dataset, ConfigError> {
@@ -650,17 +847,15 @@ impl Sweep {
             let model = RobotModel::preset(&run.spec.robot)?;
             let symmetric = model.degraded_leg.is_none();
             let mut kept: Vec<Genome> = Vec::new();
-            let ranking = run.ga.ranking();
-            for (rank, &i) in ranking.iter().enumerate() {
+            let ranking = self.ranked(run);
+            for (rank, &(g, s, generation)) in ranking.iter().enumerate() {
                 if kept.len() >= self.config.keep {
                     break;
                 }
-                let g = run.ga.evaluated[i];
                 if kept.contains(&g) {
                     continue;
                 }
                 kept.push(g);
-                let s = run.last[i];
                 let pgm = params_of(&g);
                 let rec = Record {
                     obstacle_height: run.spec.obstacle_height,
@@ -677,7 +872,7 @@ impl Sweep {
                     provenance: Provenance {
                         run: run.spec.index,
                         seed: run.spec.seed,
-                        generation: run.ga.generation - 1,
+                        generation,
                         rank,
                     },
                     validation: None,
@@ -696,7 +891,7 @@ impl Sweep {
                     records.push(rec);
                 }
             }
-            let best = ranking[0];
+            let best = ranking[0].1;
             runs.push(RunSummary {
                 obstacle_height: run.spec.obstacle_height,
                 curvature: run.spec.curvature,
@@ -705,8 +900,8 @@ impl Sweep {
                 best_fitness: run.ga.history.iter().map(|h| h.best).collect(),
                 mean_fitness: run.ga.history.iter().map(|h| h.mean).collect(),
                 tripod_fitness: run.tripod.map(|t| t.fitness).unwrap_or(f64::NAN),
-                best_realized_curvature: run.last[best].realized_curvature,
-                best_fell_fraction: run.last[best].fell_fraction,
+                best_realized_curvature: best.realized_curvature,
+                best_fell_fraction: best.fell_fraction,
                 rollouts: run.rollouts,
             });
         }
@@ -885,6 +1080,7 @@ mod tests {
             fell: false,
             stalled: false,
             physics_steps: 10,
+            seconds: 1.0,
         };
         let fell = Outcome {
             fitness: 2.0,
@@ -981,6 +1177,7 @@ mod tests {
             fell: false,
             stalled: false,
             physics_steps: 1,
+            seconds: 1.0,
         };
         let outs = [o(3.0), o(1.0), o(4.0), o(2.0)];
         assert_eq!(score(&outs, 4.0, 1.0).fitness, 2.5);
@@ -1031,5 +1228,107 @@ mod tests {
         let old: SweepConfig = serde_json::from_value(v).unwrap();
         assert_eq!(old.fall_penalty, 0.0);
         assert_eq!(SweepConfig::default().fall_penalty, DEFAULT_FALL_PENALTY);
+    }
+    fn run_to_end(cfg: SweepConfig) -> Sweep {
+        let mut s = Sweep::new(cfg).unwrap();
+        while !s.is_done() {
+            let jobs = s.ask();
+            let out: Vec<Outcome> = jobs.iter().map(|j| run_job(j).unwrap()).collect();
+            s.tell(&jobs, &out).unwrap();
+        }
+        s
+    }
+
+    #[test]
+    fn the_survival_objective_scores_the_rollouts_exposure() {
+        let cfg = SweepConfig {
+            objective: Objective::Survival,
+            ..tiny()
+        };
+        let s = run_to_end(cfg.clone());
+        let d = s.dataset().unwrap();
+        // The kept records' fitness is the survival score, in m over a 90 s horizon: the
+        // progress rate (at most ~0.5 m/s) times 90 s times the survival probability.
+        for r in d.records.iter().filter(|r| !r.mirrored) {
+            assert!(r.fitness >= 0.0 && r.fitness < 0.6 * 90.0, "{}", r.fitness);
+        }
+        let o = run_job(&cfg.fitness_jobs(&cfg.runs()[0], 0, Some(0), s.runs[0].ga.evaluated[0]))
+            .unwrap();
+        assert!((o.seconds - 1.0).abs() < 1e-9, "1 s walked, {}", o.seconds);
+        assert_eq!(cfg.scored(&[o]).fitness, Exposure::of(&[o]).survival(&cfg.survival));
+        assert_eq!(Objective::parse("survival").unwrap(), Objective::Survival);
+        assert!(Objective::parse("speed").unwrap_err().to_string().contains("objective"));
+    }
+
+    #[test]
+    fn pooled_scores_add_every_fresh_generation_and_rank_every_genome() {
+        let cfg = SweepConfig {
+            pooled: true,
+            fresh_fields: true,
+            ga: GaConfig {
+                population: 4,
+                generations: 3,
+                elite: 2,
+                ..GaConfig::default()
+            },
+            ..tiny()
+        };
+        let s = run_to_end(cfg.clone());
+        let run = &s.runs[0];
+        // Every genome evaluated is in the pool once, with one rollout per generation it was
+        // in (the elites carry over, so some have more than one).
+        let mut seen: Vec<Genome> = Vec::new();
+        for p in &run.pool {
+            assert!(!seen.contains(&p.genome));
+            seen.push(p.genome);
+            let gens = p.last_generation - p.first_generation + 1;
+            assert!(p.exposure.rollouts >= 1 && p.exposure.rollouts as usize <= gens);
+        }
+        assert!(run.pool.iter().any(|p| p.exposure.rollouts > 1), "an elite was re-scored");
+        let ranked = s.ranked(run);
+        assert_eq!(ranked.len(), run.pool.len());
+        for w in ranked.windows(2) {
+            assert!(w[0].1.fitness >= w[1].1.fitness);
+        }
+        let d = s.dataset().unwrap();
+        assert_eq!(d.records[0].fitness, ranked[0].1.fitness);
+        // Without fresh fields a genome is scored once.
+        let same = run_to_end(SweepConfig {
+            fresh_fields: false,
+            ..cfg.clone()
+        });
+        assert!(same.runs[0].pool.iter().all(|p| p.exposure.rollouts == 1));
+        let e = SweepConfig {
+            risk_fraction: 0.5,
+            ..cfg
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("pooled"), "{e}");
+    }
+
+    #[test]
+    fn a_warm_start_begins_from_the_tripods_law_at_the_runs_curvature() {
+        let gait = TripodGait {
+            a0: 0.09,
+            b: 0.04,
+            h: 0.22,
+        };
+        let cfg = SweepConfig {
+            warm_start: Some(gait),
+            ..tiny()
+        };
+        let s = Sweep::new(cfg.clone()).unwrap();
+        let want = genome_of(&TripodController::tuned(gait).params_for(0.4));
+        assert_eq!(s.runs[0].ga.ask()[0], want);
+        let e = SweepConfig {
+            warm_start: Some(TripodGait { b: 1.0, ..gait }),
+            ..cfg
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("warm_start.b"), "{e}");
     }
 }

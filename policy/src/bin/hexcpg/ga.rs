@@ -4,9 +4,11 @@ use std::path::PathBuf;
 
 use hexcpg_policy::ga::GaConfig;
 use hexcpg_policy::ga_driver;
-use hexcpg_policy::sweep::{SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS};
+use hexcpg_policy::controller::TripodGait;
+use hexcpg_policy::hazard::SurvivalConfig;
+use hexcpg_policy::sweep::{Objective, SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS};
 
-use crate::flags::{parse_names, parse_numbers, PoolFlags};
+use crate::flags::{load_tuned_tripod, parse_names, parse_numbers, PoolFlags};
 use crate::output::{emit, flag_error};
 
 /// `hexcpg ga`'s flags.
@@ -77,6 +79,27 @@ pub struct GaArgs {
     /// (0, 1]; 1 = the mean over all fields, 0.25 = the mean of the worst quarter.
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     risk_fraction: f64,
+    /// What individuals are scored by: line-integral (the paper's, with --fall-penalty and
+    /// --risk-fraction) or survival (the progress of a --horizon-second walk that counts only
+    /// without a fall or stall, the failure rate from the rollouts with a prior).
+    #[arg(long, default_value = "line-integral")]
+    objective: String,
+    /// The survival objective's horizon (s), in [1, 1000].
+    #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
+    horizon: f64,
+    /// Score every individual on all its rollouts pooled over the generations, and keep the
+    /// records ranked on those pooled scores over every genome evaluated (needs
+    /// --risk-fraction 1).
+    #[arg(long)]
+    pooled: bool,
+    /// Warm start: the first population holds this tripod (its steering law at each run's
+    /// curvature) and its mutants: `tuned` (the embedded tuned tripod, or --tuned-tripod's),
+    /// `tripod` (the shipped one) or `A0,B,H` (m).
+    #[arg(long)]
+    warm_start: Option<String>,
+    /// The tuned tripod file of --warm-start tuned; default: the embedded one.
+    #[arg(long)]
+    tuned_tripod: Option<PathBuf>,
     /// The dataset file to write (JSON).
     #[arg(long)]
     out: PathBuf,
@@ -113,8 +136,20 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
         stall_seconds: a.stall_seconds,
         stall_progress: a.stall_progress,
         risk_fraction: a.risk_fraction,
+        objective: Objective::parse(&a.objective).map_err(flag_error)?,
+        survival: SurvivalConfig {
+            horizon: a.horizon,
+            ..SurvivalConfig::default()
+        },
+        pooled: a.pooled,
+        warm_start: match &a.warm_start {
+            None => None,
+            Some(w) => Some(warm_start(w, &a.tuned_tripod)?),
+        },
     };
-    config.validate().map_err(flag_error)?;
+    config
+        .validate()
+        .map_err(|e| flag_error(e.to_string().replace("survival.", "")))?;
     a.pool.threads.check()?;
     let opts = ga_driver::DriverOptions {
         out: a.out.clone(),
@@ -131,6 +166,27 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
             r.threads, r.wall_seconds
         )
     })
+}
+
+/// `--warm-start`: `tuned`, `tripod` or `A0,B,H`.
+fn warm_start(text: &str, tuned: &Option<PathBuf>) -> Result<TripodGait, String> {
+    match text {
+        "tuned" => Ok(load_tuned_tripod(tuned)?.winner),
+        "tripod" => Ok(TripodGait::shipped()),
+        _ => {
+            let v = parse_numbers("--warm-start", text)?;
+            if v.len() != 3 {
+                return Err(format!(
+                    "--warm-start {text:?}: give tuned, tripod or three numbers A0,B,H (m)"
+                ));
+            }
+            Ok(TripodGait {
+                a0: v[0],
+                b: v[1],
+                h: v[2],
+            })
+        }
+    }
 }
 
 #[cfg(test)]
@@ -172,5 +228,8 @@ mod tests {
             (a.stall_progress, a.risk_fraction),
             (d.stall_progress, d.risk_fraction)
         );
+        assert_eq!(Objective::parse(&a.objective).unwrap(), d.objective);
+        assert_eq!((a.horizon, a.pooled), (d.survival.horizon, d.pooled));
+        assert_eq!(a.warm_start.map(|_| ()), d.warm_start.map(|_| ()));
     }
 }

@@ -13,6 +13,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod diagnose;
 mod evaluate;
 mod flags;
 mod ga;
@@ -63,6 +64,10 @@ enum Command {
     /// The headroom study: the tuned tripod's failed selection episodes replayed with one
     /// change of gait chosen with hindsight (how many a switch of gait could save, and which).
     Headroom(headroom::HeadroomArgs),
+    /// The library diagnosis: every record of a GA library and the two tripods on the same
+    /// long rollouts per (robot, obstacle height, curvature): fall hazard, stuck rate and
+    /// progress rate, and whether any record beats the tuned tripod.
+    Diagnose(diagnose::DiagnoseArgs),
 }
 
 fn main() -> ExitCode {
@@ -76,6 +81,7 @@ fn main() -> ExitCode {
         Command::Bench(a) => bench::run(&a),
         Command::TuneTripod(a) => tune_tripod::run(&a),
         Command::Headroom(a) => headroom::run(&a),
+        Command::Diagnose(a) => diagnose::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
