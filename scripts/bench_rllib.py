@@ -3,7 +3,7 @@
 runners on a local Ray, ``--iterations`` iterations of ``--batch`` env steps each; the env steps
 per wall second of the iterations after the first (which starts the runners), both in one run.
 
-    .venv/bin/python scripts/bench_rllib.py --json docs/bench_rllib.json
+    .venv/bin/python scripts/bench_rllib.py --json docs/data/bench_rllib.json
 """
 
 import argparse

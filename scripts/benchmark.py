@@ -657,7 +657,7 @@ def main(argv=None):
     ap.add_argument("--pgm-train-report", default=None, help="`hexcpg train --json` output of the model (cost table)")
     ap.add_argument("--validate-report", default=None,
                     help="`scripts/cpu_time.py ... hexcpg validate` output for the dataset "
-                         "(docs/validate_report.json): its CPU seconds join the PGM's and the oracle's offline cost")
+                         "(docs/data/validate_report.json): its CPU seconds join the PGM's and the oracle's offline cost")
     ap.add_argument("--ppo-model", default="results/rl/ppo-seed0/model.zip",
                     help="PPO model(s), comma-separated: the first is the row `ppo`, the others `ppo-seed<N>`")
     ap.add_argument("--sac-model", default="results/rl/sac-seed0/model.zip", help="SAC model(s), as --ppo-model")
@@ -678,8 +678,8 @@ def main(argv=None):
                          "rewritten in place): identical rows are reported as reproduced, differing rows (a "
                          "retrained model) replace the base's; with --docs, the docs' copy is the merged result")
     ap.add_argument("--docs", default=None, metavar="FILE.json",
-                    help="also write benchmark.json to FILE.json (docs/benchmark.json, docs/benchmark_heldout.json, "
-                         "docs/benchmark_heldout_weakleg.json) and regenerate docs/results.md and the README's "
+                    help="also write benchmark.json to FILE.json (docs/data/benchmark.json, docs/data/benchmark_heldout.json, "
+                         "docs/data/benchmark_heldout_weakleg.json) and regenerate docs/results.md and the README's "
                          "results block from it (scripts/results_md.py)")
     args = ap.parse_args(argv)
     import train_rl

@@ -3,7 +3,7 @@
 seconds and its own JSON output (when it prints one object) to a JSON report: how the pipeline's
 steps get a ``cpu_seconds`` that ``scripts/train_rl.py --cpu-seconds pgm`` reads.
 
-    .venv/bin/python scripts/cpu_time.py --json docs/validate_report.json -- \\
+    .venv/bin/python scripts/cpu_time.py --json docs/data/validate_report.json -- \\
         target/release/hexcpg validate --dataset policy/data/ga_dataset.json --out /tmp/v.json --fields 4 --seconds 20 --json
 """
 

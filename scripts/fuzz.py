@@ -14,7 +14,7 @@ Every case must end in one of two ways:
 Anything else is counted as ``unexpected`` (another exception type) or ``out_of_space`` and
 printed with its input. A crash (an abort of the interpreter) ends the run with a non-zero exit.
 
-    .venv/bin/python scripts/fuzz.py --examples 2000 --json docs/fuzz.json
+    .venv/bin/python scripts/fuzz.py --examples 2000 --json docs/data/fuzz.json
 
 runs ``--examples`` cases per target (6 targets) from a fixed seed; ``tests/test_fuzz.py``
 runs the same strategies in pytest (a few dozen examples per target; ``--long`` for thousands),

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Writes docs/results.md, and the results block of README.md, from the JSON the commands produce.
 
-Every figure in those tables is read from a committed file (docs/*.json, docs/robot_axis.csv, the
+Every figure in those tables is read from a committed file (docs/*.json, docs/data/robot_axis.csv, the
 shipped policy/data/*.json); each table names the file and the command that reproduces it. To
 refresh a table: run its command, then this script. Standard library only.
 
@@ -28,36 +28,38 @@ PY = ".venv/bin/python"
 
 #: Each input: the file (relative to the repository root) and the command that writes it.
 INPUTS = {
-    "evaluation": ("docs/evaluation.json", f"{HEXCPG} evaluate --json > docs/evaluation.json"),
+    "evaluation": ("docs/data/evaluation.json", f"{HEXCPG} evaluate --json > docs/data/evaluation.json"),
     "model": ("policy/data/pgm_model.json", f"{HEXCPG} train --out policy/data/pgm_model.json"),
     "dataset": ("policy/data/ga_dataset.json", None),  # command built from the file's config
-    "bench": ("docs/bench.json", f"{HEXCPG} bench --seconds 20 --json > docs/bench.json"),
-    "bench_multibody": ("docs/bench_multibody.json",
-                        f"{HEXCPG} bench --joints multibody --seconds 5 --json > docs/bench_multibody.json"),
-    "mujoco": ("docs/mujoco_compare.json",
-               f"{PY} scripts/mujoco_compare.py --compare {HEXCPG} --json > docs/mujoco_compare.json"),
-    "bench_pgm": ("docs/bench_pgm.json", f"{HEXCPG} bench --pgm --json > docs/bench_pgm.json"),
-    "headroom": ("docs/headroom.json", f"{HEXCPG} headroom --base 0.08,0.06,0.20 --json > docs/headroom.json"),
-    "headroom_control": ("docs/headroom_control.json",
+    "bench": ("docs/data/bench.json", f"{HEXCPG} bench --seconds 20 --json > docs/data/bench.json"),
+    "bench_multibody": ("docs/data/bench_multibody.json",
+                        f"{HEXCPG} bench --joints multibody --seconds 5 --json > docs/data/bench_multibody.json"),
+    "mujoco": ("docs/data/mujoco_compare.json",
+               f"{PY} scripts/mujoco_compare.py --compare {HEXCPG} --json > docs/data/mujoco_compare.json"),
+    "bench_pgm": ("docs/data/bench_pgm.json", f"{HEXCPG} bench --pgm --json > docs/data/bench_pgm.json"),
+    "headroom": ("docs/data/headroom.json", f"{HEXCPG} headroom --base 0.08,0.06,0.20 --json > docs/data/headroom.json"),
+    "headroom_control": ("docs/data/headroom_control.json",
                          f"{HEXCPG} headroom --base 0.08,0.06,0.20 --b 0.04,0.08 --h 0.20 "
-                         "--control-successes --json > docs/headroom_control.json"),
-    "bench_render": ("docs/bench_render.json", f"{HEXCPG} bench --render --json > docs/bench_render.json"),
-    "bench_env": ("docs/bench_env.json",
-                  f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --json > docs/bench_env.json"),
-    "bench_ga": ("docs/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --json > docs/bench_ga.json"),
-    "bench_sb3": ("docs/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/bench_sb3.json"),
-    "fuzz": ("docs/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/fuzz.json"),
-    "soak": ("docs/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/soak.json"),
-    "benchmark": ("docs/benchmark.json", None),  # the file records its own command
-    "benchmark_heldout": ("docs/benchmark_heldout.json", None),  # the file records its own command
-    "benchmark_heldout_weakleg": ("docs/benchmark_heldout_weakleg.json", None),  # the same, --robot weak-leg
-    "rl_curves": ("docs/rl_curves.json", f"{PY} scripts/rl_curves.py --runs results/rl --json docs/rl_curves.json "
-                  "--png docs/rl_curves.png"),
-    "bench_rllib": ("docs/bench_rllib.json", f"{PY} scripts/bench_rllib.py --json docs/bench_rllib.json"),
-    "benchmark_weakleg": ("docs/benchmark_weakleg.json", None),
-    "robot_axis": ("docs/robot_axis.csv", None),
-    "ga_report": ("docs/ga_report.json", None),
-    "pgm_train_report": ("docs/pgm_train_report.json", None),
+                         "--control-successes --json > docs/data/headroom_control.json"),
+    "bench_render": ("docs/data/bench_render.json", f"{HEXCPG} bench --render --json > docs/data/bench_render.json"),
+    "bench_env": ("docs/data/bench_env.json",
+                  f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --json > docs/data/bench_env.json"),
+    "bench_ga": ("docs/data/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --json > docs/data/bench_ga.json"),
+    "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
+    "fuzz": ("docs/data/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/data/fuzz.json"),
+    "soak": ("docs/data/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/data/soak.json"),
+    "benchmark": ("docs/data/benchmark.json", None),  # the file records its own command
+    "benchmark_heldout": ("docs/data/benchmark_heldout.json", None),  # the file records its own command
+    "benchmark_heldout_weakleg": ("docs/data/benchmark_heldout_weakleg.json", None),  # the same, --robot weak-leg
+    "rl_curves": ("docs/data/rl_curves.json", f"{PY} scripts/rl_curves.py --runs results/rl --json docs/data/rl_curves.json "
+                  "--png docs/data/rl_curves.png"),
+    "bench_rllib": ("docs/data/bench_rllib.json", f"{PY} scripts/bench_rllib.py --json docs/data/bench_rllib.json"),
+    "benchmark_weakleg": ("docs/data/benchmark_weakleg.json", None),
+    "robot_axis": ("docs/data/robot_axis.csv", None),
+    "ga_report": ("docs/data/ga_report.json", None),
+    "diagnosis": ("docs/data/diagnosis.json",
+                  f"{HEXCPG} diagnose --out docs/data/diagnosis.json"),
+    "pgm_train_report": ("docs/data/pgm_train_report.json", None),
 }
 
 #: The paper's published results (its Tables I-III, average cross-track error in m; Table III
@@ -378,7 +380,7 @@ def physics_section(bench, multibody, mujoco) -> list[str]:
         return out + missing("bench")
     b = bench["batched"]
     body = [["rapier, impulse joints, 1 thread", f"{thousands(bench['physics_steps_per_s'])} physics steps/s "
-             f"({bench['real_time_factor']:.0f}x real time)", "`docs/bench.json`"],
+             f"({bench['real_time_factor']:.0f}x real time)", "`docs/data/bench.json`"],
             [f"rapier, {b['envs']} envs on {b['threads']} threads", f"{thousands(b['physics_steps_per_s'])} "
              f"steps/s, {b['scaling']:.2f}x one thread", "same"],
             ["worst joint anchor error", f"{bench['max_joint_error_mm']:.1f} mm", "same"]]
@@ -391,14 +393,14 @@ def physics_section(bench, multibody, mujoco) -> list[str]:
     if multibody is not None:
         body.append(["rapier, multibody joints, 1 thread", f"{thousands(multibody['physics_steps_per_s'])} "
                      f"steps/s: impulse joints are {bench['physics_steps_per_s'] / multibody['physics_steps_per_s']:.1f}x "
-                     f"faster", "`docs/bench_multibody.json`"])
+                     f"faster", "`docs/data/bench_multibody.json`"])
     if mujoco is not None and "rollout_steps_per_s" in mujoco:
         body.append([f"MuJoCo {mujoco['mujoco_version']}, same robot and contacts, 1 thread, C `rollout` "
                      "with the controls precomputed",
                      f"{thousands(mujoco['rollout_steps_per_s'])} steps/s; hexcpg's bench in the same run "
                      f"{thousands(mujoco['rapier_physics_steps_per_s'])}: **{mujoco['rapier_over_rollout']:.2f}x** "
                      f"MuJoCo (rapier's step alone {mujoco['rapier_physics_only_over_rollout']:.2f}x)",
-                     "`docs/mujoco_compare.json`"])
+                     "`docs/data/mujoco_compare.json`"])
         body.append([f"MuJoCo, Python `mj_step` loop (older figure)",
                      f"{thousands(mujoco['physics_steps_per_s'])} steps/s (bare mj_step "
                      f"{thousands(mujoco['mj_step_only_steps_per_s'])})", "same"])
@@ -407,7 +409,7 @@ def physics_section(bench, multibody, mujoco) -> list[str]:
                      f"{thousands(mujoco['physics_steps_per_s'])} steps/s (mj_step alone "
                      f"{thousands(mujoco['mj_step_only_steps_per_s'])}); rapier "
                      f"{mujoco['rapier_over_mujoco']:.2f}x MuJoCo, {mujoco['rapier_over_mj_step_only']:.2f}x "
-                     f"bare mj_step", "`docs/mujoco_compare.json`"])
+                     f"bare mj_step", "`docs/data/mujoco_compare.json`"])
     out += table(["what", "figure", "file"], body)
     out += [source("bench")]
     if multibody is not None:
@@ -617,7 +619,7 @@ def heldout_headline(b) -> list[str]:
             cells.append(cell)
         rows.append([bench_label(name), thousands(b["cost"][name].get("offline_cpu_s")), *cells])
     out += table(["controller", "offline CPU s", *[TERRAIN.get(t, t) for t in b["comparison"]]], rows)
-    return out + ["_From `docs/benchmark_heldout.json`; the full tables: docs/results.md._"]
+    return out + ["_From `docs/data/benchmark_heldout.json`; the full tables: docs/results.md._"]
 
 
 def ga_bench_section(g) -> list[str]:
@@ -664,7 +666,7 @@ def bench_terrain(b: dict, c: str, terrain: str) -> dict:
 
 
 def benchmark_freshness(b: dict, ev) -> list[str]:
-    """Whether the benchmark's PGM and oracle rows are the shipped model's (docs/evaluation.json)."""
+    """Whether the benchmark's PGM and oracle rows are the shipped model's (docs/data/evaluation.json)."""
     if ev is None or b["protocol"]["robot"] != ev["settings"]["robot"] or b["protocol"]["seed"] != ev["settings"]["seed"]:
         return []
     rows, _, _, _ = eval_index(ev)
@@ -676,9 +678,9 @@ def benchmark_freshness(b: dict, ev) -> list[str]:
                 stale.append(c)
                 break
     if not stale:
-        return ["Its PGM and oracle rows agree with `docs/evaluation.json` (the shipped model and dataset).", ""]
+        return ["Its PGM and oracle rows agree with `docs/data/evaluation.json` (the shipped model and dataset).", ""]
     names = " and ".join(CONTROLLER[c] for c in stale)
-    return [f"**Stale**: the {names} rows differ from `docs/evaluation.json` (the same episodes on the "
+    return [f"**Stale**: the {names} rows differ from `docs/data/evaluation.json` (the same episodes on the "
             "shipped model and dataset), so they are an earlier model's; the RL rows need "
             "`scripts/train_rl.py` (about 10 min) before `scripts/benchmark.py` can refresh them.", ""]
 
@@ -702,7 +704,7 @@ def benchmark_section(b, ev, ga_report, train_report) -> list[str]:
                      thousands(cost["offline_cpu_s"]), f2(cost["online_ms"])])
     out += table(["controller", "cross-track flat / non-flat (m)", "successes flat / non-flat",
                   "time to goal (s)", "falls", "offline work", "offline CPU s", "online ms per step"], body)
-    out += [f"_From `docs/benchmark.json` (per path: `docs/benchmark.txt`), written by "
+    out += [f"_From `docs/data/benchmark.json` (per path: `docs/data/benchmark.txt`), written by "
             f"`{PY} {b['command']}` in {b['wall_seconds']:.0f} s._", ""]
     body = []
     for name, r in b.get("rl_training", {}).items():
@@ -714,22 +716,22 @@ def benchmark_section(b, ev, ga_report, train_report) -> list[str]:
         out += ["**RL training budget** (seed 0; stable-baselines3 "
                 f"{next(iter(b['rl_training'].values()))['stable_baselines3']})", ""]
         out += table(["", "env steps", "simulated time", "wall", "CPU", "envs", "network", "hyper-parameters"], body)
-        out += ["_From `rl_training` in `docs/benchmark.json` (`scripts/train_rl.py`)._", ""]
+        out += ["_From `rl_training` in `docs/data/benchmark.json` (`scripts/train_rl.py`)._", ""]
     body = []
     if ga_report is not None:
         body.append(["`hexcpg ga` (the PGM's and the oracle's dataset)", f"{ga_report['runs']} runs, "
                      f"{ga_report['records']} records, {thousands(ga_report['rollouts'])} rollouts",
-                     f"{ga_report['wall_seconds']:.0f}", f"{ga_report['cpu_seconds']:.0f}", "`docs/ga_report.json`"])
+                     f"{ga_report['wall_seconds']:.0f}", f"{ga_report['cpu_seconds']:.0f}", "`docs/data/ga_report.json`"])
     if train_report is not None:
         cfg = train_report["config"]
         body.append(["`hexcpg train`", f"behaviour `{cfg['behaviour']}`, max fell fraction "
                      f"{num(cfg['max_fell_fraction'])}", f"{train_report.get('wall_seconds', float('nan')):.0f}",
-                     f"{train_report.get('cpu_seconds', float('nan')):.0f}", "`docs/pgm_train_report.json`"])
+                     f"{train_report.get('cpu_seconds', float('nan')):.0f}", "`docs/data/pgm_train_report.json`"])
     notes = []
     if ga_report is not None and load("dataset") is not None:
         shipped = sum(r["rollouts"] for r in load("dataset")["runs"])
         if shipped != ga_report["rollouts"]:
-            notes.append(f"`docs/ga_report.json` is not the shipped dataset's GA run ({thousands(shipped)} "
+            notes.append(f"`docs/data/ga_report.json` is not the shipped dataset's GA run ({thousands(shipped)} "
                          "rollouts): the benchmark's PGM and oracle were built on an earlier dataset.")
     model = load("model")
     if train_report is not None and model is not None:
@@ -737,12 +739,12 @@ def benchmark_section(b, ev, ga_report, train_report) -> list[str]:
         differ = [k for k in ("behaviour", "roughness_label", "max_fell_fraction", "seed")
                   if mine.get(k, "measured" if k == "roughness_label" else None) != shipped.get(k)]
         if differ or train_report["records"] != model["report"]["records"]:
-            notes.append("`docs/pgm_train_report.json` is not the shipped model's training (it differs in "
+            notes.append("`docs/data/pgm_train_report.json` is not the shipped model's training (it differs in "
                          + ", ".join(differ + (["records"] if train_report["records"] != model["report"]["records"] else []))
                          + ").")
     if body:
-        out += ["**Offline cost inputs** (`scripts/benchmark.py --ga-report docs/ga_report.json "
-                "--pgm-train-report docs/pgm_train_report.json`)", ""]
+        out += ["**Offline cost inputs** (`scripts/benchmark.py --ga-report docs/data/ga_report.json "
+                "--pgm-train-report docs/data/pgm_train_report.json`)", ""]
         out += table(["step", "what", "wall s", "CPU s", "file"], body)
     if notes:
         out += [" ".join(notes), ""]
@@ -761,7 +763,7 @@ def weakleg_section(w, axis) -> list[str]:
                      f"{fl['succ']}/{fl['runs']} / {nf['succ']}/{nf['runs']}", f"{a['falls']}/{a['runs']}"])
     out += table(["controller (weak-leg robot)", "cross-track flat / non-flat (m)", "successes flat / non-flat",
                   "falls"], body)
-    out += [f"_From `docs/benchmark_weakleg.json`, written by `{PY} {w['command']}`._", ""]
+    out += [f"_From `docs/data/benchmark_weakleg.json`, written by `{PY} {w['command']}`._", ""]
     if axis:
         def short(policy: str) -> str:
             blind = policy.startswith("mblind:")
@@ -787,7 +789,7 @@ def weakleg_section(w, axis) -> list[str]:
                 f"{', '.join(num(h) for h in heights)} m, paths and seeds as in the file); `M`-blind "
                 "copies see the standard robot's `M` whatever the robot.", ""]
         out += table(["policy", *robots], body)
-        out += ["_From `docs/robot_axis.csv`, written by `scripts/batch_eval.py` (command in "
+        out += ["_From `docs/data/robot_axis.csv`, written by `scripts/batch_eval.py` (command in "
                 "docs/benchmark.md)._", ""]
     return out
 
@@ -819,6 +821,63 @@ def headroom_section(h, control) -> list[str]:
         out += table(["candidate b (m)", "h (m)", "failures saved (switch 3 s before)",
                       "successes broken (switch where E peaked)"], rows)
         out += [source("headroom_control"), ""]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# The library diagnosis (issue 28)
+
+def ci(x: list) -> str:
+    return f"[{x[0]:.2f}, {x[1]:.2f}]"
+
+
+def diagnosis_rows(d: dict) -> list[list[str]]:
+    """One row per condition: the two tripods, the best record by survival score, the counts."""
+    rows = []
+    for c in d["conditions"]:
+        by_kind = {s["kind"]: s for s in c["subjects"] if s["kind"] != "record"}
+        recs = [s for s in c["subjects"] if s["kind"] == "record"]
+        t, f = by_kind["tuned-tripod"], by_kind["tripod"]
+        best = max(recs, key=lambda s: s["survival"])
+        rows.append([c["robot"] if c["robot"] != "standard" else "", num(c["obstacle_height"]),
+                     f"{c['curvature']:+g}",
+                     f"{t['hazard']:.2f} {ci(t['hazard_ci'])}", f"{t['stuck']:.2f}", f"{t['progress_rate']:.3f}",
+                     f"{t['survival']:.1f}",
+                     f"{f['hazard']:.2f}", f"{f['survival']:.1f}",
+                     f"{best['hazard']:.2f} {ci(best['hazard_ci'])}", f"{best['stuck']:.2f}",
+                     f"{best['progress_rate']:.3f}", f"{best['survival']:.1f}",
+                     f"{c['records_beating_tuned']}/{len(recs)} ({c['records_clearly_beating_tuned']})"])
+    return rows
+
+
+DIAGNOSIS_HEADER = ["robot", "height (m)", "c (1/m)", "tuned: hazard [95 %]", "stuck", "v (m/s)", "S",
+                    "tripod: hazard", "S", "best record: hazard [95 %]", "stuck", "v (m/s)", "S",
+                    "records beating tuned (clearly)"]
+
+
+def diagnosis_section(d) -> list[str]:
+    out = ["## The library diagnosis: fall hazard, stuck rate and progress of every record (issue 28)", ""]
+    if d is None:
+        return out + missing("diagnosis")
+    c = d["config"]
+    g = d["tuned_tripod"]
+    n_rec = sum(sum(s["kind"] == "record" for s in x["subjects"]) for x in d["conditions"])
+    wins = sum(x["records_beating_tuned"] for x in d["conditions"])
+    clear = sum(x["records_clearly_beating_tuned"] for x in d["conditions"])
+    surv = sum(x["best_survival_beats_tuned"] for x in d["conditions"])
+    out += [f"Every record of the library that is not a mirror image ({n_rec}), the tuned tripod (a0 {num(g['a0'])}, "
+            f"b {num(g['b'])}, h {num(g['h'])} m) and the fixed tripod, each at the condition's curvature, on the "
+            f"same {c['fields']} obstacle fields x {num(c['seconds'])} s per condition (started as an evaluation "
+            f"episode; a fall or a stall, under {num(c['stall_seconds'])} s / {num(c['stall_progress'])} m, ends "
+            f"a rollout): hazard = falls per 100 s walked with Garwood's exact 95 % interval, stuck = stalls per "
+            f"100 s, v = line integral per second walked, S = the survival score over "
+            f"{num(c['survival']['horizon'])} s (design.md section 12). The best record is the one with the "
+            f"highest S; a record beats the tuned tripod when its hazard is at most the tuned tripod's and its "
+            f"v is higher (clearly: its hazard's upper limit is below the tuned tripod's hazard).", "",
+            f"**{wins}** of {n_rec} records beat the tuned tripod ({clear} clearly); in "
+            f"**{surv}** of {len(d['conditions'])} conditions the best record's S is above the tuned tripod's.", ""]
+    out += table(DIAGNOSIS_HEADER, diagnosis_rows(d))
+    out += [source("diagnosis"), ""]
     return out
 
 
@@ -877,6 +936,7 @@ def results_md() -> str:
     out += ga_bench_section(load("bench_ga"))
     out += sb3_bench_section(load("bench_sb3"))
     out += headroom_section(load("headroom"), load("headroom_control"))
+    out += diagnosis_section(load("diagnosis"))
     out += robustness_section(load("fuzz"), load("soak"))
     out += heldout_section(load("benchmark_heldout"))
     out += heldout_section(load("benchmark_heldout_weakleg"), "benchmark_heldout_weakleg",

@@ -14,7 +14,7 @@ episodes. The PGM point's CPU seconds are its pipeline's (GA + validation + trai
 validation divided by the 0.5 s control period. Each checkpoint's evaluation is kept beside it
 (``step<N>.eval.json``), so a rerun evaluates only new checkpoints.
 
-    .venv/bin/python scripts/rl_curves.py --runs results/rl --json docs/rl_curves.json --png docs/rl_curves.png
+    .venv/bin/python scripts/rl_curves.py --runs results/rl --json docs/data/rl_curves.json --png docs/data/rl_curves.png
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def pgm_cost() -> dict:
     import train_rl
 
     cpu = train_rl.pipeline_cpu_seconds()
-    docs = ROOT / "docs"
+    docs = ROOT / "docs" / "data"
     ga = json.loads((docs / "ga_report.json").read_text())
     ds = json.loads((ROOT / "policy/data/ga_dataset.json").read_text())
     val = json.loads((docs / "validate_report.json").read_text())
@@ -152,8 +152,8 @@ def main(argv=None):
     ap.add_argument("--runs", default="results/rl", help="train_rl.py's --out")
     ap.add_argument("--val-runs", type=int, default=10, help="runs per path of the validation set (default 10)")
     ap.add_argument("--threads", type=int, default=0)
-    ap.add_argument("--json", default="docs/rl_curves.json")
-    ap.add_argument("--png", default="docs/rl_curves.png")
+    ap.add_argument("--json", default="docs/data/rl_curves.json")
+    ap.add_argument("--png", default="docs/data/rl_curves.png")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     if not 1 <= args.val_runs <= 1000:

@@ -1,30 +1,49 @@
 #!/usr/bin/env bash
-# One-time (idempotent) set-up on a fresh machine: the Rust release build and a Python venv in
-# .venv holding the hexcpg package (editable, release extension) with the extras that the
-# scripts and tests use (`hexcpg[scripts,test,rllib]`, declared in pyproject.toml). Every other
-# script calls this first.
+# One-time (idempotent) set-up on a fresh machine, in one of two sizes:
+#
+#   bash scripts/setup.sh main   the main job's: the `hexcpg` program (release) and a venv in .venv
+#                                with the hexcpg package and its own dependencies (numpy,
+#                                gymnasium, matplotlib for the plots); no torch, Ray or MuJoCo
+#   bash scripts/setup.sh        everything: the whole Rust workspace (release) and the package
+#                                with the extras scripts/ and tests/ use
+#                                (`hexcpg[scripts,test,rllib]`, declared in pyproject.toml)
+#
+# The package is installed editable with a release extension (maturin). The venv remembers what
+# it holds (.venv/.hexcpg-setup: pyproject.toml's hash and the extras), so a later full set-up
+# adds the extras and a main set-up after a full one installs nothing new.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+size=${1:-full}
+case "$size" in
+  main) extras="" ;;
+  full) extras="[scripts,test,rllib]" ;;
+  *) echo "error: setup.sh: size must be main or full, got $size" >&2; exit 2 ;;
+esac
 
-echo "== building the Rust workspace (release)"
-cargo build --release --workspace --quiet
+if [ "$size" = main ]; then
+  echo "== building the hexcpg program (release)"
+  cargo build --release --quiet -p hexcpg-cli --bin hexcpg
+else
+  echo "== building the Rust workspace (release)"
+  cargo build --release --workspace --quiet
+fi
 
 if [ ! -x .venv/bin/python ]; then
   echo "== creating .venv"
   python3 -m venv .venv
 fi
-# The package's dependencies and extras are declared once, in pyproject.toml: install through
-# them when that file changes (the stamp), otherwise only rebuild the extension.
 stamp=.venv/.hexcpg-setup
-want=$(sha1sum pyproject.toml | cut -c1-12)
-if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
-  echo "== installing hexcpg[scripts,test,rllib] into .venv (editable, release extension)"
+hash=$(sha1sum pyproject.toml | cut -c1-12)
+have=$(cat "$stamp" 2>/dev/null || true)
+# What the venv holds now: "HASH full", "HASH main", or nothing.
+if [ "$have" = "$hash full" ] || { [ "$size" = main ] && [ "$have" = "$hash main" ]; }; then
+  echo "== installing the hexcpg Python package (editable, release extension)"
+  .venv/bin/python -m pip install --quiet --no-build-isolation --no-deps -e .
+else
+  echo "== installing hexcpg$extras into .venv (editable, release extension)"
   .venv/bin/python -m pip install --quiet --upgrade pip
   # maturin builds the extension; without build isolation it must be in the venv.
   .venv/bin/python -m pip install --quiet "maturin>=1.7,<2"
-  .venv/bin/python -m pip install --quiet --no-build-isolation -e ".[scripts,test,rllib]"
-  echo "$want" > "$stamp"
-else
-  echo "== installing the hexcpg Python package (editable, release extension)"
-  .venv/bin/python -m pip install --quiet --no-build-isolation --no-deps -e .
+  .venv/bin/python -m pip install --quiet --no-build-isolation -e ".$extras"
+  echo "$hash $size" > "$stamp"
 fi

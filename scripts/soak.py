@@ -3,7 +3,7 @@
 over random terrains, tasks, paths and actions; every observation must be finite and inside the
 observation space, every reward finite, and the process's memory (RSS) must stay flat.
 
-    .venv/bin/python scripts/soak.py --physics-steps 1000000 --json docs/soak.json
+    .venv/bin/python scripts/soak.py --physics-steps 1000000 --json docs/data/soak.json
 
 The single env and the vector env (4 episodes on 2 threads) take turns in blocks; an episode
 ends on termination, at the time limit or after a random 1-8 steps (to reset often). RSS is read

@@ -20,8 +20,8 @@ normalised by ``VecNormalize``) and SAC's (``HalfCheetah-v3``: SB3's SAC default
 
 Budget: ``--steps N`` env steps, or ``--cpu-seconds S`` of this process's CPU time (every thread:
 the Rust simulation's and torch's), or ``--cpu-seconds pgm``: the PGM pipeline's CPU seconds
-(GA + validation + training, from ``docs/ga_report.json``, ``docs/validate_report.json`` and
-``docs/pgm_train_report.json``), the equal-compute budget of the benchmark. Outputs under
+(GA + validation + training, from ``docs/data/ga_report.json``, ``docs/data/validate_report.json`` and
+``docs/data/pgm_train_report.json``), the equal-compute budget of the benchmark. Outputs under
 ``--out`` (default ``results/rl``), in ``<algo>-seed<seed>/``:
 
 - ``checkpoints/step<N>.zip`` (+ ``.vecnormalize.pkl`` for PPO, ``.json``: env steps, CPU and wall
@@ -73,7 +73,7 @@ def default_env_kwargs() -> dict:
     return dict(ENV_KWARGS, config=evaluation_dynamics())
 
 
-def pipeline_cpu_seconds(docs: Path = ROOT / "docs") -> dict:
+def pipeline_cpu_seconds(docs: Path = ROOT / "docs" / "data") -> dict:
     """The PGM pipeline's CPU seconds from its reports: GA (``ga_report.json``), validation
     (``validate_report.json``) and training (``pgm_train_report.json``); ``total`` is their sum."""
     parts = {}

@@ -63,7 +63,7 @@ def test_smoke_benchmark_runs_all_controllers_and_writes_json_and_png(tmp_path):
 def test_rescore_recomputes_the_comparison_from_the_stored_rows(tmp_path):
     import benchmark
 
-    src = json.loads((ROOT / "docs" / "benchmark_heldout.json").read_text())
+    src = json.loads((ROOT / "docs" / "data" / "benchmark_heldout.json").read_text())
     # a small file of the same format: the first 40 rows of each terrain of three controllers
     names = ["pgm", "tripod", "ppo"]
     rows = {n: [r for t in src["protocol"]["terrains"] for r in [r for r in src["episodes"][n] if r["terrain"] == t][:40]]
@@ -97,7 +97,7 @@ def test_rescore_recomputes_the_comparison_from_the_stored_rows(tmp_path):
 def test_merge_adds_replaces_and_reproduces_controllers():
     import benchmark
 
-    src = json.loads((ROOT / "docs" / "benchmark_heldout.json").read_text())
+    src = json.loads((ROOT / "docs" / "data" / "benchmark_heldout.json").read_text())
 
     def part(names, **changed):
         out = {**src, "controllers": list(names), "command": "scripts/benchmark.py --new"}
@@ -139,7 +139,7 @@ def test_bad_arguments_are_clear_errors(tmp_path):
 def test_shipped_results_match_their_printed_tables(name):
     import benchmark
 
-    shipped = ROOT / "docs" / name
+    shipped = ROOT / "docs" / "data" / name
     res = json.loads(shipped.read_text())
     # The tables are a pure function of the stored aggregates and costs...
     assert benchmark.render_tables(res) == res["tables"]
@@ -162,7 +162,7 @@ def test_shipped_heldout_results_are_the_protocols_and_recompute(name, robot):
     import benchmark
     from hexcpg import _core
 
-    res = json.loads((ROOT / "docs" / name).read_text())
+    res = json.loads((ROOT / "docs" / "data" / name).read_text())
     proto = res["protocol"]
     assert proto["robot"] == robot and proto["runs"] == 30 and proto["paths"] == [1, 2, 3]
     assert proto["seeds"] == {"flat": list(range(100, 104)), "nonflat": list(range(100, 108))}

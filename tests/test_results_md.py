@@ -26,7 +26,7 @@ def test_results_md_is_up_to_date():
 
 
 def test_readme_table_shows_the_evaluation_json():
-    ev = json.loads((ROOT / "docs" / "evaluation.json").read_text())
+    ev = json.loads((ROOT / "docs" / "data" / "evaluation.json").read_text())
     readme = (ROOT / "README.md").read_text()
     block = readme.split("<!-- results:begin -->", 1)[1].split("<!-- results:end -->", 1)[0]
     row = next(r for r in ev["results"] if r["terrain"] == "nonflat" and r["controller"] == "pgm")

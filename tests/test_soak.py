@@ -1,5 +1,5 @@
 """The soak's short version: ``scripts/soak.py`` over 40,000 physics steps (the long run's
-figures are in docs/robustness.md)."""
+figures are in docs/results.md, "Robustness", from docs/data/soak.json)."""
 
 import json
 import subprocess

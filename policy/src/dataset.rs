@@ -68,6 +68,11 @@ pub struct Record {
     /// The record re-scored on unseen fields (`hexcpg validate`); absent until validated.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub validation: Option<Validation>,
+    /// The tripod base gait whose Pure Pursuit law at the record's curvature this record is,
+    /// for a record added to the library rather than found by the GA
+    /// (`hexcpg validate --add-tripod`); absent for the GA's records.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tripod: Option<crate::controller::TripodGait>,
 }
 
 /// A record re-scored on obstacle fields the GA never saw ([`crate::validate`]).

@@ -876,6 +876,7 @@ impl Sweep {
                         rank,
                     },
                     validation: None,
+                    tripod: None,
                 };
                 if symmetric && run.spec.curvature > 0.0 {
                     let m: PgmParams = pgm.mirror();

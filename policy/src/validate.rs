@@ -15,9 +15,12 @@
 use hexcpg_env::ConfigError;
 use serde::{Deserialize, Serialize};
 
-use crate::dataset::{mean_by_height, Dataset, Record, Validation};
+use hexcpg_env::robot::RobotModel;
+
+use crate::controller::{TripodController, TripodGait};
+use crate::dataset::{mean_by_height, Dataset, Provenance, Record, Validation};
 use crate::ga::genome_of;
-use crate::sweep::{average, Job, Outcome};
+use crate::sweep::{average, Job, Outcome, RunSpec, SweepConfig};
 
 /// Settings of a validation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -88,6 +91,94 @@ pub fn validation_jobs(dataset: &Dataset, config: &ValidationConfig) -> Vec<Job>
         .collect()
 }
 
+/// Adds the tripod to the library (issue 28 rung 4): for every GA run of `dataset`, a record of
+/// `gait`'s Pure Pursuit law at the run's curvature ([`TripodController::params_for`]), and for
+/// a symmetric robot and `c > 0` one at `-c` (the law's mirror image, flagged `mirrored`), each
+/// with [`Record::tripod`] set. Each is scored as the GA scored the run's individuals: on the
+/// sweep's generation-0 fields with its rollout seconds, start, stall rule and objective
+/// ([`SweepConfig::fitness_jobs`], [`SweepConfig::scored`]), so its fitness, fell fraction,
+/// roughness and realized curvature compare with the run's records. Its provenance is the
+/// run's, generation 0, rank one past the run's last. Returns the records added. The dataset's
+/// `config` must be a [`SweepConfig`] (a merged dataset's is not).
+pub fn add_tripod_records(
+    dataset: &mut Dataset,
+    gait: TripodGait,
+    threads: usize,
+) -> Result<usize, String> {
+    gait.validate().map_err(|e| format!("--add-tripod: {e}"))?;
+    let sweep: SweepConfig = serde_json::from_value(dataset.config.clone()).map_err(|e| {
+        format!("--add-tripod needs the GA's settings in the dataset's config: {e}")
+    })?;
+    let law = TripodController::tuned(gait);
+    let mut planned: Vec<(Record, Job)> = Vec::new();
+    for (index, run) in dataset.runs.iter().enumerate() {
+        let model = RobotModel::preset(&run.robot).map_err(|e| e.to_string())?;
+        let rank = dataset
+            .records
+            .iter()
+            .filter(|r| r.provenance.run == index)
+            .map(|r| r.provenance.rank + 1)
+            .max()
+            .unwrap_or(0);
+        let mut curvatures = vec![(run.curvature, false)];
+        if model.degraded_leg.is_none() && run.curvature > 0.0 {
+            curvatures.push((-run.curvature, true));
+        }
+        for (c, mirrored) in curvatures {
+            let pgm = law.params_for(c);
+            let spec = RunSpec {
+                index,
+                obstacle_height: run.obstacle_height,
+                curvature: c,
+                robot: run.robot.clone(),
+                seed: run.seed,
+            };
+            for job in sweep.fitness_jobs(&spec, 0, None, genome_of(&pgm)) {
+                planned.push((
+                    Record {
+                        obstacle_height: run.obstacle_height,
+                        roughness: 0.0,
+                        curvature: c,
+                        realized_curvature: 0.0,
+                        robot: run.robot.clone(),
+                        model: model.features(),
+                        pgm,
+                        cpg: pgm.expand().to_vec(),
+                        fitness: 0.0,
+                        fell_fraction: 0.0,
+                        mirrored,
+                        provenance: Provenance {
+                            run: index,
+                            seed: run.seed,
+                            generation: 0,
+                            rank,
+                        },
+                        validation: None,
+                        tripod: Some(gait),
+                    },
+                    job,
+                ));
+            }
+        }
+    }
+    let jobs: Vec<Job> = planned.iter().map(|(_, j)| j.clone()).collect();
+    let pool = hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())?;
+    let outcomes = crate::ga_driver::evaluate_jobs(&pool, &jobs, &|| {})?;
+    let fields = sweep.fields;
+    let mut added = 0;
+    for (chunk, plan) in outcomes.chunks(fields).zip(planned.chunks(fields)) {
+        let s = sweep.scored(chunk);
+        let mut r = plan[0].0.clone();
+        r.fitness = s.fitness;
+        r.fell_fraction = s.fell_fraction;
+        r.roughness = s.roughness;
+        r.realized_curvature = s.realized_curvature;
+        dataset.records.push(r);
+        added += 1;
+    }
+    Ok(added)
+}
+
 /// Stores the outcomes of [`validation_jobs`] (same order) in the records' `validation`.
 pub fn apply(
     dataset: &mut Dataset,
@@ -124,6 +215,8 @@ pub struct ValidationReport {
     pub out: String,
     /// Records validated.
     pub records: usize,
+    /// Tripod records added before the validation (`--add-tripod`).
+    pub tripod_records_added: usize,
     /// Rollouts run.
     pub rollouts: usize,
     /// Records whose validation fell on at most a quarter of the fields.
@@ -170,6 +263,7 @@ pub fn run(
     Ok(ValidationReport {
         out: String::new(),
         records: dataset.records.len(),
+        tripod_records_added: 0,
         rollouts: jobs.len(),
         records_fell_at_most_a_quarter: dataset
             .records
@@ -269,5 +363,35 @@ mod tests {
             let e = cfg.validate().unwrap_err().to_string();
             assert!(e.contains(field), "{e}");
         }
+    }
+    #[test]
+    fn the_tripod_joins_every_run_scored_as_the_ga_scored_it() {
+        let mut d = tiny_dataset();
+        let before = d.records.len();
+        let gait = TripodGait {
+            a0: 0.09,
+            b: 0.04,
+            h: 0.22,
+        };
+        let added = add_tripod_records(&mut d, gait, 1).unwrap();
+        assert_eq!(added, 2, "one run at c = 0.4: the law at +c and its mirror at -c");
+        let new = &d.records[before..];
+        assert!(new.iter().all(|r| r.tripod == Some(gait)));
+        assert_eq!(new[0].pgm, TripodController::tuned(gait).params_for(0.4));
+        assert_eq!(new[1].pgm, TripodController::tuned(gait).params_for(-0.4));
+        assert_eq!(new[1].pgm, new[0].pgm.mirror());
+        assert!(new[1].mirrored && !new[0].mirrored);
+        let cfg: SweepConfig = serde_json::from_value(d.config.clone()).unwrap();
+        let spec = &cfg.runs()[0];
+        let jobs = cfg.fitness_jobs(spec, 0, None, genome_of(&new[0].pgm));
+        let out: Vec<Outcome> = jobs.iter().map(|j| run_job(j).unwrap()).collect();
+        assert_eq!(new[0].fitness, cfg.scored(&out).fitness);
+        assert!(new[0].provenance.rank >= 2);
+        // The file reads back, and a GA record has no tripod key.
+        let text = d.to_json();
+        assert_eq!(Dataset::from_json(&text).unwrap(), d);
+        assert!(!serde_json::to_string(&d.records[0]).unwrap().contains("tripod"));
+        let e = add_tripod_records(&mut d, TripodGait { b: 1.0, ..gait }, 1).unwrap_err();
+        assert!(e.contains("--add-tripod") && e.contains('b'), "{e}");
     }
 }

@@ -50,6 +50,7 @@ pub fn dataset(n: usize, seed: u64) -> Dataset {
                 rank: i,
             },
             validation: None,
+            tripod: None,
         });
     }
     Dataset {

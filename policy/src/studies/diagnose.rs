@@ -28,6 +28,12 @@ use crate::ga::genome_of;
 use crate::hazard::{Exposure, SurvivalConfig};
 use crate::sweep::{Job, DEFAULT_STALL_PROGRESS};
 
+/// The diagnosis's stall window (s): 10 s with less than 0.15 m of line integral. A 3 s
+/// window (the GA's lever) ends nearly every rollout on 0.10 m boxes within seconds, though a
+/// gait pressed against a box for 3 s often gets past it; an evaluation episode allows about
+/// 10 s per metre.
+pub const DIAGNOSIS_STALL_SECONDS: f64 = 10.0;
+
 /// Settings of a diagnosis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -38,7 +44,7 @@ pub struct DiagnoseConfig {
     pub seconds: f64,
     /// Master seed of the fields. Default 0.
     pub seed: u64,
-    /// The stall rule's window (s), in `[0, 60]` (0 = off). Default 3.
+    /// The stall rule's window (s), in `[0, 60]` (0 = off). Default [`DIAGNOSIS_STALL_SECONDS`].
     pub stall_seconds: f64,
     /// The stall rule's least line-integral gain (m), in `[0, 10]`. Default
     /// [`DEFAULT_STALL_PROGRESS`].
@@ -57,7 +63,7 @@ impl Default for DiagnoseConfig {
             fields: 20,
             seconds: 40.0,
             seed: 0,
-            stall_seconds: 3.0,
+            stall_seconds: DIAGNOSIS_STALL_SECONDS,
             stall_progress: DEFAULT_STALL_PROGRESS,
             heights: Vec::new(),
             curvatures: Vec::new(),

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use hexcpg_policy::dataset::write_atomic;
 use hexcpg_policy::hazard::SurvivalConfig;
-use hexcpg_policy::studies::diagnose::{self, DiagnoseConfig, SubjectKind};
+use hexcpg_policy::studies::diagnose::{
+    self, DiagnoseConfig, SubjectKind, DIAGNOSIS_STALL_SECONDS,
+};
 use hexcpg_policy::sweep::DEFAULT_STALL_PROGRESS;
 
 use crate::flags::{load_dataset, load_tuned_tripod, parse_numbers, PoolFlags};
@@ -30,7 +32,7 @@ pub struct DiagnoseArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// The stall rule's window (s), in [0, 60]; 0 = off.
-    #[arg(long, default_value_t = 3.0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = DIAGNOSIS_STALL_SECONDS, allow_hyphen_values = true)]
     stall_seconds: f64,
     /// The stall rule's least line-integral gain over the window (m), in [0, 10].
     #[arg(long, default_value_t = DEFAULT_STALL_PROGRESS, allow_hyphen_values = true)]

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use hexcpg_env::robot::{JointKind, RobotModel};
 use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
+use hexcpg_policy::controller::TripodGait;
 use hexcpg_policy::dataset::Dataset;
 use hexcpg_policy::defaults;
 use hexcpg_policy::evaluate::{EvalTerrain, PathSpec};
@@ -264,6 +265,34 @@ pub fn load_tuned_tripod(path: &Option<PathBuf>) -> Result<TuneFile, String> {
         Some(p) => TuneFile::load(p).map_err(|e| format!("--tuned-tripod {e}")),
         None => defaults::tuned_tripod(),
     }
+}
+
+/// Parses a tripod base gait: `tuned` (the file of `tuned` or the embedded tuned tripod),
+/// `tripod` (the shipped one) or three numbers `A0,B,H` (m); the error names the flag.
+pub fn parse_tripod(
+    flag: &str,
+    text: &str,
+    tuned: &Option<PathBuf>,
+) -> Result<TripodGait, String> {
+    let gait = match text {
+        "tuned" => load_tuned_tripod(tuned)?.winner,
+        "tripod" => TripodGait::shipped(),
+        _ => {
+            let v = parse_numbers(flag, text)?;
+            if v.len() != 3 {
+                return Err(format!(
+                    "{flag} {text:?}: give tuned, tripod or three numbers A0,B,H (m)"
+                ));
+            }
+            TripodGait {
+                a0: v[0],
+                b: v[1],
+                h: v[2],
+            }
+        }
+    };
+    gait.validate().map_err(|e| format!("{flag}: {e}"))?;
+    Ok(gait)
 }
 
 /// Parses a comma-separated list of names.

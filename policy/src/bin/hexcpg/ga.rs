@@ -4,11 +4,10 @@ use std::path::PathBuf;
 
 use hexcpg_policy::ga::GaConfig;
 use hexcpg_policy::ga_driver;
-use hexcpg_policy::controller::TripodGait;
 use hexcpg_policy::hazard::SurvivalConfig;
 use hexcpg_policy::sweep::{Objective, SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS};
 
-use crate::flags::{load_tuned_tripod, parse_names, parse_numbers, PoolFlags};
+use crate::flags::{parse_names, parse_numbers, parse_tripod, PoolFlags};
 use crate::output::{emit, flag_error};
 
 /// `hexcpg ga`'s flags.
@@ -144,7 +143,7 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
         pooled: a.pooled,
         warm_start: match &a.warm_start {
             None => None,
-            Some(w) => Some(warm_start(w, &a.tuned_tripod)?),
+            Some(w) => Some(parse_tripod("--warm-start", w, &a.tuned_tripod)?),
         },
     };
     config
@@ -166,27 +165,6 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
             r.threads, r.wall_seconds
         )
     })
-}
-
-/// `--warm-start`: `tuned`, `tripod` or `A0,B,H`.
-fn warm_start(text: &str, tuned: &Option<PathBuf>) -> Result<TripodGait, String> {
-    match text {
-        "tuned" => Ok(load_tuned_tripod(tuned)?.winner),
-        "tripod" => Ok(TripodGait::shipped()),
-        _ => {
-            let v = parse_numbers("--warm-start", text)?;
-            if v.len() != 3 {
-                return Err(format!(
-                    "--warm-start {text:?}: give tuned, tripod or three numbers A0,B,H (m)"
-                ));
-            }
-            Ok(TripodGait {
-                a0: v[0],
-                b: v[1],
-                h: v[2],
-            })
-        }
-    }
 }
 
 #[cfg(test)]

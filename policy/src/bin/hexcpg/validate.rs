@@ -7,7 +7,7 @@ use hexcpg_policy::dataset::{self, Dataset};
 use hexcpg_policy::sweep::DEFAULT_FALL_PENALTY;
 use hexcpg_policy::validate::{self, ValidationConfig};
 
-use crate::flags::PoolFlags;
+use crate::flags::{parse_tripod, PoolFlags};
 use crate::output::{emit, flag_error};
 
 /// `hexcpg validate`'s flags.
@@ -31,6 +31,15 @@ pub struct ValidateArgs {
     /// Subtracted from a rollout's line integral when the robot fell (m), in [0, 100].
     #[arg(long, default_value_t = DEFAULT_FALL_PENALTY, allow_hyphen_values = true)]
     fall_penalty: f64,
+    /// Before validating, add the tripod to the library: for every GA run a record of this
+    /// tripod's steering law at the run's curvature (and its mirror at -c), scored as the GA
+    /// scored the run: `tuned` (the embedded tuned tripod, or --tuned-tripod's), `tripod` or
+    /// `A0,B,H` (m).
+    #[arg(long)]
+    add_tripod: Option<String>,
+    /// The tuned tripod file of --add-tripod tuned; default: the embedded one.
+    #[arg(long)]
+    tuned_tripod: Option<PathBuf>,
     #[command(flatten)]
     pool: PoolFlags,
 }
@@ -50,12 +59,22 @@ pub fn run(a: &ValidateArgs) -> Result<(), String> {
     let mut d =
         Dataset::from_json(&text).map_err(|e| format!("--dataset {}: {e}", a.dataset.display()))?;
     dataset::probe_writable(&a.out).map_err(|e| format!("--out: {e}"))?;
+    let gait = match &a.add_tripod {
+        Some(t) => Some(parse_tripod("--add-tripod", t, &a.tuned_tripod)?),
+        None => None,
+    };
+    let added = match gait {
+        Some(g) => validate::add_tripod_records(&mut d, g, a.pool.threads.threads)?,
+        None => 0,
+    };
     let mut r = validate::run(&mut d, &config, a.pool.threads.threads, a.pool.progress())?;
     dataset::write_atomic(&a.out, &d.to_json())?;
     r.out = a.out.display().to_string();
+    r.tripod_records_added = added;
     emit(a.pool.json.json, &r, || {
         let mut text = format!(
-            "{} records validated on {} unseen fields x {} s ({} rollouts, {:.1} s on {} threads) -> {}; {} fell on at most a quarter of the fields\n",
+            "{}{} records validated on {} unseen fields x {} s ({} rollouts, {:.1} s on {} threads) -> {}; {} fell on at most a quarter of the fields\n",
+            if added > 0 { format!("{added} tripod records added; ") } else { String::new() },
             r.records, a.fields, a.seconds, r.rollouts, r.wall_seconds, r.threads, r.out,
             r.records_fell_at_most_a_quarter
         );
