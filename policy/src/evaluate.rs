@@ -29,7 +29,6 @@ use hexcpg_env::robot::RobotModel;
 use hexcpg_env::sensing::HeightMapConfig;
 use hexcpg_env::terrain::TerrainConfig;
 use hexcpg_env::{ConfigError, Episode, EpisodeConfig, Observation, PgmParams, TaskConfig};
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -39,7 +38,7 @@ use crate::controller::{
 use crate::dataset::Dataset;
 use crate::metrics::{periods_per_sample, EpisodeMeter};
 use crate::pgm::PgmModel;
-use crate::video::{EpisodeVideo, VideoSettings};
+use crate::progress::Progress;
 
 mod report;
 
@@ -347,40 +346,13 @@ pub fn run_episode_with(
     controller: &mut dyn Controller,
     on_period: impl FnMut(&Observation, &PgmParams),
 ) -> Result<EpisodeResult, ConfigError> {
-    run_episode_inner(spec, controller, on_period, |_| Ok(()))
+    run_episode_observed(spec, controller, on_period, |_| Ok(()))
 }
 
-/// [`run_episode`] with a video of the episode written to `path` (the same episode and result:
-/// recording frames does not change the simulation).
-pub fn run_episode_video(
-    spec: &EpisodeSpec,
-    controller: &mut dyn Controller,
-    path: &Path,
-    video: &VideoSettings,
-) -> Result<(EpisodeResult, u64), String> {
-    let mut v = EpisodeVideo::create(path, video)?;
-    let mut failure = None;
-    let mut started = false;
-    let r = run_episode_inner(
-        spec,
-        controller,
-        |_, _| {},
-        |ep| {
-            let done = if started { v.flush(ep) } else { v.begin(ep) };
-            started = true;
-            done.map_err(|e| {
-                failure = Some(e.clone());
-                ConfigError::invalid("--video", e)
-            })
-        },
-    );
-    let r = r.map_err(|e| failure.take().unwrap_or_else(|| e.to_string()))?;
-    Ok((r, v.finish()?))
-}
-
-/// The body of [`run_episode_with`]; `on_episode` sees the episode after the reset and after
-/// every step.
-fn run_episode_inner(
+/// [`run_episode_with`], and `on_episode` sees the episode after the reset and after every
+/// step (to film it: recording frames does not change the simulation); an error from it ends
+/// the episode with that error.
+pub fn run_episode_observed(
     spec: &EpisodeSpec,
     controller: &mut dyn Controller,
     mut on_period: impl FnMut(&Observation, &PgmParams),
@@ -666,36 +638,22 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())
 }
 
-/// An indicatif bar on stderr counting `len` episodes, labelled `label` (hidden unless `show`).
-pub fn progress_bar(label: &str, len: usize, show: bool) -> ProgressBar {
-    if !show {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(len as u64);
-    pb.set_style(
-        ProgressStyle::with_template(&format!(
-            "{label} [{{elapsed_precise}}] {{bar:40}} {{pos}}/{{len}} episodes (eta {{eta}})"
-        ))
-        .expect("valid template"),
-    );
-    pb
-}
-
 /// Runs each job `(episode index into specs, what make turns into a controller)` on `pool`,
-/// ticking `pb` once per episode; the results in job order (the same for any thread count).
+/// ticking `progress` once per episode; the results in job order (the same for any thread
+/// count).
 pub fn run_jobs<'a, J: Sync>(
     specs: &[EpisodeSpec],
     jobs: &[(usize, J)],
     make: impl Fn(&J) -> Box<dyn Controller + 'a> + Sync,
     pool: &rayon::ThreadPool,
-    pb: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<Vec<EpisodeResult>, String> {
     pool.install(|| {
         jobs.par_iter()
             .map(|(i, j)| {
                 let mut c = make(j);
                 let r = run_episode(&specs[*i], c.as_mut());
-                pb.inc(1);
+                progress.inc();
                 r.map_err(|e| e.to_string())
             })
             .collect()
@@ -703,14 +661,15 @@ pub fn run_jobs<'a, J: Sync>(
 }
 
 /// Makes the controllers of an evaluation's settings (the oracle built once from the dataset).
-struct ControllerFactory<'a> {
+pub struct ControllerFactory<'a> {
     settings: &'a EvalSettings,
     model: Option<&'a PgmModel>,
     oracle: Option<OracleController<'a>>,
 }
 
 impl<'a> ControllerFactory<'a> {
-    fn new(
+    /// A factory for `settings`' controllers; the oracle is built from `dataset` when given.
+    pub fn new(
         settings: &'a EvalSettings,
         model: Option<&'a PgmModel>,
         dataset: Option<&'a Dataset>,
@@ -726,7 +685,8 @@ impl<'a> ControllerFactory<'a> {
         })
     }
 
-    fn make(&self, kind: ControllerKind) -> Result<Box<dyn Controller + 'a>, String> {
+    /// A fresh controller of `kind`.
+    pub fn make(&self, kind: ControllerKind) -> Result<Box<dyn Controller + 'a>, String> {
         let s = self.settings;
         kind.controller(
             self.model,
@@ -739,15 +699,15 @@ impl<'a> ControllerFactory<'a> {
     }
 }
 
-/// Runs the evaluation on a pool of `threads` threads (0 = rayon's default), with an indicatif
-/// progress bar on stderr when `progress` is true.
+/// Runs the evaluation on a pool of `threads` threads (0 = rayon's default), reporting each
+/// episode to `progress`.
 pub fn evaluate(
     specs: &[EpisodeSpec],
     settings: &EvalSettings,
     model: Option<&PgmModel>,
     dataset: Option<&Dataset>,
     threads: usize,
-    progress: bool,
+    progress: &dyn Progress,
 ) -> Result<EvalReport, String> {
     let factory = ControllerFactory::new(settings, model, dataset)?;
     let controller = |kind: ControllerKind| factory.make(kind);
@@ -759,15 +719,15 @@ pub fn evaluate(
         .enumerate()
         .flat_map(|(i, _)| settings.controllers.iter().map(move |&c| (i, c)))
         .collect();
-    let pb = progress_bar("evaluate", jobs.len(), progress);
+    progress.start("evaluate", jobs.len() as u64, "episodes");
     let results = run_jobs(
         specs,
         &jobs,
         |&kind| controller(kind).expect("checked"),
         &thread_pool(threads)?,
-        &pb,
+        progress,
     );
-    pb.finish_and_clear();
+    progress.finish();
     let episodes = results?;
     let mut rows = Vec::new();
     let mut seen: Vec<(EvalTerrain, usize)> = Vec::new();
@@ -804,138 +764,6 @@ pub fn evaluate(
     })
 }
 
-/// Which of an evaluation's episodes `hexcpg evaluate --video` films.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum VideoChoice {
-    /// The episodes that did not reach the path's end (falls and time-outs).
-    Failures,
-    /// Every episode.
-    All,
-}
-
-impl VideoChoice {
-    /// Parses `failures` or `all`.
-    pub fn parse(s: &str) -> Result<VideoChoice, ConfigError> {
-        match s {
-            "failures" => Ok(VideoChoice::Failures),
-            "all" => Ok(VideoChoice::All),
-            _ => Err(ConfigError::invalid(
-                "--video-episodes",
-                format!("must be failures or all, got {s:?}"),
-            )),
-        }
-    }
-}
-
-/// One video written by [`record_videos`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct VideoRecord {
-    /// File name inside the video folder.
-    pub file: String,
-    /// Controller name.
-    pub controller: String,
-    /// Terrain.
-    pub terrain: EvalTerrain,
-    /// Path id.
-    pub path: usize,
-    /// Evaluation seed.
-    pub seed: u64,
-    /// Run index.
-    pub run: usize,
-    /// Episode seed.
-    pub episode_seed: u64,
-    /// `success`, `fall` or `timeout`.
-    pub outcome: String,
-    /// Frames in the video.
-    pub frames: u64,
-}
-
-/// Films up to `max` of `report`'s episodes chosen by `choice` (in report order) into `dir`,
-/// one MP4 each, replaying them with the same controllers (an episode replays bit for bit: a
-/// replay that ends differently is an error). Videos are made on a pool of `threads` threads.
-#[allow(clippy::too_many_arguments)]
-pub fn record_videos(
-    specs: &[EpisodeSpec],
-    report: &EvalReport,
-    model: Option<&PgmModel>,
-    dataset: Option<&Dataset>,
-    choice: VideoChoice,
-    max: usize,
-    dir: &Path,
-    video: &VideoSettings,
-    threads: usize,
-    progress: bool,
-) -> Result<Vec<VideoRecord>, String> {
-    let factory = ControllerFactory::new(&report.settings, model, dataset)?;
-    let chosen: Vec<(&EpisodeResult, usize, ControllerKind)> = report
-        .episodes
-        .iter()
-        .filter(|e| choice == VideoChoice::All || !e.success)
-        .take(max)
-        .map(|e| {
-            let i = specs
-                .iter()
-                .position(|s| {
-                    s.terrain == e.terrain && s.path == e.path && s.seed == e.seed && s.run == e.run
-                })
-                .ok_or_else(|| {
-                    format!(
-                        "no episode spec for {} path {} run {}",
-                        e.terrain.name(),
-                        e.path,
-                        e.run
-                    )
-                })?;
-            let kind = ControllerKind::parse(&e.controller).map_err(|e| e.to_string())?;
-            Ok((e, i, kind))
-        })
-        .collect::<Result<_, String>>()?;
-    std::fs::create_dir_all(dir).map_err(|e| format!("--video {}: {e}", dir.display()))?;
-    let pb = progress_bar("videos", chosen.len(), progress);
-    let out = thread_pool(threads)?.install(|| {
-        chosen
-            .par_iter()
-            .map(|(e, i, kind)| {
-                let mut c = factory.make(*kind)?;
-                let outcome = if e.success {
-                    "success"
-                } else if e.fell {
-                    "fall"
-                } else {
-                    "timeout"
-                };
-                let file = format!(
-                    "{}_{}_path{}_seed{}_run{}_{outcome}.mp4",
-                    e.controller,
-                    e.terrain.name(),
-                    e.path,
-                    e.seed,
-                    e.run
-                );
-                let (r, frames) = run_episode_video(&specs[*i], c.as_mut(), &dir.join(&file), video)?;
-                if (r.success, r.fell, r.time_s) != (e.success, e.fell, e.time_s) {
-                    return Err(format!(
-                        "the replay of {file} ended differently from the evaluation (a bug: episodes must replay bit for bit)"
-                    ));
-                }
-                pb.inc(1);
-                Ok(VideoRecord {
-                    file,
-                    controller: e.controller.clone(),
-                    terrain: e.terrain,
-                    path: e.path,
-                    seed: e.seed,
-                    run: e.run,
-                    episode_seed: e.episode_seed,
-                    outcome: outcome.into(),
-                    frames,
-                })
-            })
-            .collect::<Result<Vec<_>, String>>()
-    });
-    pb.finish_and_clear();
-    out
-}
 
 #[cfg(test)]
 mod tests {

@@ -1,15 +1,15 @@
-//! Runs a [`Sweep`] on a local rayon pool (`hexcpg ga`): a progress bar, an atomic checkpoint
+//! Runs a [`Sweep`] on a local rayon pool (`hexcpg ga`): progress reports, an atomic checkpoint
 //! after every generation, `--resume`, and the dataset written atomically at the end.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::dataset::{probe_writable, write_atomic, Dataset};
 use crate::ga::{GaConfig, Genome};
+use crate::progress::Progress;
 use crate::sweep::{average, run_job, Job, Outcome, RunSpec, Sweep, SweepConfig};
 
 /// File name of the checkpoint inside the checkpoint folder.
@@ -26,8 +26,6 @@ pub struct DriverOptions {
     pub resume: bool,
     /// Threads of the rollout pool (0 = one per core).
     pub threads: usize,
-    /// Show a progress bar on stderr.
-    pub progress: bool,
 }
 
 /// Figures of a finished run (`hexcpg ga --json`).
@@ -140,7 +138,11 @@ pub fn score_genomes(
 }
 
 /// Runs (or resumes) the sweep and writes the dataset.
-pub fn run(config: SweepConfig, opts: &DriverOptions) -> Result<DriverReport, String> {
+pub fn run(
+    config: SweepConfig,
+    opts: &DriverOptions,
+    progress: &dyn Progress,
+) -> Result<DriverReport, String> {
     config.validate().map_err(|e| e.to_string())?;
     probe_writable(&opts.out).map_err(|e| format!("--out: {e}"))?;
     let cp = checkpoint_path(opts);
@@ -171,44 +173,29 @@ pub fn run(config: SweepConfig, opts: &DriverOptions) -> Result<DriverReport, St
         } else {
             0
         };
-    let pb = ProgressBar::with_draw_target(
-        Some(remaining as u64),
-        if opts.progress {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:30}] {pos}/{len} rollouts {msg} | {elapsed_precise} elapsed, ETA {eta_precise}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    pb.enable_steady_tick(Duration::from_millis(500));
+    progress.start("ga", remaining as u64, "rollouts");
     let t0 = Instant::now();
     let (r0, s0) = (sweep.rollouts, sweep.physics_steps);
     while !sweep.is_done() {
         let g = sweep.generation();
-        pb.set_prefix(format!(
+        progress.label(&format!(
             "gen {}/{total_gens} ({} runs)",
             g + 1,
             sweep.runs.len()
         ));
         let jobs = sweep.ask();
-        let outcomes = evaluate_jobs(&pool, &jobs, &|| pb.inc(1))?;
+        let outcomes = evaluate_jobs(&pool, &jobs, &|| progress.inc())?;
         sweep.tell(&jobs, &outcomes).map_err(|e| e.to_string())?;
         write_atomic(&cp, &sweep.checkpoint_json())?;
         let wall = t0.elapsed().as_secs_f64().max(1e-9);
         if let Some((best, mean)) = sweep.last_stats() {
-            pb.set_message(format!(
+            progress.message(&format!(
                 "| best {best:.3} mean {mean:.3} (fitness, m, averaged over runs) | {:.1} rollouts/s",
                 (sweep.rollouts - r0) as f64 / wall
             ));
         }
     }
-    pb.finish_and_clear();
+    progress.finish();
     let wall = t0.elapsed().as_secs_f64().max(1e-9);
     let dataset: Dataset = sweep.dataset().map_err(|e| e.to_string())?;
     write_atomic(&opts.out, &dataset.to_json())?;

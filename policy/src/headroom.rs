@@ -18,7 +18,8 @@ use hexcpg_env::{ConfigError, Observation, TaskConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::controller::{Controller, TripodController, TripodGait};
-use crate::evaluate::{progress_bar, run_episode_with, EpisodeResult, EpisodeSpec};
+use crate::evaluate::{run_episode_with, EpisodeResult, EpisodeSpec};
+use crate::progress::Progress;
 
 /// A time-out's robot is stuck from the first 1 Hz sample after which it stays within this
 /// distance (m) of that sample's position.
@@ -212,12 +213,12 @@ pub fn run(
     specs: &[EpisodeSpec],
     config: &HeadroomConfig,
     pool: &rayon::ThreadPool,
-    progress: bool,
+    progress: &dyn Progress,
 ) -> Result<HeadroomReport, String> {
     use rayon::prelude::*;
     config.validate().map_err(|e| e.to_string())?;
     let base = TripodController::tuned(config.base);
-    let pb = progress_bar("base gait", specs.len(), progress);
+    progress.start("base gait", specs.len() as u64, "episodes");
     // The base runs, with the roughness each period observed.
     let base_runs: Vec<(EpisodeResult, Vec<f64>)> = pool.install(|| {
         specs
@@ -226,12 +227,12 @@ pub fn run(
                 let mut c = base;
                 let mut e = Vec::new();
                 let r = run_episode_with(s, &mut c, |o, _| e.push(o.roughness));
-                pb.inc(1);
+                progress.inc();
                 r.map(|r| (r, e)).map_err(|e| e.to_string())
             })
             .collect::<Result<Vec<_>, String>>()
     })?;
-    pb.finish_and_clear();
+    progress.finish();
     let mut failures = Vec::new();
     let mut plans = Vec::new();
     let mut controls = Vec::new();
@@ -308,13 +309,13 @@ pub fn run(
             .map(|r| r.success)
             .map_err(|e| e.to_string())
     };
-    let pb = progress_bar("replays", plans.len() + controls.len(), progress);
+    progress.start("replays", (plans.len() + controls.len()) as u64, "episodes");
     let kept: Vec<bool> = pool.install(|| {
         controls
             .par_iter()
             .map(|&(i, c, from, to)| {
                 let r = replay(i, c, from, to);
-                pb.inc(1);
+                progress.inc();
                 r
             })
             .collect::<Result<Vec<_>, String>>()
@@ -330,12 +331,12 @@ pub fn run(
             .par_iter()
             .map(|&(i, _, c, from, to)| {
                 let r = replay(i, c, from, to);
-                pb.inc(1);
+                progress.inc();
                 r
             })
             .collect::<Result<Vec<_>, String>>()
     })?;
-    pb.finish_and_clear();
+    progress.finish();
     for (&(_, f, c, _, _), &ok) in plans.iter().zip(&saved) {
         if ok {
             failures[f].saved_by.push(c);

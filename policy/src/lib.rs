@@ -5,7 +5,6 @@
 //! closed-loop controllers, the paper's evaluation, the comparison protocol's seeds and
 //! statistics, the tuned tripod's grid search and the headroom study.
 
-pub mod bench;
 pub mod controller;
 pub mod dataset;
 pub mod defaults;
@@ -17,10 +16,10 @@ pub mod headroom;
 pub mod metrics;
 pub mod params_file;
 pub mod pgm;
+pub mod progress;
 pub mod protocol;
 pub mod stats;
 pub mod studies;
 pub mod sweep;
 pub mod tune;
 pub mod validate;
-pub mod video;

@@ -24,8 +24,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::controller::{TripodController, TripodGait, TRIPOD_STEERING_GAIN};
 use crate::evaluate::{
-    progress_bar, run_jobs, thread_pool, EpisodeResult, EpisodeSpec, EvalTerrain,
+    run_jobs, thread_pool, EpisodeResult, EpisodeSpec, EvalTerrain,
 };
+use crate::progress::Progress;
 use crate::protocol::MIN_SELECTION_COURSE_EPISODES;
 
 /// The file's `format` tag.
@@ -307,7 +308,7 @@ pub fn tune(
     keep: usize,
     command: String,
     threads: usize,
-    progress: bool,
+    progress: &dyn Progress,
 ) -> Result<TuneFile, String> {
     grid.validate().map_err(|e| e.to_string())?;
     if specs.is_empty() || keep == 0 {
@@ -318,10 +319,10 @@ pub fn tune(
     let (screen, rest): (Vec<usize>, Vec<usize>) =
         (0..specs.len()).partition(|i| !halving || i % SCREEN_EVERY == 0);
     let keep = keep.min(points.len());
-    let pb = progress_bar(
+    progress.start(
         "tune-tripod",
-        points.len() * screen.len() + keep * rest.len(),
-        progress,
+        (points.len() * screen.len() + keep * rest.len()) as u64,
+        "episodes",
     );
     let pool = thread_pool(threads)?;
     let run = |episodes: &[usize], pts: &[usize]| -> Result<Vec<Vec<EpisodeResult>>, String> {
@@ -334,7 +335,7 @@ pub fn tune(
             &jobs,
             |&p| Box::new(TripodController::tuned(points[p])),
             &pool,
-            &pb,
+            progress,
         )?;
         Ok(flat
             .chunks(episodes.len().max(1))
@@ -360,7 +361,7 @@ pub fn tune(
         let both: Vec<&EpisodeResult> = screened[p].iter().chain(&more[k]).collect();
         full[p] = Some(Outcome::of(&both));
     }
-    pb.finish_and_clear();
+    progress.finish();
     let mut ranked = finalists.clone();
     ranked.sort_by(|&a, &b| full[a].unwrap().rank_cmp(&full[b].unwrap()));
     ranked.extend(order[keep..].iter().copied());
@@ -404,6 +405,7 @@ pub fn tune(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::progress::Silent;
     use crate::evaluate::{evaluation_episodes, PathSpec, DEFAULT_PARAM_RAMP};
     use hexcpg_env::robot::RobotModel;
 
@@ -479,7 +481,7 @@ mod tests {
             b: vec![0.02, 0.06],
             h: vec![0.20, 0.24],
         };
-        let f = tune(&grid, &specs, selection(&specs), 2, "cmd".into(), 2, false).unwrap();
+        let f = tune(&grid, &specs, selection(&specs), 2, "cmd".into(), 2, &Silent).unwrap();
         assert!(f.schedule.halving);
         assert_eq!(f.schedule.screen_episodes, 2);
         assert_eq!(f.schedule.episodes_run, 4 * 2 + 2 * 6);
@@ -509,10 +511,10 @@ mod tests {
         }
         assert!(f.provisional && f.provisional_reason.as_ref().unwrap().contains("600"));
         assert_eq!(TuneFile::from_json(&f.to_json()).unwrap(), f);
-        let one = tune(&grid, &specs, selection(&specs), 2, "cmd".into(), 1, false).unwrap();
+        let one = tune(&grid, &specs, selection(&specs), 2, "cmd".into(), 1, &Silent).unwrap();
         assert_eq!(one.to_json(), f.to_json());
         // keep >= points: no screening, every point on every episode.
-        let all = tune(&grid, &specs, selection(&specs), 4, "cmd".into(), 2, false).unwrap();
+        let all = tune(&grid, &specs, selection(&specs), 4, "cmd".into(), 2, &Silent).unwrap();
         assert!(!all.schedule.halving && all.points.iter().all(|p| p.full.unwrap().episodes == 8));
         assert_eq!(all.schedule.episodes_run, 32);
     }

@@ -229,35 +229,21 @@ pub struct ValidationReport {
     pub threads: usize,
 }
 
-/// Validates `dataset` on a pool of `threads` threads (0 = one per core), with a progress bar
-/// on stderr when `progress`; the caller writes the result.
+/// Validates `dataset` on a pool of `threads` threads (0 = one per core), reporting each rollout
+/// to `progress`; the caller writes the result.
 pub fn run(
     dataset: &mut Dataset,
     config: &ValidationConfig,
     threads: usize,
-    progress: bool,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<ValidationReport, String> {
     config.validate().map_err(|e| e.to_string())?;
     let jobs = validation_jobs(dataset, config);
     let pool = hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())?;
-    let pb = indicatif::ProgressBar::with_draw_target(
-        Some(jobs.len() as u64),
-        if progress {
-            indicatif::ProgressDrawTarget::stderr()
-        } else {
-            indicatif::ProgressDrawTarget::hidden()
-        },
-    );
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "validate [{bar:30}] {pos}/{len} rollouts | {elapsed_precise} elapsed, ETA {eta_precise}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
+    progress.start("validate", jobs.len() as u64, "rollouts");
     let t0 = std::time::Instant::now();
-    let outcomes = crate::ga_driver::evaluate_jobs(&pool, &jobs, &|| pb.inc(1))?;
-    pb.finish_and_clear();
+    let outcomes = crate::ga_driver::evaluate_jobs(&pool, &jobs, &|| progress.inc())?;
+    progress.finish();
     apply(dataset, config, &outcomes)?;
     let by_height = mean_by_height(&dataset.records, Record::robust_fell_fraction);
     Ok(ValidationReport {

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use hexcpg_env::robot::JointKind;
 use hexcpg_env::EpisodeConfig;
-use hexcpg_policy::bench;
+use crate::throughput as bench;
 
 use crate::flags::{check_flag, load_model, JointsFlag, JsonFlag};
 use crate::output::emit;
@@ -80,7 +80,7 @@ fn run_physics(a: &BenchArgs) -> Result<(), String> {
 fn run_render(a: &BenchArgs) -> Result<(), String> {
     let (lo, hi) = hexcpg_env::render::RENDER_SIDE_RANGE;
     check_flag("--size", a.size as f64, lo as f64, hi as f64)?;
-    hexcpg_policy::video::check_video(a.size, a.size, 30.0)
+    crate::video::check_video(a.size, a.size, 30.0)
         .map_err(|e| e.replace("--width and --height", "--size"))?;
     check_flag("--repeats", a.repeats as f64, 1.0, 100.0)?;
     let r = bench::render(a.size, a.size, a.repeats)?;

@@ -9,8 +9,8 @@ use hexcpg_env::{Episode, TaskConfig};
 use hexcpg_policy::controller::{StuckEvidence, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
 use hexcpg_policy::dataset::{probe_writable, write_atomic};
 use hexcpg_policy::evaluate::{
-    evaluate, evaluation_episodes, record_videos, ControllerKind, EpisodeSpec, EvalReport,
-    EvalSettings, PathSpec, VideoChoice, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
+    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings,
+    PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
     ROUGHNESS_RADIUS_RANGE,
 };
 use serde_json::json;
@@ -19,7 +19,9 @@ use crate::flags::{
     check_flag, load_dataset, load_model, load_tuned_tripod, parse_list, parse_paths, parse_seeds,
     parse_terrains, seeds_text, JsonFlag, RobotFlag, ThreadsFlag, VideoLookFlags,
 };
+use crate::bar::Bar;
 use crate::output::{emit, to_value};
+use crate::video::{record_videos, VideoChoice};
 
 /// `hexcpg evaluate`'s flags.
 #[derive(clap::Args)]
@@ -221,7 +223,7 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         model.as_ref(),
         dataset.as_ref(),
         a.threads.threads,
-        true,
+        &Bar::new(true),
     )?;
     emit(a.json.json, &report.summary_json(), || {
         let seed = match seeds.as_slice() {
@@ -265,7 +267,7 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
             dir,
             &settings,
             a.threads.threads,
-            true,
+            &Bar::new(true),
         )?;
         let index = json!({"camera": a.look.camera, "width": a.look.width, "height": a.look.height,
                            "fps": a.look.fps, "videos": videos});

@@ -40,8 +40,8 @@ pub struct VideoLookFlags {
 
 impl VideoLookFlags {
     /// The settings; the error names the flag.
-    pub fn settings(&self) -> Result<hexcpg_policy::video::VideoSettings, String> {
-        hexcpg_policy::video::VideoSettings::from_flags(
+    pub fn settings(&self) -> Result<crate::video::VideoSettings, String> {
+        crate::video::VideoSettings::from_flags(
             &self.camera,
             self.width,
             self.height,

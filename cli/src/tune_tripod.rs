@@ -14,6 +14,7 @@ use hexcpg_policy::protocol::check_selection_seeds;
 use hexcpg_policy::tune::{self, Grid, Selection, DEFAULT_KEEP};
 use serde_json::json;
 
+use crate::bar::Bar;
 use crate::flags::{
     check_flag, parse_numbers, parse_paths, parse_seeds, parse_terrains, seeds_text, PoolFlags,
     RobotFlag,
@@ -138,7 +139,7 @@ pub fn run(a: &TuneTripodArgs) -> Result<(), String> {
         a.keep,
         command,
         a.pool.threads.threads,
-        a.pool.progress(),
+        &Bar::new(a.pool.progress()),
     )?;
     let wall = t0.elapsed().as_secs_f64();
     write_atomic(&a.out, &file.to_json())?;

@@ -12,6 +12,7 @@ use hexcpg_policy::evaluate::{
 use hexcpg_policy::headroom::{self, HeadroomConfig};
 use hexcpg_policy::protocol::check_selection_seeds;
 
+use crate::bar::Bar;
 use crate::flags::{
     check_flag, load_tuned_tripod, parse_numbers, parse_paths, parse_seeds, PoolFlags, RobotFlag,
 };
@@ -108,7 +109,7 @@ pub fn run(a: &HeadroomArgs) -> Result<(), String> {
     )
     .map_err(|e| e.to_string())?;
     let pool = thread_pool(a.pool.threads.threads)?;
-    let r = headroom::run(&specs, &config, &pool, a.pool.progress())?;
+    let r = headroom::run(&specs, &config, &pool, &Bar::new(a.pool.progress()))?;
     emit(a.pool.json.json, &to_value(&r)?, || {
         let mut t = format!(
             "hexcpg headroom: base gait a0 {:.3} b {:.3} h {:.3} on {} course episodes: {} successes, {} falls, {} time-outs\n",

@@ -5,11 +5,13 @@ use std::path::PathBuf;
 
 use hexcpg_policy::dataset::write_atomic;
 use hexcpg_policy::hazard::SurvivalConfig;
+use hexcpg_policy::progress::Progress;
 use hexcpg_policy::studies::diagnose::{
     self, DiagnoseConfig, SubjectKind, DIAGNOSIS_STALL_SECONDS,
 };
 use hexcpg_policy::sweep::DEFAULT_STALL_PROGRESS;
 
+use crate::bar::Bar;
 use crate::flags::{load_dataset, load_tuned_tripod, parse_numbers, PoolFlags};
 use crate::output::{emit, flag_error};
 
@@ -79,11 +81,10 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
     let dataset = load_dataset(&a.dataset).map_err(|e| format!("--dataset {e}"))?;
     let tuned = load_tuned_tripod(&a.tuned_tripod)?.winner;
     let jobs = diagnose::diagnosis_jobs(&dataset, &config, tuned).len();
-    let pb = hexcpg_policy::evaluate::progress_bar("diagnose", jobs, a.pool.progress());
-    let report = diagnose::run(&dataset, &config, tuned, a.pool.threads.threads, &|| {
-        pb.inc(1)
-    })?;
-    pb.finish_and_clear();
+    let bar = Bar::new(a.pool.progress());
+    bar.start("diagnose", jobs as u64, "rollouts");
+    let report = diagnose::run(&dataset, &config, tuned, a.pool.threads.threads, &|| bar.inc())?;
+    bar.finish();
     if let Some(out) = &a.out {
         let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
         write_atomic(out, &(text + "\n"))?;

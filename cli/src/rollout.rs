@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use hexcpg_env::params::Gait;
 use hexcpg_env::{ConfigError, Episode};
-use hexcpg_policy::video::EpisodeVideo;
+use crate::video::EpisodeVideo;
 use hexcpg_policy::{dataset, params_file};
 use serde_json::json;
 

@@ -12,6 +12,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod bar;
 mod bench;
 mod diagnose;
 mod evaluate;
@@ -23,7 +24,9 @@ mod output;
 mod rollout;
 mod train;
 mod tune_tripod;
+mod throughput;
 mod validate;
+mod video;
 
 #[derive(Parser)]
 #[command(

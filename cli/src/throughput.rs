@@ -9,11 +9,11 @@ use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{ConfigError, CpgParams, Episode, EpisodeConfig};
 use serde::Serialize;
 
-use crate::controller::{observation_context, Controller, PgmController, DEFAULT_SWITCH_MARGIN};
-use crate::evaluate::{
+use hexcpg_policy::controller::{observation_context, Controller, PgmController, DEFAULT_SWITCH_MARGIN};
+use hexcpg_policy::evaluate::{
     evaluation_config, EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };
-use crate::pgm::{Context, PgmModel};
+use hexcpg_policy::pgm::{Context, PgmModel};
 
 /// Figures of the batched part.
 #[derive(Debug, Clone, Serialize)]

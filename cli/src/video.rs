@@ -6,7 +6,17 @@ use std::path::{Path, PathBuf};
 
 use bytes::Bytes;
 use hexcpg_env::render::{check_fps, CameraKind, RenderConfig, Renderer};
-use hexcpg_env::Episode;
+use hexcpg_env::{ConfigError, Episode};
+use hexcpg_policy::controller::Controller;
+use hexcpg_policy::dataset::Dataset;
+use hexcpg_policy::evaluate::{
+    run_episode_observed, thread_pool, ControllerFactory, ControllerKind, EpisodeResult,
+    EpisodeSpec, EvalReport, EvalTerrain,
+};
+use hexcpg_policy::pgm::PgmModel;
+use hexcpg_policy::progress::Progress;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use mp4::{
     AvcConfig, FourCC, MediaConfig, Mp4Config, Mp4Sample, Mp4Writer, TrackConfig, TrackType,
 };
@@ -273,6 +283,170 @@ impl EpisodeVideo {
     pub fn finish(self) -> Result<u64, String> {
         self.writer.finish()
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Videos of evaluation episodes (`hexcpg rollout --video`, `hexcpg evaluate --video`)
+
+/// [`run_episode`] with a video of the episode written to `path` (the same episode and result:
+/// recording frames does not change the simulation).
+pub fn run_episode_video(
+    spec: &EpisodeSpec,
+    controller: &mut dyn Controller,
+    path: &Path,
+    video: &VideoSettings,
+) -> Result<(EpisodeResult, u64), String> {
+    let mut v = EpisodeVideo::create(path, video)?;
+    let mut failure = None;
+    let mut started = false;
+    let r = run_episode_observed(
+        spec,
+        controller,
+        |_, _| {},
+        |ep| {
+            let done = if started { v.flush(ep) } else { v.begin(ep) };
+            started = true;
+            done.map_err(|e| {
+                failure = Some(e.clone());
+                ConfigError::invalid("--video", e)
+            })
+        },
+    );
+    let r = r.map_err(|e| failure.take().unwrap_or_else(|| e.to_string()))?;
+    Ok((r, v.finish()?))
+}
+
+/// Which of an evaluation's episodes `hexcpg evaluate --video` films.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VideoChoice {
+    /// The episodes that did not reach the path's end (falls and time-outs).
+    Failures,
+    /// Every episode.
+    All,
+}
+
+impl VideoChoice {
+    /// Parses `failures` or `all`.
+    pub fn parse(s: &str) -> Result<VideoChoice, ConfigError> {
+        match s {
+            "failures" => Ok(VideoChoice::Failures),
+            "all" => Ok(VideoChoice::All),
+            _ => Err(ConfigError::invalid(
+                "--video-episodes",
+                format!("must be failures or all, got {s:?}"),
+            )),
+        }
+    }
+}
+
+/// One video written by [`record_videos`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VideoRecord {
+    /// File name inside the video folder.
+    pub file: String,
+    /// Controller name.
+    pub controller: String,
+    /// Terrain.
+    pub terrain: EvalTerrain,
+    /// Path id.
+    pub path: usize,
+    /// Evaluation seed.
+    pub seed: u64,
+    /// Run index.
+    pub run: usize,
+    /// Episode seed.
+    pub episode_seed: u64,
+    /// `success`, `fall` or `timeout`.
+    pub outcome: String,
+    /// Frames in the video.
+    pub frames: u64,
+}
+
+/// Films up to `max` of `report`'s episodes chosen by `choice` (in report order) into `dir`,
+/// one MP4 each, replaying them with the same controllers (an episode replays bit for bit: a
+/// replay that ends differently is an error). Videos are made on a pool of `threads` threads.
+#[allow(clippy::too_many_arguments)]
+pub fn record_videos(
+    specs: &[EpisodeSpec],
+    report: &EvalReport,
+    model: Option<&PgmModel>,
+    dataset: Option<&Dataset>,
+    choice: VideoChoice,
+    max: usize,
+    dir: &Path,
+    video: &VideoSettings,
+    threads: usize,
+    progress: &dyn Progress,
+) -> Result<Vec<VideoRecord>, String> {
+    let factory = ControllerFactory::new(&report.settings, model, dataset)?;
+    let chosen: Vec<(&EpisodeResult, usize, ControllerKind)> = report
+        .episodes
+        .iter()
+        .filter(|e| choice == VideoChoice::All || !e.success)
+        .take(max)
+        .map(|e| {
+            let i = specs
+                .iter()
+                .position(|s| {
+                    s.terrain == e.terrain && s.path == e.path && s.seed == e.seed && s.run == e.run
+                })
+                .ok_or_else(|| {
+                    format!(
+                        "no episode spec for {} path {} run {}",
+                        e.terrain.name(),
+                        e.path,
+                        e.run
+                    )
+                })?;
+            let kind = ControllerKind::parse(&e.controller).map_err(|e| e.to_string())?;
+            Ok((e, i, kind))
+        })
+        .collect::<Result<_, String>>()?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("--video {}: {e}", dir.display()))?;
+    progress.start("videos", chosen.len() as u64, "videos");
+    let out = thread_pool(threads)?.install(|| {
+        chosen
+            .par_iter()
+            .map(|(e, i, kind)| {
+                let mut c = factory.make(*kind)?;
+                let outcome = if e.success {
+                    "success"
+                } else if e.fell {
+                    "fall"
+                } else {
+                    "timeout"
+                };
+                let file = format!(
+                    "{}_{}_path{}_seed{}_run{}_{outcome}.mp4",
+                    e.controller,
+                    e.terrain.name(),
+                    e.path,
+                    e.seed,
+                    e.run
+                );
+                let (r, frames) = run_episode_video(&specs[*i], c.as_mut(), &dir.join(&file), video)?;
+                if (r.success, r.fell, r.time_s) != (e.success, e.fell, e.time_s) {
+                    return Err(format!(
+                        "the replay of {file} ended differently from the evaluation (a bug: episodes must replay bit for bit)"
+                    ));
+                }
+                progress.inc();
+                Ok(VideoRecord {
+                    file,
+                    controller: e.controller.clone(),
+                    terrain: e.terrain,
+                    path: e.path,
+                    seed: e.seed,
+                    run: e.run,
+                    episode_seed: e.episode_seed,
+                    outcome: outcome.into(),
+                    frames,
+                })
+            })
+            .collect::<Result<Vec<_>, String>>()
+    });
+    progress.finish();
+    out
 }
 
 #[cfg(test)]

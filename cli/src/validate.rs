@@ -7,6 +7,7 @@ use hexcpg_policy::dataset::{self, Dataset};
 use hexcpg_policy::sweep::DEFAULT_FALL_PENALTY;
 use hexcpg_policy::validate::{self, ValidationConfig};
 
+use crate::bar::Bar;
 use crate::flags::{parse_tripod, PoolFlags};
 use crate::output::{emit, flag_error};
 
@@ -67,7 +68,12 @@ pub fn run(a: &ValidateArgs) -> Result<(), String> {
         Some(g) => validate::add_tripod_records(&mut d, g, a.pool.threads.threads)?,
         None => 0,
     };
-    let mut r = validate::run(&mut d, &config, a.pool.threads.threads, a.pool.progress())?;
+    let mut r = validate::run(
+        &mut d,
+        &config,
+        a.pool.threads.threads,
+        &Bar::new(a.pool.progress()),
+    )?;
     dataset::write_atomic(&a.out, &d.to_json())?;
     r.out = a.out.display().to_string();
     r.tripod_records_added = added;

@@ -7,6 +7,7 @@ use hexcpg_policy::ga_driver;
 use hexcpg_policy::hazard::SurvivalConfig;
 use hexcpg_policy::sweep::{Objective, SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS};
 
+use crate::bar::Bar;
 use crate::flags::{parse_names, parse_numbers, parse_tripod, PoolFlags};
 use crate::output::{emit, flag_error};
 
@@ -155,9 +156,8 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
         checkpoint_dir: a.checkpoint.clone(),
         resume: a.resume,
         threads: a.pool.threads.threads,
-        progress: a.pool.progress(),
     };
-    let r = ga_driver::run(config, &opts)?;
+    let r = ga_driver::run(config, &opts, &Bar::new(a.pool.progress()))?;
     emit(a.pool.json.json, &r, || {
         format!(
             "{} GA runs, {} records -> {}; {} rollouts ({:.1}/s, {:.0} physics steps/s) on {} threads in {:.1} s\n",
