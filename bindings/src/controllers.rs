@@ -10,14 +10,14 @@ use std::sync::Mutex;
 
 use hexcpg_env::params::{CpgParams, PgmParams};
 use hexcpg_env::{EpisodeConfig, OBS_DIM};
-use hexcpg_policy::controller::{
+use hexcpg_policy::control::{
     self, decide_sequence, Controller, OracleController, TripodController, TripodGait,
 };
-use hexcpg_policy::dataset::Dataset;
-use hexcpg_policy::evaluate::{self, ControllerKind, EpisodeSpec, EvalTerrain};
-use hexcpg_policy::metrics::MeteredBatch as Batch;
+use hexcpg_policy::ga::dataset::Dataset;
+use hexcpg_policy::eval::{self, ControllerKind, EpisodeSpec, EvalTerrain};
+use hexcpg_policy::eval::metrics::MeteredBatch as Batch;
 use hexcpg_policy::pgm::PgmModel;
-use hexcpg_policy::tune::TuneFile;
+use hexcpg_policy::studies::tune::TuneFile;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -254,7 +254,7 @@ impl EvalController {
 #[pymethods]
 impl EvalController {
     #[new]
-    #[pyo3(signature = (controller, model_json=None, dataset_json=None, beam_width=controller::DEFAULT_BEAM_WIDTH, switch_margin=controller::DEFAULT_SWITCH_MARGIN, tuned_tripod_json=None))]
+    #[pyo3(signature = (controller, model_json=None, dataset_json=None, beam_width=control::DEFAULT_BEAM_WIDTH, switch_margin=control::DEFAULT_SWITCH_MARGIN, tuned_tripod_json=None))]
     fn new(
         controller: &str,
         model_json: Option<&str>,
@@ -294,7 +294,7 @@ impl EvalController {
         let (result, trace) = detach(py, || {
             self.with_controller(|c| {
                 let mut trace: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
-                let r = evaluate::run_episode_with(&spec, c, |o, p| {
+                let r = eval::run_episode_with(&spec, c, |o, p| {
                     trace.push((o.to_f64_vec(), p.expand().to_vec()))
                 });
                 (r, trace)
@@ -325,7 +325,7 @@ impl EvalController {
 }
 
 /// Episodes stepped together, each until it terminates or reaches its step limit, with the
-/// evaluation's measures (`hexcpg_policy::metrics`): the runner of `hexcpg.benchmarking`.
+/// evaluation's measures (`hexcpg_policy::eval::metrics`): the runner of `hexcpg.benchmarking`.
 #[pyclass(module = "hexcpg._core")]
 pub struct MeteredBatch {
     inner: Mutex<Batch>,
@@ -413,8 +413,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<OracleCore>()?;
     m.add_class::<EvalController>()?;
     m.add_class::<MeteredBatch>()?;
-    m.add("TRIPOD_STEERING_GAIN", controller::TRIPOD_STEERING_GAIN)?;
-    m.add("DEFAULT_BEAM_WIDTH", controller::DEFAULT_BEAM_WIDTH)?;
-    m.add("DEFAULT_SWITCH_MARGIN", controller::DEFAULT_SWITCH_MARGIN)?;
+    m.add("TRIPOD_STEERING_GAIN", control::TRIPOD_STEERING_GAIN)?;
+    m.add("DEFAULT_BEAM_WIDTH", control::DEFAULT_BEAM_WIDTH)?;
+    m.add("DEFAULT_SWITCH_MARGIN", control::DEFAULT_SWITCH_MARGIN)?;
     Ok(())
 }

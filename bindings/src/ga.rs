@@ -6,8 +6,8 @@
 
 use hexcpg_env::params::{PgmParams, NUM_PGM_PARAMS};
 use hexcpg_policy::ga::{genome_of, Ga, GaConfig, Genome};
-use hexcpg_policy::ga_driver;
-use hexcpg_policy::sweep::{Job, Outcome, Sweep, SweepConfig};
+use hexcpg_policy::ga::driver;
+use hexcpg_policy::ga::sweep::{Job, Outcome, Sweep, SweepConfig};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
@@ -126,7 +126,7 @@ impl GeneticAlgorithm {
 /// of `threads` threads with the GIL released. Field `f` has the sweep's seed
 /// `field_seed(seed, f)`.
 #[pyfunction]
-#[pyo3(signature = (genomes, curvature, obstacle_height=0.0, density=2.0, robot="standard", fields=1, seconds=6.0, seed=0, threads=0, fall_penalty=hexcpg_policy::sweep::DEFAULT_FALL_PENALTY))]
+#[pyo3(signature = (genomes, curvature, obstacle_height=0.0, density=2.0, robot="standard", fields=1, seconds=6.0, seed=0, threads=0, fall_penalty=hexcpg_policy::ga::sweep::DEFAULT_FALL_PENALTY))]
 #[allow(clippy::too_many_arguments)]
 pub fn score_genomes<'py>(
     py: Python<'py>,
@@ -143,7 +143,7 @@ pub fn score_genomes<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let g = genomes_of(&genomes)?;
     let scores = detach(py, || {
-        ga_driver::score_genomes(
+        driver::score_genomes(
             &g,
             obstacle_height,
             curvature,
@@ -162,7 +162,7 @@ pub fn score_genomes<'py>(
 
 fn run_jobs(jobs: &[Job], threads: usize) -> PyResult<Vec<Outcome>> {
     let pool = hexcpg_env::batch::thread_pool(threads).map_err(verr)?;
-    ga_driver::evaluate_jobs(&pool, jobs, &|| {}).map_err(PyValueError::new_err)
+    driver::evaluate_jobs(&pool, jobs, &|| {}).map_err(PyValueError::new_err)
 }
 
 /// Runs rollout jobs (a JSON list, as `GASweep.ask_jobs` gives) on `threads` threads with the
@@ -192,7 +192,7 @@ pub fn default_sweep_config_json() -> String {
     serde_json::to_string(&SweepConfig::default()).expect("config serialises")
 }
 
-/// The GA sweep as ask/tell over rollout jobs (see `hexcpg_policy::sweep`).
+/// The GA sweep as ask/tell over rollout jobs (see `hexcpg_policy::ga::sweep`).
 #[pyclass(module = "hexcpg._core", name = "GASweep")]
 pub struct GaSweep {
     sweep: Sweep,

@@ -24,7 +24,7 @@ use hexcpg_env::path::{evaluation_path, random_path, NUM_EVALUATION_PATHS};
 use hexcpg_env::robot::{RobotModel, ROBOT_PRESETS};
 use hexcpg_env::terrain::{paper_obstacle_heights, PAPER_HEIGHTS};
 use hexcpg_env::{Episode, EpisodeConfig, Observation, StepResult, OBS_DIM, OBS_NAMES};
-use hexcpg_policy::sweep::PAPER_CURVATURES;
+use hexcpg_policy::ga::sweep::PAPER_CURVATURES;
 use numpy::{
     Element, IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,

@@ -4,8 +4,8 @@
 
 use hexcpg_env::params::{CpgParams, PgmParams, NUM_PGM_PARAMS};
 use hexcpg_env::robot::RobotModel;
-use hexcpg_policy::controller::{observation_context, Decision, PgmController};
-use hexcpg_policy::evaluate::{self, EvalTerrain, PathSpec};
+use hexcpg_policy::control::{observation_context, Decision, PgmController};
+use hexcpg_policy::eval::{self, EvalTerrain, PathSpec};
 use hexcpg_policy::pgm::PgmModel;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
@@ -138,7 +138,7 @@ impl PgmCore {
 /// with `seed`, `terrain`, `path`, `run`, `episode_seed`, `config_json` (the exact `EpisodeConfig`)
 /// and `max_steps` (the time limit in control periods).
 #[pyfunction]
-#[pyo3(signature = (seed, paths, terrains, runs, robot="standard", param_ramp=evaluate::DEFAULT_PARAM_RAMP, roughness_radius=evaluate::DEFAULT_ROUGHNESS_RADIUS))]
+#[pyo3(signature = (seed, paths, terrains, runs, robot="standard", param_ramp=eval::DEFAULT_PARAM_RAMP, roughness_radius=eval::DEFAULT_ROUGHNESS_RADIUS))]
 pub fn evaluation_episodes<'py>(
     py: Python<'py>,
     seed: u64,
@@ -158,7 +158,7 @@ pub fn evaluation_episodes<'py>(
         .map(|t| EvalTerrain::parse(t).map_err(verr))
         .collect::<PyResult<_>>()?;
     let robot = RobotModel::preset(robot).map_err(verr)?;
-    let specs = evaluate::evaluation_episodes(
+    let specs = eval::evaluation_episodes(
         &[seed],
         &ps,
         &ts,

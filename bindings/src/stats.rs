@@ -1,7 +1,7 @@
-//! The comparison statistics of `hexcpg evaluate` (`hexcpg_policy::stats`), for the Python
+//! The comparison statistics of `hexcpg evaluate` (`hexcpg_policy::eval::stats`), for the Python
 //! benchmark scripts: converts only.
 
-use hexcpg_policy::stats::{self, Z95};
+use hexcpg_policy::eval::stats::{self, Z95};
 use pyo3::prelude::*;
 
 use pyo3::exceptions::PyValueError;

@@ -3,13 +3,13 @@
 use std::fmt::Write;
 use std::path::PathBuf;
 
-use hexcpg_policy::dataset::write_atomic;
-use hexcpg_policy::hazard::SurvivalConfig;
+use hexcpg_policy::ga::dataset::write_atomic;
+use hexcpg_policy::ga::hazard::SurvivalConfig;
 use hexcpg_policy::progress::Progress;
 use hexcpg_policy::studies::diagnose::{
     self, DiagnoseConfig, SubjectKind, DIAGNOSIS_STALL_SECONDS,
 };
-use hexcpg_policy::sweep::DEFAULT_STALL_PROGRESS;
+use hexcpg_policy::ga::sweep::DEFAULT_STALL_PROGRESS;
 
 use crate::bar::Bar;
 use crate::flags::{load_dataset, load_tuned_tripod, parse_numbers, PoolFlags};

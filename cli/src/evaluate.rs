@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use hexcpg_env::params::B_RANGE;
 use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{Episode, TaskConfig};
-use hexcpg_policy::controller::{StuckEvidence, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
-use hexcpg_policy::dataset::{probe_writable, write_atomic};
-use hexcpg_policy::evaluate::{
+use hexcpg_policy::control::{StuckEvidence, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
+use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
+use hexcpg_policy::eval::{
     evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings,
     PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
     ROUGHNESS_RADIUS_RANGE,

@@ -6,12 +6,12 @@ use std::path::PathBuf;
 use hexcpg_env::robot::{JointKind, RobotModel};
 use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
-use hexcpg_policy::controller::TripodGait;
-use hexcpg_policy::dataset::Dataset;
+use hexcpg_policy::control::TripodGait;
+use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::defaults;
-use hexcpg_policy::evaluate::{EvalTerrain, PathSpec};
+use hexcpg_policy::eval::{EvalTerrain, PathSpec};
 use hexcpg_policy::pgm::PgmModel;
-use hexcpg_policy::tune::TuneFile;
+use hexcpg_policy::studies::tune::TuneFile;
 
 /// `--json`.
 #[derive(clap::Args, Clone)]

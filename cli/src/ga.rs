@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 
 use hexcpg_policy::ga::GaConfig;
-use hexcpg_policy::ga_driver;
-use hexcpg_policy::hazard::SurvivalConfig;
-use hexcpg_policy::sweep::{Objective, SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS};
+use hexcpg_policy::ga::driver;
+use hexcpg_policy::ga::hazard::SurvivalConfig;
+use hexcpg_policy::ga::sweep::{Objective, SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS};
 
 use crate::bar::Bar;
 use crate::flags::{parse_names, parse_numbers, parse_tripod, PoolFlags};
@@ -151,13 +151,13 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
         .validate()
         .map_err(|e| flag_error(e.to_string().replace("survival.", "")))?;
     a.pool.threads.check()?;
-    let opts = ga_driver::DriverOptions {
+    let opts = driver::DriverOptions {
         out: a.out.clone(),
         checkpoint_dir: a.checkpoint.clone(),
         resume: a.resume,
         threads: a.pool.threads.threads,
     };
-    let r = ga_driver::run(config, &opts, &Bar::new(a.pool.progress()))?;
+    let r = driver::run(config, &opts, &Bar::new(a.pool.progress()))?;
     emit(a.pool.json.json, &r, || {
         format!(
             "{} GA runs, {} records -> {}; {} rollouts ({:.1}/s, {:.0} physics steps/s) on {} threads in {:.1} s\n",

@@ -5,12 +5,12 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use hexcpg_env::robot::RobotModel;
-use hexcpg_policy::controller::TripodGait;
-use hexcpg_policy::evaluate::{
+use hexcpg_policy::control::TripodGait;
+use hexcpg_policy::eval::{
     evaluation_episodes, thread_pool, EvalTerrain, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };
-use hexcpg_policy::headroom::{self, HeadroomConfig};
-use hexcpg_policy::protocol::check_selection_seeds;
+use hexcpg_policy::studies::headroom::{self, HeadroomConfig};
+use hexcpg_policy::eval::protocol::check_selection_seeds;
 
 use crate::bar::Bar;
 use crate::flags::{

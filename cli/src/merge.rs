@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use hexcpg_policy::dataset::{self, Dataset};
+use hexcpg_policy::ga::dataset::{self, Dataset};
 use serde_json::json;
 
 use crate::flags::JsonFlag;

@@ -6,7 +6,8 @@ use std::time::Instant;
 use hexcpg_env::params::Gait;
 use hexcpg_env::{ConfigError, Episode};
 use crate::video::EpisodeVideo;
-use hexcpg_policy::{dataset, params_file};
+use hexcpg_policy::ga::dataset;
+use hexcpg_policy::params_file;
 use serde_json::json;
 
 use crate::flags::{JsonFlag, SimArgs, VideoLookFlags};

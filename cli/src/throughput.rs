@@ -9,8 +9,8 @@ use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{ConfigError, CpgParams, Episode, EpisodeConfig};
 use serde::Serialize;
 
-use hexcpg_policy::controller::{observation_context, Controller, PgmController, DEFAULT_SWITCH_MARGIN};
-use hexcpg_policy::evaluate::{
+use hexcpg_policy::control::{observation_context, Controller, PgmController, DEFAULT_SWITCH_MARGIN};
+use hexcpg_policy::eval::{
     evaluation_config, EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };
 use hexcpg_policy::pgm::{Context, PgmModel};
@@ -66,16 +66,6 @@ pub struct BenchProfile {
     pub sensing_ms: f64,
     /// The rest of the steps: reward, fall checks, joint error, the rest of the observation.
     pub other_ms: f64,
-}
-
-impl BenchProfile {
-    /// One line: `physics 21.3, CPG + IK 1.9, sensing 0.4, other 0.7 ms per simulated s`.
-    pub fn summary(&self) -> String {
-        format!(
-            "physics {:.1}, CPG + IK {:.1}, sensing {:.1}, other {:.1} ms per simulated s",
-            self.physics_ms, self.cpg_ik_ms, self.sensing_ms, self.other_ms
-        )
-    }
 }
 
 /// Steps `periods` control periods of `params` (stopping when the episode terminates).

@@ -4,7 +4,7 @@ use std::fmt::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use hexcpg_policy::dataset::{probe_writable, write_atomic};
+use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
 use hexcpg_policy::pgm::{train, Behaviour, RoughnessLabel, TrainConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;

@@ -6,12 +6,12 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use hexcpg_env::robot::RobotModel;
-use hexcpg_policy::dataset::{probe_writable, write_atomic};
-use hexcpg_policy::evaluate::{
+use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
+use hexcpg_policy::eval::{
     evaluation_episodes, EvalTerrain, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };
-use hexcpg_policy::protocol::check_selection_seeds;
-use hexcpg_policy::tune::{self, Grid, Selection, DEFAULT_KEEP};
+use hexcpg_policy::eval::protocol::check_selection_seeds;
+use hexcpg_policy::studies::tune::{self, Grid, Selection, DEFAULT_KEEP};
 use serde_json::json;
 
 use crate::bar::Bar;
@@ -184,7 +184,7 @@ pub fn run(a: &TuneTripodArgs) -> Result<(), String> {
                 o.falls,
                 o.timeouts,
                 o.mean_cross_track_m,
-                if p.gait == hexcpg_policy::controller::TripodGait::shipped() {
+                if p.gait == hexcpg_policy::control::TripodGait::shipped() {
                     "  (the shipped tripod)"
                 } else {
                     ""
@@ -210,7 +210,7 @@ mod tests {
     /// The flags' defaults are the library's grid and the protocol's selection set.
     #[test]
     fn flag_defaults_are_the_grid_and_the_selection_set() {
-        use hexcpg_policy::protocol::{SELECTION_RUNS, SELECTION_SEEDS};
+        use hexcpg_policy::eval::protocol::{SELECTION_RUNS, SELECTION_SEEDS};
         let a = Wrapper::parse_from(["hexcpg", "--out", "t.json"]).t;
         let g = Grid::default();
         assert_eq!(parse_numbers("--a0", &a.a0).unwrap(), g.a0);

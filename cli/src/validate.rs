@@ -3,9 +3,9 @@
 use std::fmt::Write;
 use std::path::PathBuf;
 
-use hexcpg_policy::dataset::{self, Dataset};
-use hexcpg_policy::sweep::DEFAULT_FALL_PENALTY;
-use hexcpg_policy::validate::{self, ValidationConfig};
+use hexcpg_policy::ga::dataset::{self, Dataset};
+use hexcpg_policy::ga::sweep::DEFAULT_FALL_PENALTY;
+use hexcpg_policy::ga::validate::{self, ValidationConfig};
 
 use crate::bar::Bar;
 use crate::flags::{parse_tripod, PoolFlags};

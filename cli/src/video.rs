@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use bytes::Bytes;
 use hexcpg_env::render::{check_fps, CameraKind, RenderConfig, Renderer};
 use hexcpg_env::{ConfigError, Episode};
-use hexcpg_policy::controller::Controller;
-use hexcpg_policy::dataset::Dataset;
-use hexcpg_policy::evaluate::{
+use hexcpg_policy::control::Controller;
+use hexcpg_policy::ga::dataset::Dataset;
+use hexcpg_policy::eval::{
     run_episode_observed, thread_pool, ControllerFactory, ControllerKind, EpisodeResult,
     EpisodeSpec, EvalReport, EvalTerrain,
 };

@@ -58,7 +58,7 @@ fn one_and_two_threads_give_the_same_dataset() {
     // The finished run removed its checkpoint.
     assert!(!d.join("ga-checkpoint.json").exists());
     let text = String::from_utf8(a).unwrap();
-    let ds = hexcpg_policy::dataset::Dataset::from_json(&text).unwrap();
+    let ds = hexcpg_policy::ga::dataset::Dataset::from_json(&text).unwrap();
     assert_eq!(ds.runs.len(), 2);
     assert_eq!(ds.runs[0].best_fitness.len(), 3);
     std::fs::remove_dir_all(&d).unwrap();
@@ -304,10 +304,10 @@ fn validate_rescores_every_record_on_unseen_fields() {
     let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert!(validate("2", &two).status.success());
     assert_eq!(std::fs::read(&one).unwrap(), std::fs::read(&two).unwrap());
-    let v = hexcpg_policy::dataset::Dataset::from_json(&std::fs::read_to_string(&one).unwrap())
+    let v = hexcpg_policy::ga::dataset::Dataset::from_json(&std::fs::read_to_string(&one).unwrap())
         .unwrap();
     let orig =
-        hexcpg_policy::dataset::Dataset::from_json(&std::fs::read_to_string(&ds).unwrap()).unwrap();
+        hexcpg_policy::ga::dataset::Dataset::from_json(&std::fs::read_to_string(&ds).unwrap()).unwrap();
     assert_eq!(report["records"], v.records.len());
     assert_eq!(report["rollouts"], 2 * v.records.len());
     for (a, b) in v.records.iter().zip(&orig.records) {
@@ -364,7 +364,7 @@ fn merge_concatenates_two_sweeps_and_refuses_bad_input() {
     let o = merge(&both, &m);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let load = |p: &Path| {
-        hexcpg_policy::dataset::Dataset::from_json(&std::fs::read_to_string(p).unwrap()).unwrap()
+        hexcpg_policy::ga::dataset::Dataset::from_json(&std::fs::read_to_string(p).unwrap()).unwrap()
     };
     let (da, db, dm) = (load(&a), load(&b), load(&m));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

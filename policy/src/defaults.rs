@@ -10,9 +10,9 @@ pub const DATASET_JSON: Option<&str> = Some(include_str!("../data/ga_dataset.jso
 pub const MODEL_JSON: Option<&str> = Some(include_str!("../data/pgm_model.json"));
 
 /// The embedded dataset, parsed.
-pub fn dataset() -> Result<crate::dataset::Dataset, String> {
+pub fn dataset() -> Result<crate::ga::dataset::Dataset, String> {
     let text = DATASET_JSON.ok_or("this build embeds no GA dataset: give --dataset FILE.json")?;
-    crate::dataset::Dataset::from_json(text).map_err(|e| format!("embedded dataset: {e}"))
+    crate::ga::dataset::Dataset::from_json(text).map_err(|e| format!("embedded dataset: {e}"))
 }
 
 /// The embedded model, parsed.
@@ -25,7 +25,7 @@ pub fn model() -> Result<crate::pgm::PgmModel, String> {
 pub const TUNED_TRIPOD_JSON: &str = include_str!("../data/tuned_tripod.json");
 
 /// The embedded tuned-tripod file, parsed.
-pub fn tuned_tripod() -> Result<crate::tune::TuneFile, String> {
-    crate::tune::TuneFile::from_json(TUNED_TRIPOD_JSON)
+pub fn tuned_tripod() -> Result<crate::studies::tune::TuneFile, String> {
+    crate::studies::tune::TuneFile::from_json(TUNED_TRIPOD_JSON)
         .map_err(|e| format!("embedded tuned tripod: {e}"))
 }

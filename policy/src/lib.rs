@@ -1,25 +1,23 @@
 //! # hexcpg-policy
 //!
-//! Controllers around the simulator and the `hexcpg` command-line program's building blocks:
-//! the GA dataset format, the genetic algorithm and its sweep, the PGM, Pure Pursuit and the
-//! closed-loop controllers, the paper's evaluation, the comparison protocol's seeds and
-//! statistics, the tuned tripod's grid search and the headroom study.
+//! The method around the simulator (`hexcpg-env`), one folder a noun:
+//!
+//! - [`ga`]: the genetic algorithm, its sweep, validation, the dataset and the hazard measures;
+//! - [`pgm`]: the probabilistic graphical model (candle-nn factors, beam search);
+//! - [`control`]: the closed-loop controllers (PGM, tripod + Pure Pursuit, oracle);
+//! - [`eval`]: the paper's evaluation, its episodes, runner, metrics, report, statistics and the
+//!   comparison protocol's seeds;
+//! - [`studies`]: the tuned tripod's grid search, the headroom study, the library diagnosis;
+//! - [`defaults`] (the shipped data embedded), [`params_file`] (parameter files),
+//!   [`progress`] (how long loops report progress).
+//!
+//! The `hexcpg` program is the `hexcpg-cli` crate; the Python extension is `hexcpg-bindings`.
 
-pub mod controller;
-pub mod dataset;
+pub mod control;
 pub mod defaults;
-pub mod evaluate;
+pub mod eval;
 pub mod ga;
-pub mod ga_driver;
-pub mod hazard;
-pub mod headroom;
-pub mod metrics;
 pub mod params_file;
 pub mod pgm;
 pub mod progress;
-pub mod protocol;
-pub mod stats;
 pub mod studies;
-pub mod sweep;
-pub mod tune;
-pub mod validate;

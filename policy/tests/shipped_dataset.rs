@@ -3,7 +3,7 @@
 //! on flat ground the best individual's realized curvature is within 25 % of the commanded
 //! 0.2, 0.4 and 1.0, and every record is complete, with one mirror image per `c > 0` record.
 
-use hexcpg_policy::dataset::Dataset;
+use hexcpg_policy::ga::dataset::Dataset;
 
 fn shipped() -> Dataset {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/ga_dataset.json");

@@ -6,7 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::{train, PgmModel, TrainConfig};
-use crate::dataset::{Dataset, Provenance, Record, DATASET_FORMAT, DATASET_VERSION};
+use crate::ga::dataset::{Dataset, Provenance, Record, DATASET_FORMAT, DATASET_VERSION};
 
 /// `n` random records: `a1 - a2` grows with `B`, `b` and `h` grow with `E`, the phase
 /// pattern is tripod on smooth ground and ripple on rough ground, plus noise.

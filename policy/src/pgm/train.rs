@@ -15,7 +15,7 @@ use super::{
     RoughnessLabel, TrainConfig, CONTEXT_DIM, HIDDEN_LAYERS, HIDDEN_UNITS, MODEL_FORMAT,
     MODEL_VERSION,
 };
-use crate::dataset::{Dataset, Record};
+use crate::ga::dataset::{Dataset, Record};
 
 /// Held-out and training figures of one factor.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,7 +79,7 @@ fn stored_config<'de, D: serde::Deserializer<'de>>(d: D) -> Result<TrainConfig, 
 /// same obstacle height (summed in `all`'s order); a height absent from `all` keeps the
 /// record's own value.
 pub fn relabel_roughness_by_height(records: &mut [Record], all: &[Record]) {
-    let means = crate::dataset::mean_by_height(all, |r| r.roughness);
+    let means = crate::ga::dataset::mean_by_height(all, |r| r.roughness);
     for r in records {
         if let Some([_, m]) = means.iter().find(|[h, _]| *h == r.obstacle_height) {
             r.roughness = *m;

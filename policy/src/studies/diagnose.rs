@@ -1,7 +1,7 @@
 //! The library diagnosis (`hexcpg diagnose`, docs/design.md section 12): every record of a GA
 //! library and the two tripods on the same long rollouts, per (robot, obstacle height,
 //! curvature) condition, with each gait's fall hazard, stuck rate and progress rate
-//! ([`crate::hazard::Exposure`]). It answers, before any new GA, whether the library holds a
+//! ([`crate::ga::hazard::Exposure`]). It answers, before any new GA, whether the library holds a
 //! gait that beats the tuned tripod where the GA's runs were made.
 //!
 //! - **Subjects** of a condition: the library's records of that condition that are not mirror
@@ -22,11 +22,11 @@ use hexcpg_env::params::PgmParams;
 use hexcpg_env::ConfigError;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{TripodController, TripodGait};
-use crate::dataset::Dataset;
+use crate::control::{TripodController, TripodGait};
+use crate::ga::dataset::Dataset;
 use crate::ga::genome_of;
-use crate::hazard::{Exposure, SurvivalConfig};
-use crate::sweep::{Job, DEFAULT_STALL_PROGRESS};
+use crate::ga::hazard::{Exposure, SurvivalConfig};
+use crate::ga::sweep::{Job, DEFAULT_STALL_PROGRESS};
 
 /// The diagnosis's stall window (s): 10 s with less than 0.15 m of line integral. A 3 s
 /// window (the GA's lever) ends nearly every rollout on 0.10 m boxes within seconds, though a
@@ -79,8 +79,8 @@ impl DiagnoseConfig {
         ConfigError::check_range(
             "seconds",
             self.seconds,
-            crate::sweep::SECONDS_RANGE.0,
-            crate::sweep::SECONDS_RANGE.1,
+            crate::ga::sweep::SECONDS_RANGE.0,
+            crate::ga::sweep::SECONDS_RANGE.1,
         )?;
         ConfigError::check_range("stall_seconds", self.stall_seconds, 0.0, 60.0)?;
         ConfigError::check_range("stall_progress", self.stall_progress, 0.0, 10.0)?;
@@ -91,7 +91,7 @@ impl DiagnoseConfig {
 /// The seed of diagnosis field `f` (SplitMix64 of the seed and `0xd1a6_0000 + f`; the GA's
 /// fields use `0xf1e1_d000 + f`, the validation's `0x7a11_d000 + f`).
 pub fn diagnosis_field_seed(seed: u64, f: usize) -> u64 {
-    crate::sweep::mix(seed, 0xd1a6_0000 + f as u64)
+    crate::ga::sweep::mix(seed, 0xd1a6_0000 + f as u64)
 }
 
 /// What a subject is.
@@ -321,7 +321,7 @@ pub fn run(
         .collect();
     let pool = hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())?;
     let t0 = std::time::Instant::now();
-    let outcomes = crate::ga_driver::evaluate_jobs(&pool, &jobs, on_done)?;
+    let outcomes = crate::ga::driver::evaluate_jobs(&pool, &jobs, on_done)?;
     let mut chunks = outcomes.chunks(config.fields);
     let mut conditions = Vec::with_capacity(plans.len());
     for p in &plans {
@@ -367,7 +367,7 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::{Sweep, SweepConfig};
+    use crate::ga::sweep::{Sweep, SweepConfig};
 
     fn tiny_library() -> Dataset {
         let cfg = SweepConfig {
@@ -388,7 +388,7 @@ mod tests {
         let jobs = s.ask();
         let out: Vec<_> = jobs
             .iter()
-            .map(|j| crate::sweep::run_job(j).unwrap())
+            .map(|j| crate::ga::sweep::run_job(j).unwrap())
             .collect();
         s.tell(&jobs, &out).unwrap();
         s.dataset().unwrap()

@@ -72,10 +72,10 @@ pub struct Record {
     /// for a record added to the library rather than found by the GA
     /// (`hexcpg validate --add-tripod`); absent for the GA's records.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tripod: Option<crate::controller::TripodGait>,
+    pub tripod: Option<crate::control::TripodGait>,
 }
 
-/// A record re-scored on obstacle fields the GA never saw ([`crate::validate`]).
+/// A record re-scored on obstacle fields the GA never saw ([`crate::ga::validate`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Validation {

@@ -17,8 +17,8 @@ use hexcpg_env::terrain::Terrain;
 use hexcpg_env::{ConfigError, Observation, TaskConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{Controller, TripodController, TripodGait};
-use crate::evaluate::{run_episode_with, EpisodeResult, EpisodeSpec};
+use crate::control::{Controller, TripodController, TripodGait};
+use crate::eval::{run_episode_with, EpisodeResult, EpisodeSpec};
 use crate::progress::Progress;
 
 /// A time-out's robot is stuck from the first 1 Hz sample after which it stays within this

@@ -42,7 +42,7 @@ pub fn check_selection_seeds(flag: &str, seeds: &[u64]) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::evaluate::{episode_seed, EvalTerrain};
+    use crate::eval::{episode_seed, EvalTerrain};
 
     /// No selection episode (seeds 1-99, runs 0-99, both terrains, paths 1-3) is a held-out
     /// episode or one of the paper's tables, and they are all distinct.

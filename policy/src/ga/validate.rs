@@ -9,7 +9,7 @@
 //! fraction where a record has one.
 //!
 //! - Validation field `f` has the seed [`validation_field_seed`]`(seed, f)`, which differs from
-//!   every GA field seed ([`crate::sweep::field_seed`]) for the same master seed.
+//!   every GA field seed ([`crate::ga::sweep::field_seed`]) for the same master seed.
 //! - A rollout depends only on its [`Job`], so the result does not depend on the thread count.
 
 use hexcpg_env::ConfigError;
@@ -17,10 +17,10 @@ use serde::{Deserialize, Serialize};
 
 use hexcpg_env::robot::RobotModel;
 
-use crate::controller::{TripodController, TripodGait};
-use crate::dataset::{mean_by_height, Dataset, Provenance, Record, Validation};
+use crate::control::{TripodController, TripodGait};
+use crate::ga::dataset::{mean_by_height, Dataset, Provenance, Record, Validation};
 use crate::ga::genome_of;
-use crate::sweep::{average, Job, Outcome, RunSpec, SweepConfig};
+use crate::ga::sweep::{average, Job, Outcome, RunSpec, SweepConfig};
 
 /// Settings of a validation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -33,7 +33,7 @@ pub struct ValidationConfig {
     /// Master seed of the validation fields.
     pub seed: u64,
     /// Subtracted from a rollout's line integral when the robot fell (m), in `[0, 100]`, as
-    /// in the GA ([`crate::sweep::SweepConfig::fall_penalty`]).
+    /// in the GA ([`crate::ga::sweep::SweepConfig::fall_penalty`]).
     pub fall_penalty: f64,
 }
 
@@ -43,7 +43,7 @@ impl Default for ValidationConfig {
             fields: 4,
             seconds: 25.0,
             seed: 0,
-            fall_penalty: crate::sweep::DEFAULT_FALL_PENALTY,
+            fall_penalty: crate::ga::sweep::DEFAULT_FALL_PENALTY,
         }
     }
 }
@@ -61,7 +61,7 @@ impl ValidationConfig {
 /// The seed of validation field `f` (SplitMix64 of the seed and `0x7a11_d000 + f`; the GA's
 /// fields use `0xf1e1_d000 + f`).
 pub fn validation_field_seed(seed: u64, f: usize) -> u64 {
-    crate::sweep::mix(seed, 0x7a11_d000 + f as u64)
+    crate::ga::sweep::mix(seed, 0x7a11_d000 + f as u64)
 }
 
 /// The rollouts of a validation: for each record in order, its parameters on each field.
@@ -85,7 +85,7 @@ pub fn validation_jobs(dataset: &Dataset, config: &ValidationConfig) -> Vec<Job>
                 seconds: config.seconds,
                 evaluation_start: false,
                 stall_seconds: 0.0,
-                stall_progress: crate::sweep::DEFAULT_STALL_PROGRESS,
+                stall_progress: crate::ga::sweep::DEFAULT_STALL_PROGRESS,
             })
         })
         .collect()
@@ -163,7 +163,7 @@ pub fn add_tripod_records(
     }
     let jobs: Vec<Job> = planned.iter().map(|(_, j)| j.clone()).collect();
     let pool = hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())?;
-    let outcomes = crate::ga_driver::evaluate_jobs(&pool, &jobs, &|| {})?;
+    let outcomes = crate::ga::driver::evaluate_jobs(&pool, &jobs, &|| {})?;
     let fields = sweep.fields;
     let mut added = 0;
     for (chunk, plan) in outcomes.chunks(fields).zip(planned.chunks(fields)) {
@@ -242,7 +242,7 @@ pub fn run(
     let pool = hexcpg_env::batch::thread_pool(threads).map_err(|e| e.to_string())?;
     progress.start("validate", jobs.len() as u64, "rollouts");
     let t0 = std::time::Instant::now();
-    let outcomes = crate::ga_driver::evaluate_jobs(&pool, &jobs, &|| progress.inc())?;
+    let outcomes = crate::ga::driver::evaluate_jobs(&pool, &jobs, &|| progress.inc())?;
     progress.finish();
     apply(dataset, config, &outcomes)?;
     let by_height = mean_by_height(&dataset.records, Record::robust_fell_fraction);
@@ -265,7 +265,7 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::{field_seed, run_job, Sweep, SweepConfig};
+    use crate::ga::sweep::{field_seed, run_job, Sweep, SweepConfig};
 
     fn tiny_dataset() -> Dataset {
         let cfg = SweepConfig {

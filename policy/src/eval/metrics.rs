@@ -1,5 +1,5 @@
 //! The evaluation's per-episode measures (docs/design.md section 9), accumulated period by period.
-//! One definition serves `hexcpg evaluate` ([`crate::evaluate::run_episode`]) and the Python
+//! One definition serves `hexcpg evaluate` ([`crate::eval::run_episode`]) and the Python
 //! benchmark's batch runner ([`MeteredBatch`], `hexcpg._core.MeteredBatch`).
 //!
 //! - **Cross-track error**: the distance from the body to the nearest point of the path (on a

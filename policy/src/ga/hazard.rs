@@ -7,7 +7,7 @@
 //!   rollout contributes its walked seconds as exposure): the rate of a Poisson process of
 //!   falls, reported per 100 s with Garwood's exact 95 % interval ([`poisson_interval`]).
 //! - **Stuck rate** = stalls / seconds walked, a stall being the GA's stall rule
-//!   ([`crate::sweep::SweepConfig::stall_seconds`]: less than `stall_progress` of line integral
+//!   ([`crate::ga::sweep::SweepConfig::stall_seconds`]: less than `stall_progress` of line integral
 //!   gained over the window; it ends the rollout too).
 //! - **Progress rate** `v` = line integral / seconds walked (m/s).
 //! - **Survival score** over a horizon `T`: `v T exp(-lambda T)`, the progress of a `T`-second
@@ -19,8 +19,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::stats::poisson_interval;
-use crate::sweep::Outcome;
+use crate::eval::stats::poisson_interval;
+use crate::ga::sweep::Outcome;
 
 /// Pooled counts of rollouts of one gait.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

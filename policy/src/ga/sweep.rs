@@ -29,10 +29,10 @@ use hexcpg_env::terrain::TerrainConfig;
 use hexcpg_env::{ConfigError, Episode, EpisodeConfig, TaskConfig};
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{TripodController, TripodGait};
-use crate::dataset::{Dataset, Provenance, Record, RunSummary, DATASET_FORMAT, DATASET_VERSION};
+use crate::control::{TripodController, TripodGait};
+use crate::ga::dataset::{Dataset, Provenance, Record, RunSummary, DATASET_FORMAT, DATASET_VERSION};
 use crate::ga::{genome_of, params_of, Ga, GaConfig, Genome};
-use crate::hazard::{Exposure, SurvivalConfig};
+use crate::ga::hazard::{Exposure, SurvivalConfig};
 
 /// Value of [`Checkpoint::format`].
 pub const CHECKPOINT_FORMAT: &str = "hexcpg-ga-checkpoint";
@@ -93,7 +93,7 @@ pub struct SweepConfig {
     pub risk_fraction: f64,
     /// What an individual's rollouts are scored by: the line integral (the paper's, with the
     /// fall penalty and `risk_fraction`) or the survival score of an evaluation-length walk
-    /// ([`crate::hazard::Exposure::survival`], with [`SweepConfig::survival`]'s horizon and
+    /// ([`crate::ga::hazard::Exposure::survival`], with [`SweepConfig::survival`]'s horizon and
     /// prior; stalls count as failures when the stall rule is on). Missing: line integral.
     #[serde(default)]
     pub objective: Objective,
@@ -145,7 +145,7 @@ pub const DEFAULT_STALL_PROGRESS: f64 = 0.15;
 
 /// The parameter ramp (s) of a rollout with [`SweepConfig::evaluation_start`]: the
 /// evaluation's (`hexcpg evaluate --param-ramp`'s default).
-pub const EVALUATION_RAMP_SECONDS: f64 = crate::evaluate::DEFAULT_PARAM_RAMP;
+pub const EVALUATION_RAMP_SECONDS: f64 = crate::eval::DEFAULT_PARAM_RAMP;
 
 fn default_stall_progress() -> f64 {
     DEFAULT_STALL_PROGRESS

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{EpisodeResult, EvalReport, EvalTerrain, Row};
-use crate::stats::{self, Estimate};
+use crate::eval::stats::{self, Estimate};
 
 /// Paper's Table I (average cross-track error, all runs, m): flat, then non-flat, paths 1-3.
 pub const PAPER_ALL: [[f64; 3]; 2] = [[0.35, 0.45, 0.49], [0.81, 0.66, 0.58]];
@@ -470,7 +470,7 @@ fn compare(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::evaluate::{ControllerKind, EvalSettings};
+    use crate::eval::{ControllerKind, EvalSettings};
 
     fn episode(
         c: &str,

@@ -22,12 +22,12 @@ use std::path::Path;
 use hexcpg_env::ConfigError;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{TripodController, TripodGait, TRIPOD_STEERING_GAIN};
-use crate::evaluate::{
+use crate::control::{TripodController, TripodGait, TRIPOD_STEERING_GAIN};
+use crate::eval::{
     run_jobs, thread_pool, EpisodeResult, EpisodeSpec, EvalTerrain,
 };
 use crate::progress::Progress;
-use crate::protocol::MIN_SELECTION_COURSE_EPISODES;
+use crate::eval::protocol::MIN_SELECTION_COURSE_EPISODES;
 
 /// The file's `format` tag.
 pub const FORMAT: &str = "hexcpg-tuned-tripod";
@@ -406,7 +406,7 @@ pub fn tune(
 mod tests {
     use super::*;
     use crate::progress::Silent;
-    use crate::evaluate::{evaluation_episodes, PathSpec, DEFAULT_PARAM_RAMP};
+    use crate::eval::{evaluation_episodes, PathSpec, DEFAULT_PARAM_RAMP};
     use hexcpg_env::robot::RobotModel;
 
     fn selection(specs: &[EpisodeSpec]) -> Selection {
