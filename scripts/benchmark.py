@@ -18,7 +18,7 @@ script runs ``hexcpg evaluate --controllers ... --out DIR`` and takes its per-ep
 and ``sac`` run in Python on the same episodes (``_core.evaluation_episodes``: the seeds,
 configurations and step limits of ``hexcpg evaluate``; checked episode by episode), all runs
 of a (terrain, path) together in the native batch, with the same measures
-(``hexcpg.benchmarking``, mirroring ``policy/src/evaluate.rs``): mean cross-track error
+(``hexcpg.benchmarking``, mirroring ``policy/src/eval/``): mean cross-track error
 (distance to the nearest point of the path at 1 Hz), successes (reached the path's end),
 time to goal (successful runs), falls. The cost table gives the offline compute (GA rollouts
 or RL env steps, both also in simulated seconds, and CPU seconds where recorded) and the
@@ -217,7 +217,7 @@ def compare(rows_of: dict[str, list[dict]], names: list[str], terrains: list[str
     path, seed and run): McNemar's exact test of the successes (``b`` only the PGM, ``c`` only
     the other), the paired success-rate difference and the paired mean cross-track difference
     (both other - PGM) with their 95 % t intervals.
-    The statistics are ``hexcpg evaluate``'s (``policy/src/stats.rs`` through ``_core``)."""
+    The statistics are ``hexcpg evaluate``'s (``policy/src/eval/stats.rs`` through ``_core``)."""
     from hexcpg import _core
 
     key = lambda r: (r["path"], r["seed"], r["run"])  # noqa: E731

@@ -881,6 +881,57 @@ def diagnosis_section(d) -> list[str]:
     return out
 
 
+#: The GA levers screened alone (issue 28 rung 2, docs/protocol.md 2026-12-21): the variant, the
+#: flags added to the shipped sweep's settings on the screening conditions, and what it tests.
+SCREEN_VARIANTS = [
+    ("base", "--fields 6 --seconds 12", "the shipped sweep's settings"),
+    ("survival", "--objective survival --stall-seconds 3", "the survival objective, 3 s stall rule"),
+    ("survival10", "--objective survival --stall-seconds 10", "the survival objective, 10 s stall rule"),
+    ("pooled", "--pooled --fresh-fields", "pooled scores over fresh fields"),
+    ("warm", "--warm-start tuned", "warm start from the tuned tripod"),
+    ("long", "--fields 3 --seconds 24", "longer rollouts, same seconds"),
+]
+
+
+def screening_section() -> list[str]:
+    out = ["### The GA levers screened alone (issue 28, rung 2)", ""]
+    rows, first = [], None
+    for name, flags, what in SCREEN_VARIANTS:
+        path = ROOT / "docs" / "data" / "screening" / f"{name}.json"
+        if not path.exists():
+            continue
+        d = json.loads(path.read_text())
+        first = first or d
+        for c in d["conditions"]:
+            recs = [x for x in c["subjects"] if x["kind"] == "record"]
+            top = min(recs, key=lambda x: x["rank"])
+            best = max(recs, key=lambda x: x["survival"])
+            rows.append([name, num(c["obstacle_height"]), f"{c['curvature']:+g}",
+                         f"{top['hazard']:.2f} {ci(top['hazard_ci'])}", f"{top['stuck']:.2f}",
+                         f"{top['progress_rate']:.3f}", f"{top['survival']:.1f}", f"{best['survival']:.1f}",
+                         f"{c['records_beating_tuned']}/{len(recs)}"])
+    if first is None:
+        return out + ["_Not run yet: `bash scripts/screen_levers.sh`, then copy its `*.diagnosis.json` to "
+                      "`docs/data/screening/`._", ""]
+    c0 = first["config"]
+    out += [f"Each variant: `hexcpg ga --heights 0.05,0.1 --curvatures 0,0.4 --population 16 --generations 10 "
+            f"--fall-penalty 4 --seed 0` plus its flags, then its records and the tripods through `hexcpg diagnose "
+            f"--seed {c0['seed']} --stall-seconds {num(c0['stall_seconds'])}` ({c0['fields']} fields x "
+            f"{num(c0['seconds'])} s). Top = the GA's rank-0 record; best S = the highest survival score among "
+            f"the variant's records. The tuned tripod on the same fields:", ""]
+    trows = []
+    for c in first["conditions"]:
+        t = next(x for x in c["subjects"] if x["kind"] == "tuned-tripod")
+        trows.append([num(c["obstacle_height"]), f"{c['curvature']:+g}", f"{t['hazard']:.2f} {ci(t['hazard_ci'])}",
+                      f"{t['stuck']:.2f}", f"{t['progress_rate']:.3f}", f"{t['survival']:.1f}"])
+    out += table(["height (m)", "c (1/m)", "hazard [95 %]", "stuck", "v (m/s)", "S"], trows)
+    out += ["| variant | flags |", "|---|---|"] + [f"| {n} | `{f}` ({w}) |" for n, f, w in SCREEN_VARIANTS] + [""]
+    out += table(["variant", "height (m)", "c (1/m)", "top: hazard [95 %]", "stuck", "v (m/s)", "S", "best S",
+                  "records beating tuned"], rows)
+    out += ["_From `docs/data/screening/*.json`, written by `bash scripts/screen_levers.sh` (its diagnoses, copied from `work/screen/`)._", ""]
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 # Robustness (issue 18)
 
@@ -937,6 +988,7 @@ def results_md() -> str:
     out += sb3_bench_section(load("bench_sb3"))
     out += headroom_section(load("headroom"), load("headroom_control"))
     out += diagnosis_section(load("diagnosis"))
+    out += screening_section()
     out += robustness_section(load("fuzz"), load("soak"))
     out += heldout_section(load("benchmark_heldout"))
     out += heldout_section(load("benchmark_heldout_weakleg"), "benchmark_heldout_weakleg",

@@ -65,7 +65,7 @@ NORMALIZE = {"ppo": True, "sac": False}
 
 
 def default_env_kwargs() -> dict:
-    """``ENV_KWARGS`` plus the evaluation episodes' dynamics (``policy/src/evaluate.rs``: the
+    """``ENV_KWARGS`` plus the evaluation episodes' dynamics (``policy/src/eval/``: the
     parameter ramp, a seeded random CPG start phase), so the policies train on what they are
     tested on."""
     from hexcpg.benchmarking import evaluation_dynamics

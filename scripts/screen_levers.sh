@@ -3,7 +3,7 @@
 # every variant's records and the tripods through `hexcpg diagnose --seed 1`. Resumable: a
 # variant whose dataset exists is skipped; the GA checkpoints into work/screen/<variant>/.
 set -euo pipefail
-cd "$(dirname "$0")/../.."
+cd "$(dirname "$0")/.."
 bin=${HEXCPG:-target/release/hexcpg}
 common="--heights 0.05,0.1 --curvatures 0,0.4 --population 16 --generations 10 --fall-penalty 4 --seed 0 --threads 1 --quiet"
 declare -A extra=(
@@ -12,8 +12,9 @@ declare -A extra=(
   [pooled]="--fields 6 --seconds 12 --pooled --fresh-fields"
   [warm]="--fields 6 --seconds 12 --warm-start tuned"
   [long]="--fields 3 --seconds 24"
+  [survival10]="--fields 6 --seconds 12 --objective survival --stall-seconds 10"
 )
-for v in base survival pooled warm long; do
+for v in base survival pooled warm long survival10; do
   out=work/screen/$v.json
   if [ ! -f "$out" ]; then
     mkdir -p work/screen/$v
@@ -24,7 +25,7 @@ for v in base survival pooled warm long; do
   fi
   if [ ! -f work/screen/$v.diagnosis.json ]; then
     echo "== diagnose $v"
-    $bin diagnose --dataset "$out" --seed 1 --heights 0.05,0.1 --curvatures 0,0.4 --threads 1 --quiet --json > work/screen/$v.diagnosis.json.tmp
+    $bin diagnose --dataset "$out" --seed 1 --stall-seconds 10 --heights 0.05,0.1 --curvatures 0,0.4 --threads 1 --quiet --json > work/screen/$v.diagnosis.json.tmp
     mv work/screen/$v.diagnosis.json.tmp work/screen/$v.diagnosis.json
   fi
 done
