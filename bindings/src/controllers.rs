@@ -13,9 +13,9 @@ use hexcpg_env::{EpisodeConfig, OBS_DIM};
 use hexcpg_policy::control::{
     self, decide_sequence, Controller, OracleController, TripodController, TripodGait,
 };
-use hexcpg_policy::ga::dataset::Dataset;
-use hexcpg_policy::eval::{self, ControllerKind, EpisodeSpec, EvalTerrain};
 use hexcpg_policy::eval::metrics::MeteredBatch as Batch;
+use hexcpg_policy::eval::{self, ControllerKind, EpisodeSpec, EvalTerrain};
+use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::pgm::PgmModel;
 use hexcpg_policy::studies::tune::TuneFile;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};

@@ -5,9 +5,9 @@
 //! logic is in `hexcpg_policy::{ga, sweep, ga_driver}`.
 
 use hexcpg_env::params::{PgmParams, NUM_PGM_PARAMS};
-use hexcpg_policy::ga::{genome_of, Ga, GaConfig, Genome};
 use hexcpg_policy::ga::driver;
 use hexcpg_policy::ga::sweep::{Job, Outcome, Sweep, SweepConfig};
+use hexcpg_policy::ga::{genome_of, Ga, GaConfig, Genome};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };

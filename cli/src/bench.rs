@@ -2,9 +2,9 @@
 
 use std::path::PathBuf;
 
+use crate::throughput as bench;
 use hexcpg_env::robot::JointKind;
 use hexcpg_env::EpisodeConfig;
-use crate::throughput as bench;
 
 use crate::flags::{check_flag, load_model, JointsFlag, JsonFlag};
 use crate::output::emit;

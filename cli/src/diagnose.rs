@@ -5,11 +5,11 @@ use std::path::PathBuf;
 
 use hexcpg_policy::ga::dataset::write_atomic;
 use hexcpg_policy::ga::hazard::SurvivalConfig;
+use hexcpg_policy::ga::sweep::DEFAULT_STALL_PROGRESS;
 use hexcpg_policy::progress::Progress;
 use hexcpg_policy::studies::diagnose::{
     self, DiagnoseConfig, SubjectKind, DIAGNOSIS_STALL_SECONDS,
 };
-use hexcpg_policy::ga::sweep::DEFAULT_STALL_PROGRESS;
 
 use crate::bar::Bar;
 use crate::flags::{load_dataset, load_tuned_tripod, parse_numbers, PoolFlags};
@@ -83,7 +83,9 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
     let jobs = diagnose::diagnosis_jobs(&dataset, &config, tuned).len();
     let bar = Bar::new(a.pool.progress());
     bar.start("diagnose", jobs as u64, "rollouts");
-    let report = diagnose::run(&dataset, &config, tuned, a.pool.threads.threads, &|| bar.inc())?;
+    let report = diagnose::run(&dataset, &config, tuned, a.pool.threads.threads, &|| {
+        bar.inc()
+    })?;
     bar.finish();
     if let Some(out) = &a.out {
         let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
@@ -98,7 +100,11 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
             let _ = writeln!(
                 t,
                 "{} h {:.3} m c {:+.3}: {} records beat the tuned tripod ({} clearly)",
-                c.robot, c.obstacle_height, c.curvature, c.records_beating_tuned, c.records_clearly_beating_tuned
+                c.robot,
+                c.obstacle_height,
+                c.curvature,
+                c.records_beating_tuned,
+                c.records_clearly_beating_tuned
             );
             for s in &c.subjects {
                 let name = match s.kind {

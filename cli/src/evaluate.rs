@@ -7,19 +7,18 @@ use hexcpg_env::params::B_RANGE;
 use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{Episode, TaskConfig};
 use hexcpg_policy::control::{StuckEvidence, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
-use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
 use hexcpg_policy::eval::{
-    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings,
-    PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
-    ROUGHNESS_RADIUS_RANGE,
+    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings, PathSpec,
+    DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS, ROUGHNESS_RADIUS_RANGE,
 };
+use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
 use serde_json::json;
 
+use crate::bar::Bar;
 use crate::flags::{
     check_flag, load_dataset, load_model, load_tuned_tripod, parse_list, parse_paths, parse_seeds,
     parse_terrains, seeds_text, JsonFlag, RobotFlag, ThreadsFlag, VideoLookFlags,
 };
-use crate::bar::Bar;
 use crate::output::{emit, to_value};
 use crate::video::{record_videos, VideoChoice};
 

@@ -7,9 +7,9 @@ use hexcpg_env::robot::{JointKind, RobotModel};
 use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
 use hexcpg_policy::control::TripodGait;
-use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::defaults;
 use hexcpg_policy::eval::{EvalTerrain, PathSpec};
+use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::pgm::PgmModel;
 use hexcpg_policy::studies::tune::TuneFile;
 
@@ -41,12 +41,7 @@ pub struct VideoLookFlags {
 impl VideoLookFlags {
     /// The settings; the error names the flag.
     pub fn settings(&self) -> Result<crate::video::VideoSettings, String> {
-        crate::video::VideoSettings::from_flags(
-            &self.camera,
-            self.width,
-            self.height,
-            self.fps,
-        )
+        crate::video::VideoSettings::from_flags(&self.camera, self.width, self.height, self.fps)
     }
 }
 
@@ -269,11 +264,7 @@ pub fn load_tuned_tripod(path: &Option<PathBuf>) -> Result<TuneFile, String> {
 
 /// Parses a tripod base gait: `tuned` (the file of `tuned` or the embedded tuned tripod),
 /// `tripod` (the shipped one) or three numbers `A0,B,H` (m); the error names the flag.
-pub fn parse_tripod(
-    flag: &str,
-    text: &str,
-    tuned: &Option<PathBuf>,
-) -> Result<TripodGait, String> {
+pub fn parse_tripod(flag: &str, text: &str, tuned: &Option<PathBuf>) -> Result<TripodGait, String> {
     let gait = match text {
         "tuned" => load_tuned_tripod(tuned)?.winner,
         "tripod" => TripodGait::shipped(),

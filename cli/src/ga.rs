@@ -2,10 +2,12 @@
 
 use std::path::PathBuf;
 
-use hexcpg_policy::ga::GaConfig;
 use hexcpg_policy::ga::driver;
 use hexcpg_policy::ga::hazard::SurvivalConfig;
-use hexcpg_policy::ga::sweep::{Objective, SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS};
+use hexcpg_policy::ga::sweep::{
+    Objective, SweepConfig, DEFAULT_FALL_PENALTY, DEFAULT_STALL_PROGRESS,
+};
+use hexcpg_policy::ga::GaConfig;
 
 use crate::bar::Bar;
 use crate::flags::{parse_names, parse_numbers, parse_tripod, PoolFlags};

@@ -6,11 +6,11 @@ use std::path::PathBuf;
 
 use hexcpg_env::robot::RobotModel;
 use hexcpg_policy::control::TripodGait;
+use hexcpg_policy::eval::protocol::check_selection_seeds;
 use hexcpg_policy::eval::{
     evaluation_episodes, thread_pool, EvalTerrain, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };
 use hexcpg_policy::studies::headroom::{self, HeadroomConfig};
-use hexcpg_policy::eval::protocol::check_selection_seeds;
 
 use crate::bar::Bar;
 use crate::flags::{

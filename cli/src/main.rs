@@ -22,9 +22,9 @@ mod headroom;
 mod merge;
 mod output;
 mod rollout;
+mod throughput;
 mod train;
 mod tune_tripod;
-mod throughput;
 mod validate;
 mod video;
 

@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
+use crate::video::EpisodeVideo;
 use hexcpg_env::params::Gait;
 use hexcpg_env::{ConfigError, Episode};
-use crate::video::EpisodeVideo;
 use hexcpg_policy::ga::dataset;
 use hexcpg_policy::params_file;
 use serde_json::json;

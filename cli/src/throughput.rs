@@ -9,7 +9,9 @@ use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{ConfigError, CpgParams, Episode, EpisodeConfig};
 use serde::Serialize;
 
-use hexcpg_policy::control::{observation_context, Controller, PgmController, DEFAULT_SWITCH_MARGIN};
+use hexcpg_policy::control::{
+    observation_context, Controller, PgmController, DEFAULT_SWITCH_MARGIN,
+};
 use hexcpg_policy::eval::{
     evaluation_config, EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };

@@ -6,11 +6,11 @@ use std::fmt::Write;
 use std::path::PathBuf;
 
 use hexcpg_env::robot::RobotModel;
-use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
+use hexcpg_policy::eval::protocol::check_selection_seeds;
 use hexcpg_policy::eval::{
     evaluation_episodes, EvalTerrain, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };
-use hexcpg_policy::eval::protocol::check_selection_seeds;
+use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
 use hexcpg_policy::studies::tune::{self, Grid, Selection, DEFAULT_KEEP};
 use serde_json::json;
 

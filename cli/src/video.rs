@@ -8,15 +8,13 @@ use bytes::Bytes;
 use hexcpg_env::render::{check_fps, CameraKind, RenderConfig, Renderer};
 use hexcpg_env::{ConfigError, Episode};
 use hexcpg_policy::control::Controller;
-use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::eval::{
     run_episode_observed, thread_pool, ControllerFactory, ControllerKind, EpisodeResult,
     EpisodeSpec, EvalReport, EvalTerrain,
 };
+use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::pgm::PgmModel;
 use hexcpg_policy::progress::Progress;
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use mp4::{
     AvcConfig, FourCC, MediaConfig, Mp4Config, Mp4Sample, Mp4Writer, TrackConfig, TrackType,
 };
@@ -25,6 +23,8 @@ use openh264::encoder::{
 };
 use openh264::formats::{RgbSliceU8, YUVBuffer};
 use openh264::OpenH264API;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Checks what a video adds to a frame's own bounds: even sizes (YUV 4:2:0) and a frame rate
 /// in (0, 1000]; the error names the flags.

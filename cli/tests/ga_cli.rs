@@ -307,7 +307,8 @@ fn validate_rescores_every_record_on_unseen_fields() {
     let v = hexcpg_policy::ga::dataset::Dataset::from_json(&std::fs::read_to_string(&one).unwrap())
         .unwrap();
     let orig =
-        hexcpg_policy::ga::dataset::Dataset::from_json(&std::fs::read_to_string(&ds).unwrap()).unwrap();
+        hexcpg_policy::ga::dataset::Dataset::from_json(&std::fs::read_to_string(&ds).unwrap())
+            .unwrap();
     assert_eq!(report["records"], v.records.len());
     assert_eq!(report["rollouts"], 2 * v.records.len());
     for (a, b) in v.records.iter().zip(&orig.records) {
@@ -364,7 +365,8 @@ fn merge_concatenates_two_sweeps_and_refuses_bad_input() {
     let o = merge(&both, &m);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let load = |p: &Path| {
-        hexcpg_policy::ga::dataset::Dataset::from_json(&std::fs::read_to_string(p).unwrap()).unwrap()
+        hexcpg_policy::ga::dataset::Dataset::from_json(&std::fs::read_to_string(p).unwrap())
+            .unwrap()
     };
     let (da, db, dm) = (load(&a), load(&b), load(&m));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

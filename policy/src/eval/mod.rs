@@ -40,9 +40,9 @@ use crate::control::{
     Controller, OracleController, PgmController, StuckEvidence, TripodController, TripodGait,
 };
 use crate::ga::dataset::Dataset;
-use metrics::{periods_per_sample, EpisodeMeter};
 use crate::pgm::PgmModel;
 use crate::progress::Progress;
+use metrics::{periods_per_sample, EpisodeMeter};
 
 pub mod episodes;
 pub mod metrics;

@@ -477,7 +477,6 @@ pub fn evaluate(
     })
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -256,7 +256,11 @@ pub fn poisson_interval(k: u64, alpha: f64) -> [f64; 2] {
         }
         0.5 * (lo + hi)
     };
-    let lo = if k == 0 { 0.0 } else { solve(k - 1, 1.0 - half) };
+    let lo = if k == 0 {
+        0.0
+    } else {
+        solve(k - 1, 1.0 - half)
+    };
     [lo, solve(k, half)]
 }
 

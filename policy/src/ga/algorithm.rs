@@ -485,9 +485,15 @@ mod tests {
         for g in &ga.population[1..4] {
             assert_ne!(*g, base);
             let changed = (0..NUM_PGM_PARAMS).filter(|&i| g[i] != base[i]).count();
-            assert!(changed >= 1 && changed < NUM_PGM_PARAMS, "{changed} genes changed");
+            assert!(
+                changed >= 1 && changed < NUM_PGM_PARAMS,
+                "{changed} genes changed"
+            );
         }
         assert_eq!(ga, Ga::seeded(config.clone(), 3, Some(base)).unwrap());
-        assert_eq!(Ga::seeded(config.clone(), 3, None).unwrap(), Ga::new(config, 3).unwrap());
+        assert_eq!(
+            Ga::seeded(config.clone(), 3, None).unwrap(),
+            Ga::new(config, 3).unwrap()
+        );
     }
 }

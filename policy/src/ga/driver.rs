@@ -8,9 +8,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::ga::dataset::{probe_writable, write_atomic, Dataset};
+use crate::ga::sweep::{average, run_job, Job, Outcome, RunSpec, Sweep, SweepConfig};
 use crate::ga::{GaConfig, Genome};
 use crate::progress::Progress;
-use crate::ga::sweep::{average, run_job, Job, Outcome, RunSpec, Sweep, SweepConfig};
 
 /// File name of the checkpoint inside the checkpoint folder.
 pub const CHECKPOINT_FILE: &str = "ga-checkpoint.json";

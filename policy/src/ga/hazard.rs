@@ -200,13 +200,10 @@ mod tests {
         assert!((fell.survival(&c) - want(2.0 / 172.0)).abs() < 1e-9);
         assert!(safe.survival(&c) > fell.survival(&c));
         assert_eq!(Exposure::default().survival(&c), 0.0);
-        assert!(SurvivalConfig {
-            horizon: 0.0,
-            ..c
-        }
-        .validate()
-        .unwrap_err()
-        .to_string()
-        .contains("survival.horizon"));
+        assert!(SurvivalConfig { horizon: 0.0, ..c }
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("survival.horizon"));
     }
 }

@@ -30,9 +30,11 @@ use hexcpg_env::{ConfigError, Episode, EpisodeConfig, TaskConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{TripodController, TripodGait};
-use crate::ga::dataset::{Dataset, Provenance, Record, RunSummary, DATASET_FORMAT, DATASET_VERSION};
-use crate::ga::{genome_of, params_of, Ga, GaConfig, Genome};
+use crate::ga::dataset::{
+    Dataset, Provenance, Record, RunSummary, DATASET_FORMAT, DATASET_VERSION,
+};
 use crate::ga::hazard::{Exposure, SurvivalConfig};
+use crate::ga::{genome_of, params_of, Ga, GaConfig, Genome};
 
 /// Value of [`Checkpoint::format`].
 pub const CHECKPOINT_FORMAT: &str = "hexcpg-ga-checkpoint";
@@ -1256,9 +1258,15 @@ mod tests {
         let o = run_job(&cfg.fitness_jobs(&cfg.runs()[0], 0, Some(0), s.runs[0].ga.evaluated[0]))
             .unwrap();
         assert!((o.seconds - 1.0).abs() < 1e-9, "1 s walked, {}", o.seconds);
-        assert_eq!(cfg.scored(&[o]).fitness, Exposure::of(&[o]).survival(&cfg.survival));
+        assert_eq!(
+            cfg.scored(&[o]).fitness,
+            Exposure::of(&[o]).survival(&cfg.survival)
+        );
         assert_eq!(Objective::parse("survival").unwrap(), Objective::Survival);
-        assert!(Objective::parse("speed").unwrap_err().to_string().contains("objective"));
+        assert!(Objective::parse("speed")
+            .unwrap_err()
+            .to_string()
+            .contains("objective"));
     }
 
     #[test]
@@ -1285,7 +1293,10 @@ mod tests {
             let gens = p.last_generation - p.first_generation + 1;
             assert!(p.exposure.rollouts >= 1 && p.exposure.rollouts as usize <= gens);
         }
-        assert!(run.pool.iter().any(|p| p.exposure.rollouts > 1), "an elite was re-scored");
+        assert!(
+            run.pool.iter().any(|p| p.exposure.rollouts > 1),
+            "an elite was re-scored"
+        );
         let ranked = s.ranked(run);
         assert_eq!(ranked.len(), run.pool.len());
         for w in ranked.windows(2) {

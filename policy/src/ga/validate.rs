@@ -360,7 +360,10 @@ mod tests {
             h: 0.22,
         };
         let added = add_tripod_records(&mut d, gait, 1).unwrap();
-        assert_eq!(added, 2, "one run at c = 0.4: the law at +c and its mirror at -c");
+        assert_eq!(
+            added, 2,
+            "one run at c = 0.4: the law at +c and its mirror at -c"
+        );
         let new = &d.records[before..];
         assert!(new.iter().all(|r| r.tripod == Some(gait)));
         assert_eq!(new[0].pgm, TripodController::tuned(gait).params_for(0.4));
@@ -376,7 +379,9 @@ mod tests {
         // The file reads back, and a GA record has no tripod key.
         let text = d.to_json();
         assert_eq!(Dataset::from_json(&text).unwrap(), d);
-        assert!(!serde_json::to_string(&d.records[0]).unwrap().contains("tripod"));
+        assert!(!serde_json::to_string(&d.records[0])
+            .unwrap()
+            .contains("tripod"));
         let e = add_tripod_records(&mut d, TripodGait { b: 1.0, ..gait }, 1).unwrap_err();
         assert!(e.contains("--add-tripod") && e.contains('b'), "{e}");
     }

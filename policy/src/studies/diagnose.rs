@@ -198,7 +198,8 @@ struct Plan {
 
 fn plans(dataset: &Dataset, config: &DiagnoseConfig, tuned: TripodGait) -> Vec<Plan> {
     let mut out: Vec<Plan> = Vec::new();
-    let wanted = |list: &[f64], x: f64| list.is_empty() || list.iter().any(|v| (v - x).abs() < 1e-9);
+    let wanted =
+        |list: &[f64], x: f64| list.is_empty() || list.iter().any(|v| (v - x).abs() < 1e-9);
     for (i, r) in dataset.records.iter().enumerate() {
         if r.mirrored
             || !wanted(&config.heights, r.obstacle_height)
@@ -207,7 +208,9 @@ fn plans(dataset: &Dataset, config: &DiagnoseConfig, tuned: TripodGait) -> Vec<P
             continue;
         }
         let at = out.iter().position(|p| {
-            p.robot == r.robot && p.obstacle_height == r.obstacle_height && p.curvature == r.curvature
+            p.robot == r.robot
+                && p.obstacle_height == r.obstacle_height
+                && p.curvature == r.curvature
         });
         let plan = match at {
             Some(k) => &mut out[k],
@@ -328,14 +331,23 @@ pub fn run(
         let mut subjects: Vec<SubjectRow> = p
             .subjects
             .iter()
-            .map(|s| row(s, Exposure::of(chunks.next().expect("one chunk a subject")), &config.survival))
+            .map(|s| {
+                row(
+                    s,
+                    Exposure::of(chunks.next().expect("one chunk a subject")),
+                    &config.survival,
+                )
+            })
             .collect();
         let tuned_row = subjects
             .iter()
             .find(|s| s.kind == SubjectKind::TunedTripod)
             .cloned()
             .expect("every condition has the tuned tripod");
-        for s in subjects.iter_mut().filter(|s| s.kind == SubjectKind::Record) {
+        for s in subjects
+            .iter_mut()
+            .filter(|s| s.kind == SubjectKind::Record)
+        {
             s.beats_tuned =
                 s.hazard <= tuned_row.hazard && s.progress_rate > tuned_row.progress_rate;
             s.clearly_beats_tuned = s.beats_tuned && s.hazard_ci[1] < tuned_row.hazard;
@@ -408,7 +420,11 @@ mod tests {
             h: 0.22,
         };
         let report = run(&d, &config, tuned, 2, &|| {}).unwrap();
-        assert_eq!(report.conditions.len(), 1, "the mirrored -c records are skipped");
+        assert_eq!(
+            report.conditions.len(),
+            1,
+            "the mirrored -c records are skipped"
+        );
         let c = &report.conditions[0];
         let kinds: Vec<SubjectKind> = c.subjects.iter().map(|s| s.kind).collect();
         assert_eq!(
@@ -426,7 +442,10 @@ mod tests {
             assert!(s.exposure.seconds > 0.0 && s.exposure.seconds <= 4.0 + 1e-9);
         }
         let jobs = diagnosis_jobs(&d, &config, tuned);
-        assert_eq!(jobs[0].field_seed, jobs[2].field_seed, "same fields for every subject");
+        assert_eq!(
+            jobs[0].field_seed, jobs[2].field_seed,
+            "same fields for every subject"
+        );
         assert_eq!(jobs[0].field_seed, diagnosis_field_seed(0, 0));
         // One thread, the same report.
         let one = run(&d, &config, tuned, 1, &|| {}).unwrap();

@@ -23,11 +23,9 @@ use hexcpg_env::ConfigError;
 use serde::{Deserialize, Serialize};
 
 use crate::control::{TripodController, TripodGait, TRIPOD_STEERING_GAIN};
-use crate::eval::{
-    run_jobs, thread_pool, EpisodeResult, EpisodeSpec, EvalTerrain,
-};
-use crate::progress::Progress;
 use crate::eval::protocol::MIN_SELECTION_COURSE_EPISODES;
+use crate::eval::{run_jobs, thread_pool, EpisodeResult, EpisodeSpec, EvalTerrain};
+use crate::progress::Progress;
 
 /// The file's `format` tag.
 pub const FORMAT: &str = "hexcpg-tuned-tripod";
@@ -405,8 +403,8 @@ pub fn tune(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::progress::Silent;
     use crate::eval::{evaluation_episodes, PathSpec, DEFAULT_PARAM_RAMP};
+    use crate::progress::Silent;
     use hexcpg_env::robot::RobotModel;
 
     fn selection(specs: &[EpisodeSpec]) -> Selection {
@@ -481,7 +479,16 @@ mod tests {
             b: vec![0.02, 0.06],
             h: vec![0.20, 0.24],
         };
-        let f = tune(&grid, &specs, selection(&specs), 2, "cmd".into(), 2, &Silent).unwrap();
+        let f = tune(
+            &grid,
+            &specs,
+            selection(&specs),
+            2,
+            "cmd".into(),
+            2,
+            &Silent,
+        )
+        .unwrap();
         assert!(f.schedule.halving);
         assert_eq!(f.schedule.screen_episodes, 2);
         assert_eq!(f.schedule.episodes_run, 4 * 2 + 2 * 6);
@@ -511,10 +518,28 @@ mod tests {
         }
         assert!(f.provisional && f.provisional_reason.as_ref().unwrap().contains("600"));
         assert_eq!(TuneFile::from_json(&f.to_json()).unwrap(), f);
-        let one = tune(&grid, &specs, selection(&specs), 2, "cmd".into(), 1, &Silent).unwrap();
+        let one = tune(
+            &grid,
+            &specs,
+            selection(&specs),
+            2,
+            "cmd".into(),
+            1,
+            &Silent,
+        )
+        .unwrap();
         assert_eq!(one.to_json(), f.to_json());
         // keep >= points: no screening, every point on every episode.
-        let all = tune(&grid, &specs, selection(&specs), 4, "cmd".into(), 2, &Silent).unwrap();
+        let all = tune(
+            &grid,
+            &specs,
+            selection(&specs),
+            4,
+            "cmd".into(),
+            2,
+            &Silent,
+        )
+        .unwrap();
         assert!(!all.schedule.halving && all.points.iter().all(|p| p.full.unwrap().episodes == 8));
         assert_eq!(all.schedule.episodes_run, 32);
     }
