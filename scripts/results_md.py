@@ -401,7 +401,7 @@ def physics_section(bench, multibody, mujoco) -> list[str]:
                      f"{thousands(mujoco['rapier_physics_steps_per_s'])}: **{mujoco['rapier_over_rollout']:.2f}x** "
                      f"MuJoCo (rapier's step alone {mujoco['rapier_physics_only_over_rollout']:.2f}x)",
                      "`docs/data/mujoco_compare.json`"])
-        body.append([f"MuJoCo, Python `mj_step` loop (older figure)",
+        body.append(["MuJoCo, Python `mj_step` loop (older figure)",
                      f"{thousands(mujoco['physics_steps_per_s'])} steps/s (bare mj_step "
                      f"{thousands(mujoco['mj_step_only_steps_per_s'])})", "same"])
     elif mujoco is not None:
@@ -649,7 +649,7 @@ def sb3_bench_section(s) -> list[str]:
     out += [f"{s['envs']} envs, {s['steps_per_repeat']} vector steps of random actions, {s['repeats']} "
             f"interleaved repeats, fastest of each; load average {s['loadavg_1min_at_start']:.2f} at the start.", ""]
     out += table(["", "env steps/s", "repeats", "cores used (CPU s / wall s)"], [
-        [f'`DummyVecEnv` over `gymnasium.make("HexCPG-v0")`', f"{s['dummy_vec_env_steps_per_s']:.0f}",
+        ['`DummyVecEnv` over `gymnasium.make("HexCPG-v0")`', f"{s['dummy_vec_env_steps_per_s']:.0f}",
          ", ".join(f"{x:.0f}" for x in s["all_runs"]["dummy"]), ", ".join(f2(x) for x in cpu["dummy"])],
         ["`HexCPGSB3VecEnv`", f"{s['adapter_steps_per_s']:.0f} ({s['ratio']:.2f}x)",
          ", ".join(f"{x:.0f}" for x in s["all_runs"]["adapter"]), ", ".join(f2(x) for x in cpu["adapter"])]])

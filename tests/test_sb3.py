@@ -71,7 +71,8 @@ def test_same_episodes_as_dummy_vec_env(kw):
     # observations once the robot walks. (The reset observations can be equal: the robot
     # settles the same way wherever no obstacle lies within the roughness radius.)
     c = run(HexCPGSB3VecEnv(n, max_episode_steps=T, **kw), seed + 100, actions[:1])
-    seeds = lambda r: [i["episode_seed"] for i in r["reset_infos"][0]]
+    def seeds(r):
+        return [i["episode_seed"] for i in r["reset_infos"][0]]
     assert set(seeds(c)).isdisjoint(seeds(b))
     assert not np.array_equal(c["obs"][1], b["obs"][1])
 
