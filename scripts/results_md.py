@@ -73,6 +73,10 @@ PAPER = {
                 "nonflat": [(0.59, 5), (0.37, 1), (None, 0)]},
 }
 
+#: Runs per (terrain, path) of the paper's experiment (its success counts are out of 10); the Rust
+#: evaluation's `PAPER_RUNS`.
+PAPER_RUNS = 10
+
 TERRAIN = {"flat": "flat", "nonflat": "non-flat"}
 CONTROLLER = {"pgm": "PGM", "tripod": "tripod", "tuned-tripod": "tuned tripod", "oracle": "oracle", "ppo": "PPO",
               "sac": "SAC"}
@@ -178,7 +182,7 @@ def paper_cells_met(ev: dict) -> list[tuple[str, int, bool, bool, int]]:
             if r is None or not 1 <= p <= 3:
                 continue
             err_ok = r["mean_cross_track_m"] <= PAPER["all"][t][p - 1]
-            need = r["runs"] if t == "flat" else math.ceil(PAPER["success"][t][p - 1][1] * r["runs"] / 10)
+            need = r["runs"] if t == "flat" else math.ceil(PAPER["success"][t][p - 1][1] * r["runs"] / PAPER_RUNS)
             out.append((t, p, err_ok, r["successes"] >= need, need))
     return out
 
@@ -270,7 +274,7 @@ def headline(ev: dict) -> list[str]:
     def cell(r, t, p, c):
         text = f"{f2(r['mean_cross_track_m'])} ({r['successes']}/{r['runs']})"
         if c == "pgm" and 1 <= p <= 3:
-            text += f" [{f2(PAPER['all'][t][p - 1])} ({PAPER['success'][t][p - 1][1]}/10)]"
+            text += f" [{f2(PAPER['all'][t][p - 1])} ({PAPER['success'][t][p - 1][1]}/{PAPER_RUNS})]"
         return text
     body = [[label, *cells, f"{falls} / {touts}"] for label, cells, falls, touts in eval_grid(ev, cell)]
     out = [f"`bash scripts/evaluate.sh` (seed {s['seed']}, {s['runs']} runs per path and terrain): "

@@ -81,4 +81,5 @@ def test_bench_json_contract():
     assert 0 <= out["max_joint_error_mm"] < 10
     prof = out["profile"]
     assert set(prof) == {"physics_ms", "cpg_ik_ms", "sensing_ms", "other_ms"}
-    assert all(v >= 0 for v in prof.values()) and prof["physics_ms"] > prof["cpg_ik_ms"]
+    # Behaviour only (the split between the parts is a benchmark's figure, not a test's).
+    assert all(v >= 0 for v in prof.values()) and sum(prof.values()) > 0

@@ -1,6 +1,8 @@
 """HexCPG-v0: Gymnasium/SB3 conformance, determinism, errors, GIL release, vector env, PPO."""
 
+import sys
 import threading
+import time
 import warnings
 
 import gymnasium
@@ -140,42 +142,41 @@ def test_bad_input_is_a_clear_error_and_the_env_stays_usable():
     env.step([0] * 18)
 
 
-def test_step_releases_the_gil_two_threads_run_in_parallel():
-    # No timing ratio (the machine is shared): thread B steps its own env in a loop and counts
-    # the steps it completes; the main thread meanwhile makes one long step (a 10 s control
-    # period, tens of ms of Rust). If `step` held the GIL, B could not finish a single step
-    # of its own during that call (at most one, in a 5 ms GIL switch interval before A enters
-    # Rust); with the GIL released, B keeps stepping in parallel on the other core.
+def test_step_releases_the_gil_another_thread_runs_during_a_step():
+    # Behaviour, not speed (no free core needed): with a huge GIL switch interval a thread that
+    # holds the GIL keeps it until it blocks, so the counting thread (which yields the GIL at
+    # every count) can run only while the main thread is blocked or inside a call that released
+    # the GIL. The main thread, holding the GIL, reads the count, makes one long step (a 10 s
+    # control period) and reads it again: the count moved only if `step` released the GIL.
     long_env = gymnasium.make("HexCPG-v0", control_period=10.0)
     long_env.reset(seed=0)
-    short_env = gymnasium.make("HexCPG-v0", max_episode_steps=10**6)
-    short_env.reset(seed=1)
     a = np.zeros(18)
-    done = []
+    count = [0]
     stop = threading.Event()
     started = threading.Event()
 
-    def stepper():
+    def counter():
         started.set()
         while not stop.is_set():
-            short_env.step(a)
-            done.append(1)
+            count[0] += 1
+            time.sleep(0)
 
-    t = threading.Thread(target=stepper)
-    t.start()
-    started.wait()
-    during = []
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(100.0)
+    t = threading.Thread(target=counter)
     try:
+        t.start()
+        started.wait()
+        moved = []
         for _ in range(3):
-            before = len(done)
+            before = count[0]
             long_env.step(a)
-            during.append(len(done) - before)
-            if during[-1] >= 3:
-                break
+            moved.append(count[0] - before)
     finally:
         stop.set()
+        sys.setswitchinterval(old)
         t.join()
-    assert max(during) >= 3, f"steps of the other thread completed during one long step: {during}"
+    assert max(moved) > 0, f"counts made by the other thread during each step: {moved}"
 
 
 def test_render_rgb_array_and_record_video(tmp_path):

@@ -22,7 +22,7 @@ use hexcpg_env::params::{
 };
 use hexcpg_env::path::{evaluation_path, random_path, NUM_EVALUATION_PATHS};
 use hexcpg_env::robot::{RobotModel, ROBOT_PRESETS};
-use hexcpg_env::terrain::{paper_obstacle_heights, PAPER_HEIGHTS};
+use hexcpg_env::terrain::paper_obstacle_heights;
 use hexcpg_env::{Episode, EpisodeConfig, Observation, StepResult, OBS_DIM, OBS_NAMES};
 use hexcpg_policy::ga::sweep::PAPER_CURVATURES;
 use numpy::{
@@ -548,7 +548,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("ROBOT_PRESETS", PyTuple::new(py, ROBOT_PRESETS)?)?;
     m.add("GA_CURVATURES", PyTuple::new(py, PAPER_CURVATURES)?)?;
-    m.add("GA_HEIGHTS", PyTuple::new(py, PAPER_HEIGHTS)?)?;
     m.add(
         "GA_OBSTACLE_HEIGHTS",
         PyTuple::new(py, paper_obstacle_heights())?,

@@ -149,7 +149,7 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     };
     let (lo, hi) = ROUGHNESS_RADIUS_RANGE;
     check("--roughness-radius", a.roughness_radius, lo, hi)?;
-    check("--threads", a.threads.threads as f64, 0.0, 1024.0)?;
+    a.threads.check()?;
     let robot = RobotModel::preset(&a.robot.robot).map_err(|e| format!("--robot: {e}"))?;
     let model = if controllers.contains(&ControllerKind::Pgm) {
         Some(load_model(&a.model)?)

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use hexcpg_env::batch::MAX_THREADS;
 use hexcpg_env::robot::{JointKind, RobotModel};
 use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
@@ -54,15 +55,9 @@ pub struct ThreadsFlag {
 }
 
 impl ThreadsFlag {
-    /// The rollout pool's range: 0 (one per core) to 256.
+    /// The pool's range: 0 (one per core) to [`MAX_THREADS`], the one thread limit.
     pub fn check(&self) -> Result<(), String> {
-        if self.threads > 256 {
-            return Err(format!(
-                "--threads = {} is out of range: allowed [0, 256]",
-                self.threads
-            ));
-        }
-        Ok(())
+        check_flag("--threads", self.threads as f64, 0.0, MAX_THREADS as f64)
     }
 }
 
@@ -245,13 +240,10 @@ pub fn parse_terrains(text: &str) -> Result<Vec<EvalTerrain>, String> {
     })
 }
 
-/// Checks that a flag's value is finite and in `[lo, hi]`: `--flag = v is out of range [lo, hi]`.
+/// Checks that a flag's value is finite and in `[lo, hi]` (the one range check,
+/// [`ConfigError::check_range`]): `--flag = v is out of range: allowed [lo, hi]`.
 pub fn check_flag(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), String> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(format!("{name} = {v} is out of range [{lo}, {hi}]"))
-    }
+    ConfigError::check_range(name, v, lo, hi).map_err(|e| e.to_string())
 }
 
 /// The tuned tripod of `--tuned-tripod`, else the embedded shipped one.

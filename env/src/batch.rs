@@ -150,24 +150,6 @@ impl BatchEpisodes {
         Ok(out.into_iter().map(|(_, r)| r).collect())
     }
 
-    /// Resets episode `i` with a new seed and configuration.
-    pub fn reset_one(
-        &mut self,
-        i: usize,
-        seed: u64,
-        config: &EpisodeConfig,
-    ) -> Result<Observation, ConfigError> {
-        if i >= self.episodes.len() {
-            return Err(ConfigError::invalid(
-                "index",
-                format!("{i} is out of range 0..{}", self.episodes.len()),
-            ));
-        }
-        let (ep, obs) = Episode::reset(seed, config)?;
-        self.episodes[i] = ep;
-        Ok(obs)
-    }
-
     /// Resets the episodes at `indices` with their own seeds and configurations, in parallel.
     /// Everything is validated first, so an error changes no episode.
     pub fn reset_each(

@@ -27,6 +27,10 @@ use crate::terrain::Terrain;
 /// Length of [`Observation::to_vec`].
 pub const OBS_DIM: usize = 29;
 
+/// Height (m) above the standing pose at which the robot is built, so that no foot starts inside
+/// the ground; it settles onto its feet during the settle time.
+const SPAWN_CLEARANCE_M: f64 = 0.003;
+
 /// Names of the entries of [`Observation::to_vec`], in order.
 pub const OBS_NAMES: [&str; OBS_DIM] = [
     "curvature_cmd",
@@ -90,21 +94,10 @@ pub struct Observation {
 }
 
 impl Observation {
-    /// The flat float32 vector (order [`OBS_NAMES`]).
+    /// The flat float32 vector (order [`OBS_NAMES`]): [`Observation::to_f64_vec`], the one
+    /// flattening, rounded to float32.
     pub fn to_vec(&self) -> Vec<f32> {
-        let mut v = Vec::with_capacity(OBS_DIM);
-        v.push(self.curvature_cmd);
-        v.push(self.roughness);
-        v.extend_from_slice(&self.model);
-        v.extend_from_slice(&[self.roll, self.pitch, self.yaw_rate]);
-        v.extend_from_slice(&self.velocity_body);
-        v.extend_from_slice(&[self.height, self.cross_track, self.heading_error]);
-        v.extend_from_slice(&self.lookahead_body);
-        for p in self.phases {
-            v.push(p.cos());
-            v.push(p.sin());
-        }
-        v.into_iter().map(|x| x as f32).collect()
+        self.to_f64_vec().into_iter().map(|x| x as f32).collect()
     }
 }
 
@@ -396,7 +389,7 @@ impl Episode {
         let terrain = Terrain::generate(&config.terrain, seed, &path);
         terrain.insert(&mut world.bodies, &mut world.colliders);
         let g = &config.geometry;
-        let z0 = g.stand_height + g.foot_radius + 0.003;
+        let z0 = g.stand_height + g.foot_radius + SPAWN_CLEARANCE_M;
         let robot = Hexapod::build(
             g,
             &config.robot,
@@ -810,16 +803,6 @@ impl Episode {
             self.fell = true;
             self.fall_cause = Some(FallCause::Physics);
         }
-    }
-
-    /// Measures the height map around the body (ray casts).
-    pub fn height_map(&self) -> HeightMap {
-        let p = self.body_pose();
-        HeightMap::measure(
-            &self.config.heightmap,
-            [p.x, p.y],
-            RayScene::of(&self.world),
-        )
     }
 
     /// The roughness `E` around the body: the ray casts of the height map's cells within the

@@ -88,6 +88,10 @@ pub enum LegColliders {
 /// flat ground it stays beyond rapier's contact prediction distance while the foot stands.
 const TIBIA_CAPSULE_GAP: f64 = 0.05;
 
+/// The least fraction of its motor damping a degraded leg keeps (its stiffness and torque scale
+/// with the strength alone): without damping a weak motor's joint oscillates.
+const MIN_DAMPING_FRACTION: f64 = 0.05;
+
 impl Default for RobotGeometry {
     fn default() -> Self {
         RobotGeometry {
@@ -360,7 +364,11 @@ impl Hexapod {
                 lengths,
                 neutral,
                 q_stand,
-                motor: [geom.kp * f, geom.kd * f.max(0.05), geom.max_torque * f],
+                motor: [
+                    geom.kp * f,
+                    geom.kd * f.max(MIN_DAMPING_FRACTION),
+                    geom.max_torque * f,
+                ],
                 locked: degraded && model.degraded_locked,
             }
         })

@@ -2,23 +2,21 @@
 //! `hexcpg train`, `hexcpg evaluate`, the oracle, the `tuned-tripod` baseline and
 //! `hexcpg.PGMPolicy.default()`.
 
-/// The shipped GA dataset (`policy/data/ga_dataset.json`), when the build has one.
-pub const DATASET_JSON: Option<&str> = Some(include_str!("../data/ga_dataset.json"));
+/// The shipped GA dataset (`policy/data/ga_dataset.json`).
+pub const DATASET_JSON: &str = include_str!("../data/ga_dataset.json");
 
 /// The shipped PGM model (`policy/data/pgm_model.json`, trained from [`DATASET_JSON`] with
-/// `hexcpg train`'s defaults), when the build has one.
-pub const MODEL_JSON: Option<&str> = Some(include_str!("../data/pgm_model.json"));
+/// `hexcpg train`'s defaults).
+pub const MODEL_JSON: &str = include_str!("../data/pgm_model.json");
 
 /// The embedded dataset, parsed.
 pub fn dataset() -> Result<crate::ga::dataset::Dataset, String> {
-    let text = DATASET_JSON.ok_or("this build embeds no GA dataset: give --dataset FILE.json")?;
-    crate::ga::dataset::Dataset::from_json(text).map_err(|e| format!("embedded dataset: {e}"))
+    crate::ga::dataset::Dataset::from_json(DATASET_JSON).map_err(|e| format!("embedded dataset: {e}"))
 }
 
 /// The embedded model, parsed.
 pub fn model() -> Result<crate::pgm::PgmModel, String> {
-    let text = MODEL_JSON.ok_or("this build embeds no PGM model: give --model FILE.json")?;
-    crate::pgm::PgmModel::from_json(text).map_err(|e| format!("embedded model: {e}"))
+    crate::pgm::PgmModel::from_json(MODEL_JSON).map_err(|e| format!("embedded model: {e}"))
 }
 
 /// The shipped tuned tripod (`policy/data/tuned_tripod.json`, written by `hexcpg tune-tripod`).

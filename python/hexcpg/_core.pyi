@@ -26,7 +26,6 @@ CAMERAS: tuple[str, ...]
 ROBOT_PRESETS: tuple[str, ...]
 #: The paper's GA sweep: commanded curvatures (1/m), obstacle heights (m; 0 = flat), the non-zero heights.
 GA_CURVATURES: tuple[float, ...]
-GA_HEIGHTS: tuple[float, ...]
 GA_OBSTACLE_HEIGHTS: tuple[float, ...]
 #: The tripod baseline's steering gain ``g`` (m); the PGM controller's default beam width and switch margin.
 TRIPOD_STEERING_GAIN: float

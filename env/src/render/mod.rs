@@ -19,7 +19,7 @@ pub use snapshot::RobotSnapshot;
 use crate::episode::Episode;
 use crate::error::ConfigError;
 use camera::{add, cross, dot, normalize, scale, sub, V3};
-use raster::{shaded, Canvas, Rgb, Target};
+use raster::{mix, shaded, Canvas, Rgb, Target};
 
 /// Smallest and largest image side (pixels).
 pub const RENDER_SIDE_RANGE: (usize, usize) = (16, 4096);
@@ -223,14 +223,6 @@ impl Renderer {
         });
         &self.canvas.rgb
     }
-}
-
-fn mix(a: Rgb, b: Rgb, t: f32) -> Rgb {
-    [
-        a[0] + (b[0] - a[0]) * t,
-        a[1] + (b[1] - a[1]) * t,
-        a[2] + (b[2] - a[2]) * t,
-    ]
 }
 
 /// A lit, culled face: convex polygon `pts` with outward normal `n` and base colour `c`.

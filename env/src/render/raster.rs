@@ -45,7 +45,8 @@ fn fog(depth: f32) -> f32 {
     ((depth - FOG_START_M) / FOG_SPAN_M).clamp(0.0, 1.0)
 }
 
-fn mix(a: Rgb, b: Rgb, t: f32) -> Rgb {
+/// The linear mix `a + (b - a) t` of two colours (the one colour mix of the renderer).
+pub(crate) fn mix(a: Rgb, b: Rgb, t: f32) -> Rgb {
     [
         a[0] + (b[0] - a[0]) * t,
         a[1] + (b[1] - a[1]) * t,

@@ -5,8 +5,8 @@
 //! - [`PgmController`]: the paper's controller. Beam search over the PGM gives `P*`, the most
 //!   probable parameter set, replanned every period. With a positive switch margin it keeps
 //!   the current phase pattern `k` unless the unconstrained `P*` beats the best set with `k`
-//!   clamped to the current pattern by more than the margin (nats): switching phase patterns
-//!   every 0.5 s made the robot pitch and fall in an earlier attempt. Margin 0 is the paper's
+//!   clamped to the current pattern by more than the margin (nats), so that the phase pattern
+//!   does not flip from one period to the next (docs/experiments.md). Margin 0 is the paper's
 //!   plain controller.
 //! - [`TripodController`]: the baseline, a fixed tripod gait steered by Pure Pursuit through
 //!   `a1 = a0 (1 + g B)`, `a2 = a0 (1 - g B)` (clamped to the range of `a`), `a0 = 0.08 m`,
@@ -129,7 +129,7 @@ mod tripod;
 
 pub use oracle::OracleController;
 pub use pgm::PgmController;
-pub use tripod::{TripodController, TripodGait};
+pub use tripod::{TripodController, TripodGait, SHIPPED_TRIPOD_A0};
 
 #[cfg(test)]
 mod tests {

@@ -3,6 +3,9 @@
 
 use super::*;
 
+/// The shipped tripod's straight-walking step length `a0` (m): `4 a0 f` = 0.32 m/s at 1 Hz.
+pub const SHIPPED_TRIPOD_A0: f64 = 0.08;
+
 /// The base gait of a fixed tripod: the straight-walking step length `a0`, the step height `b`
 /// and the body height `h` (m); Pure Pursuit's steering law turns `a0` into `a1`, `a2`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -17,11 +20,12 @@ pub struct TripodGait {
 }
 
 impl TripodGait {
-    /// The shipped tripod's: `a0 = 0.08 m` and the tripod gait's `b`, `h` (0.06, 0.20 m).
+    /// The shipped tripod's: `a0` = [`SHIPPED_TRIPOD_A0`] and the tripod gait's `b`, `h` (0.06,
+    /// 0.20 m).
     pub fn shipped() -> TripodGait {
         let p = Gait::Tripod.default_params();
         TripodGait {
-            a0: 0.08,
+            a0: SHIPPED_TRIPOD_A0,
             b: p.b,
             h: p.h,
         }

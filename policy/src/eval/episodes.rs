@@ -161,7 +161,9 @@ pub fn evaluation_config(
     Ok(cfg)
 }
 
-fn splitmix64(mut z: u64) -> u64 {
+/// The standard SplitMix64 finaliser (Steele et al.): the one seed mixer of the crate (the
+/// evaluation's episode seeds, the GA's run and field seeds).
+pub fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);

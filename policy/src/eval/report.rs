@@ -8,6 +8,10 @@ use serde::{Deserialize, Serialize};
 use super::{EpisodeResult, EvalReport, EvalTerrain, Row};
 use crate::eval::stats::{self, Estimate};
 
+/// Runs per (terrain, path) of the paper's experiment: its success counts are out of 10, scaled
+/// to an evaluation's own runs for the "cell met" rule.
+pub const PAPER_RUNS: usize = 10;
+
 /// Paper's Table I (average cross-track error, all runs, m): flat, then non-flat, paths 1-3.
 pub const PAPER_ALL: [[f64; 3]; 2] = [[0.35, 0.45, 0.49], [0.81, 0.66, 0.58]];
 /// Paper's Table II (worst run removed).
@@ -280,7 +284,7 @@ impl EvalReport {
                     let need = if t == EvalTerrain::Flat {
                         r.runs
                     } else {
-                        ((PAPER_SUCCESS[k][i].1 as f64) * r.runs as f64 / 10.0).ceil() as usize
+                        ((PAPER_SUCCESS[k][i].1 as f64) * r.runs as f64 / PAPER_RUNS as f64).ceil() as usize
                     };
                     let succ_ok = r.successes >= need;
                     let _ = writeln!(

@@ -7,9 +7,8 @@
 //!   each rollout `seconds` long (shorter if the robot falls: a fall ends the rollout, so it
 //!   scores only the distance walked before it), minus [`SweepConfig::fall_penalty`] for each
 //!   rollout that ended in a fall. `fall_penalty = 0` is the paper's fitness. The penalty is
-//!   there because the paper's fitness barely charges for a fall late in a short rollout: on
-//!   0.10 m boxes the GA's best individuals of a 10 s, 5-field sweep without it fell in 11 of
-//!   12 unseen 25 s rollouts (the tripod in 4).
+//!   there because the paper's fitness barely charges for a fall late in a short rollout
+//!   (docs/experiments.md, 2026-12-16, measures what that did to the kept gaits).
 //! - **Fields**: field `f` has the seed [`field_seed`]`(seed, f)` in every run, so all runs and
 //!   the tripod baseline see the same terrains.
 //! - **Fitness levers** (docs/design.md section 6, all off by default):
@@ -352,15 +351,10 @@ pub struct RunSpec {
     pub seed: u64,
 }
 
-/// SplitMix64 of `(a, b)`: a well-spread seed from two integers.
+/// SplitMix64 of `(a, b)`: a well-spread seed from two integers, the finaliser
+/// ([`crate::eval::splitmix64`]) of `a * 0x9E37_79B9_7F4A_7C15 + b`.
 pub(crate) fn mix(a: u64, b: u64) -> u64 {
-    let mut z = a
-        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        .wrapping_add(b)
-        .wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    crate::eval::splitmix64(a.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(b))
 }
 
 /// Seed of obstacle field `f` of a sweep with master seed `seed` (the same in every run).
@@ -1342,5 +1336,12 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("warm_start.b"), "{e}");
+    }
+
+    #[test]
+    fn seeds_are_the_splitmix64_of_before() {
+        // The values of the former inline SplitMix64 (the shipped library's run and field seeds).
+        assert_eq!(field_seed(0, 0), 0x74ff_c02e_2f7c_3983);
+        assert_eq!(mix(7, 0x9a5e_0003), 0xfbf7_a3a8_fd50_8374);
     }
 }

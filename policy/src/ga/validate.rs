@@ -1,8 +1,7 @@
 //! Validation of a GA dataset on obstacle fields the GA never saw (`hexcpg validate`).
 //!
 //! The GA keeps the individuals that scored best on its own few fields over short rollouts, so
-//! a kept gait can be fragile elsewhere: on 0.10 m boxes the best individuals of a 10 s,
-//! 5-field sweep fell in 11 of 12 unseen 25 s rollouts. Validation re-scores every record
+//! a kept gait can be fragile elsewhere (docs/experiments.md, 2026-12-16). Validation re-scores every record
 //! (its own parameters, obstacle height, commanded curvature and robot, the dataset's obstacle
 //! density) on `fields` new fields of `seconds` each and stores the result in the record's
 //! [`Validation`]. `hexcpg train --max-fell-fraction` then filters on the validation's fall
@@ -263,11 +262,13 @@ pub fn run(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::ga::sweep::{field_seed, run_job, Sweep, SweepConfig};
 
-    fn tiny_dataset() -> Dataset {
+    /// A one-run library (height 0.05 m, c 0.4, 2 kept records and their mirrors), for the
+    /// tests of this crate.
+    pub(crate) fn tiny_dataset() -> Dataset {
         let cfg = SweepConfig {
             heights: vec![0.05],
             curvatures: vec![0.4],

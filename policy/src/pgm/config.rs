@@ -107,11 +107,7 @@ impl TrainConfig {
     /// Checks the settings; the error names the field and its range.
     pub fn validate(&self) -> Result<(), String> {
         let chk = |name: &str, v: f64, lo: f64, hi: f64| {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                Err(format!("{name} = {v} is out of range [{lo}, {hi}]"))
-            } else {
-                Ok(())
-            }
+            hexcpg_env::ConfigError::check_range(name, v, lo, hi).map_err(|e| e.to_string())
         };
         chk("epochs", self.epochs as f64, 1.0, 1e6)?;
         chk("holdout", self.holdout, 0.0, 0.9)?;

@@ -379,32 +379,8 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ga::sweep::{Sweep, SweepConfig};
 
-    fn tiny_library() -> Dataset {
-        let cfg = SweepConfig {
-            heights: vec![0.05],
-            curvatures: vec![0.4],
-            ga: crate::ga::GaConfig {
-                population: 3,
-                generations: 1,
-                elite: 1,
-                ..Default::default()
-            },
-            fields: 1,
-            seconds: 1.0,
-            keep: 2,
-            ..SweepConfig::default()
-        };
-        let mut s = Sweep::new(cfg).unwrap();
-        let jobs = s.ask();
-        let out: Vec<_> = jobs
-            .iter()
-            .map(|j| crate::ga::sweep::run_job(j).unwrap())
-            .collect();
-        s.tell(&jobs, &out).unwrap();
-        s.dataset().unwrap()
-    }
+    use crate::ga::validate::tests::tiny_dataset as tiny_library;
 
     #[test]
     fn every_unmirrored_record_and_both_tripods_walk_the_same_fields() {

@@ -6,11 +6,10 @@
 //! **Successive halving** fits the budget: when the grid has more points than `keep`, every
 //! point first runs a quarter of the episodes (every fourth of the list, so each seed and path
 //! is in it), and only the best `keep` run the other three quarters; the winner is the best of
-//! those on all the episodes. A point screened out on a quarter may have been as good on all:
-//! a count over 150 episodes moves by about +-5 from noise alone (issue 17), so the default
-//! [`DEFAULT_KEEP`] = 16 (a fifth of the default grid) lets through the points within about
-//! that of the screening's leader. The default run: 80 x 150 + 16 x 450 = 19,200 episodes
-//! instead of 48,000 (docs/experiments.md has the timing).
+//! those on all the episodes. A point screened out on a quarter may have been as good on all
+//! (a count over a quarter of the episodes is noisy; docs/experiments.md measures how much), so
+//! the default [`DEFAULT_KEEP`] = 16 (a fifth of the default grid) keeps a margin. The default
+//! run: 80 x 150 + 16 x 450 = 19,200 episodes instead of 48,000.
 //!
 //! The result is [`TuneFile`], the file `policy/data/tuned_tripod.json` holds: the grid, the
 //! selection, every point's outcome, the winner and the command. Same flags, same file, for
