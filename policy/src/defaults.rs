@@ -11,7 +11,8 @@ pub const MODEL_JSON: &str = include_str!("../data/pgm_model.json");
 
 /// The embedded dataset, parsed.
 pub fn dataset() -> Result<crate::ga::dataset::Dataset, String> {
-    crate::ga::dataset::Dataset::from_json(DATASET_JSON).map_err(|e| format!("embedded dataset: {e}"))
+    crate::ga::dataset::Dataset::from_json(DATASET_JSON)
+        .map_err(|e| format!("embedded dataset: {e}"))
 }
 
 /// The embedded model, parsed.

@@ -284,7 +284,8 @@ impl EvalReport {
                     let need = if t == EvalTerrain::Flat {
                         r.runs
                     } else {
-                        ((PAPER_SUCCESS[k][i].1 as f64) * r.runs as f64 / PAPER_RUNS as f64).ceil() as usize
+                        ((PAPER_SUCCESS[k][i].1 as f64) * r.runs as f64 / PAPER_RUNS as f64).ceil()
+                            as usize
                     };
                     let succ_ok = r.successes >= need;
                     let _ = writeln!(

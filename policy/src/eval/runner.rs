@@ -480,6 +480,7 @@ pub fn evaluate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::progress::Silent;
 
     #[test]
     fn episode_seeds_are_distinct_and_pure() {
@@ -548,8 +549,8 @@ mod tests {
             pgm_stuck: None,
             tilt_only_falls: false,
         };
-        let a = evaluate(&specs, &settings, None, None, 1, false).unwrap();
-        let b = evaluate(&specs, &settings, None, None, 2, false).unwrap();
+        let a = evaluate(&specs, &settings, None, None, 1, &Silent).unwrap();
+        let b = evaluate(&specs, &settings, None, None, 2, &Silent).unwrap();
         assert_eq!(
             serde_json::to_string(&a).unwrap(),
             serde_json::to_string(&b).unwrap()
@@ -572,7 +573,7 @@ mod tests {
             None,
             None,
             1,
-            false
+            &Silent
         )
         .is_err());
     }

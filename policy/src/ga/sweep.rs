@@ -1249,8 +1249,9 @@ mod tests {
         for r in d.records.iter().filter(|r| !r.mirrored) {
             assert!(r.fitness >= 0.0 && r.fitness < 0.6 * 90.0, "{}", r.fitness);
         }
-        let o = run_job(&cfg.fitness_jobs(&cfg.runs()[0], 0, Some(0), s.runs[0].ga.evaluated[0]))
-            .unwrap();
+        let o =
+            run_job(&cfg.fitness_jobs(&cfg.runs()[0], 0, Some(0), s.runs[0].ga.evaluated[0])[0])
+                .unwrap();
         assert!((o.seconds - 1.0).abs() < 1e-9, "1 s walked, {}", o.seconds);
         assert_eq!(
             cfg.scored(&[o]).fitness,
