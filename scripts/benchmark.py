@@ -415,6 +415,10 @@ def plot_comparison(result: dict, path: Path):
 def _json_file(path):
     if not path:
         return {}
+    p = Path(path)
+    if not p.exists() and p.parent == Path("docs") and (Path("docs") / "data" / p.name).exists():
+        # A result recorded before the generated files moved to docs/data/ names docs/NAME.json.
+        path = Path("docs") / "data" / p.name
     try:
         return json.loads(Path(path).read_text())
     except (OSError, ValueError) as e:

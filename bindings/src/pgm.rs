@@ -115,7 +115,7 @@ impl PgmCore {
         }
         let rows = observations_of(&obs, "observation")?;
         let model = &self.model;
-        Ok(detach(py, || {
+        detach(py, || {
             rows.iter()
                 .map(|o| {
                     model
@@ -125,7 +125,7 @@ impl PgmCore {
                         .collect()
                 })
                 .collect()
-        })?)
+        })
     }
 
     /// The training report as JSON text.

@@ -238,7 +238,10 @@ mod tests {
             (&["--seeds", "1,104"], "--seeds: seed 104 is held out"),
             (&["--seeds", "0"], "--seeds: seed 0 is the paper's"),
             (&["--seeds", "4-1"], "--seeds: \"4-1\""),
-            (&["--runs", "0"], "--runs = 0 is out of range: allowed [1, 1000]"),
+            (
+                &["--runs", "0"],
+                "--runs = 0 is out of range: allowed [1, 1000]",
+            ),
             (&["--keep", "0"], "--keep = 0 is out of range"),
             (&["--terrains", "moon"], "--terrains"),
             (&["--paths", "4"], "--paths"),

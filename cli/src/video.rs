@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 /// Checks what a video adds to a frame's own bounds: even sizes (YUV 4:2:0) and a frame rate
 /// in (0, 1000]; the error names the flags.
 pub fn check_video(width: usize, height: usize, fps: f64) -> Result<(), String> {
-    if width % 2 != 0 || height % 2 != 0 {
+    if !width.is_multiple_of(2) || !height.is_multiple_of(2) {
         return Err(format!(
             "--width and --height: a video needs even sizes, got {width} x {height}"
         ));

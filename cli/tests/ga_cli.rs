@@ -143,7 +143,7 @@ fn killed_and_resumed_run_gives_the_uninterrupted_dataset() {
     child.kill().unwrap(); // SIGKILL on Unix
     child.wait().unwrap();
     let at = checkpoint_generation(&cp).unwrap();
-    assert!(at >= 2 && at < 6, "killed at generation {at}");
+    assert!((2..6).contains(&at), "killed at generation {at}");
     assert!(!out.exists(), "a killed run must not leave a dataset");
 
     // Without --resume, an existing checkpoint is not overwritten.

@@ -165,7 +165,7 @@ impl Camera {
     }
 
     /// A world point in view coordinates `(x right, y up, depth along the view axis)`.
-    pub(crate) fn to_view(&self, p: V3) -> V3 {
+    pub(crate) fn to_view(self, p: V3) -> V3 {
         let d = sub(p, self.eye);
         [dot(d, self.right), dot(d, self.up), dot(d, self.forward)]
     }
@@ -178,7 +178,7 @@ impl Camera {
     /// A view point (in front of the near plane for perspective) on the image: pixel `x`,
     /// pixel `y` (down) and the depth key (greater is nearer: `1 / depth` for perspective,
     /// `-depth` for orthographic, both linear across a triangle on the image).
-    pub(crate) fn to_screen(&self, v: V3) -> [f32; 3] {
+    pub(crate) fn to_screen(self, v: V3) -> [f32; 3] {
         let (cx, cy) = (self.width as f32 / 2.0, self.height as f32 / 2.0);
         match self.projection {
             Projection::Perspective { focal_px } => {

@@ -144,17 +144,19 @@ pub fn evaluation_config(
     param_ramp_seconds: f64,
     roughness_radius: f64,
 ) -> Result<EpisodeConfig, ConfigError> {
-    let mut cfg = EpisodeConfig::default();
-    cfg.terrain = match terrain {
-        EvalTerrain::Flat => TerrainConfig::flat(),
-        EvalTerrain::Nonflat => TerrainConfig::course(COURSE_DENSITY),
+    let mut cfg = EpisodeConfig {
+        terrain: match terrain {
+            EvalTerrain::Flat => TerrainConfig::flat(),
+            EvalTerrain::Nonflat => TerrainConfig::course(COURSE_DENSITY),
+        },
+        task: TaskConfig::Path {
+            waypoints: waypoints.to_vec(),
+        },
+        robot: robot.clone(),
+        param_ramp_seconds,
+        random_start_phase: true,
+        ..EpisodeConfig::default()
     };
-    cfg.task = TaskConfig::Path {
-        waypoints: waypoints.to_vec(),
-    };
-    cfg.robot = robot.clone();
-    cfg.param_ramp_seconds = param_ramp_seconds;
-    cfg.random_start_phase = true;
     cfg.heightmap.roughness_radius = roughness_radius;
     cfg.heightmap.half_extent = roughness_radius.max(HeightMapConfig::default().half_extent);
     cfg.validate()?;

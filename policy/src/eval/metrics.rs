@@ -218,11 +218,12 @@ mod tests {
     use hexcpg_env::Gait;
 
     fn path_config() -> EpisodeConfig {
-        let mut cfg = EpisodeConfig::default();
-        cfg.task = TaskConfig::Path {
-            waypoints: vec![[0.0, 0.0], [1.5, 0.0], [2.5, 0.5]],
-        };
-        cfg
+        EpisodeConfig {
+            task: TaskConfig::Path {
+                waypoints: vec![[0.0, 0.0], [1.5, 0.0], [2.5, 0.5]],
+            },
+            ..EpisodeConfig::default()
+        }
     }
 
     #[test]

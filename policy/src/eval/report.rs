@@ -493,7 +493,7 @@ mod tests {
             run: 0,
             episode_seed: seed,
             success,
-            fell: !success && seed % 2 == 0,
+            fell: !success && seed.is_multiple_of(2),
             timed_out: !success && seed % 2 == 1,
             time_s: 10.0,
             mean_cross_track_m: err,

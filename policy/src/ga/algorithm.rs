@@ -486,7 +486,7 @@ mod tests {
             assert_ne!(*g, base);
             let changed = (0..NUM_PGM_PARAMS).filter(|&i| g[i] != base[i]).count();
             assert!(
-                changed >= 1 && changed < NUM_PGM_PARAMS,
+                (1..NUM_PGM_PARAMS).contains(&changed),
                 "{changed} genes changed"
             );
         }

@@ -434,14 +434,16 @@ pub fn job_config(job: &Job) -> Result<EpisodeConfig, ConfigError> {
     // hand cannot ask for an unbounded rollout.
     ConfigError::check_range("seconds", job.seconds, SECONDS_RANGE.0, SECONDS_RANGE.1)?;
     check_stall(job.stall_seconds, job.stall_progress)?;
-    let mut cfg = EpisodeConfig::default();
-    cfg.terrain = if job.obstacle_height > 0.0 {
-        TerrainConfig::obstacles(job.obstacle_height, job.density)
-    } else {
-        TerrainConfig::flat()
+    let mut cfg = EpisodeConfig {
+        terrain: if job.obstacle_height > 0.0 {
+            TerrainConfig::obstacles(job.obstacle_height, job.density)
+        } else {
+            TerrainConfig::flat()
+        },
+        robot: RobotModel::preset(&job.robot)?,
+        task: TaskConfig::Curvature { c: job.curvature },
+        ..EpisodeConfig::default()
     };
-    cfg.robot = RobotModel::preset(&job.robot)?;
-    cfg.task = TaskConfig::Curvature { c: job.curvature };
     if job.evaluation_start {
         cfg.random_start_phase = true;
         cfg.param_ramp_seconds = EVALUATION_RAMP_SECONDS;
