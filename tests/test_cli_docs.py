@@ -21,3 +21,8 @@ def test_the_readme_synopsis_is_generated_from_the_help():
 
 def test_docs_cli_md_documents_every_flag():
     assert cli_synopsis.missing_in_cli_md() == []
+
+
+def test_the_readme_stays_under_15000_bytes():
+    size = len((ROOT / "README.md").read_bytes())
+    assert size < 15_000, f"README.md is {size} bytes: move detail into docs/"
