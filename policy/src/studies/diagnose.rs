@@ -153,8 +153,7 @@ pub struct ConditionReport {
     pub records_beating_tuned: usize,
     /// Records that clearly beat it.
     pub records_clearly_beating_tuned: usize,
-    /// The record with the highest survival score, and whether it is above the tuned
-    /// tripod's.
+    /// The index in the library of the record with the highest survival score.
     pub best_survival_record: Option<usize>,
     /// Whether that record's survival score is above the tuned tripod's.
     pub best_survival_beats_tuned: bool,
