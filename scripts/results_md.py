@@ -48,6 +48,8 @@ INPUTS = {
     "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
     "fuzz": ("docs/data/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/data/fuzz.json"),
     "soak": ("docs/data/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/data/soak.json"),
+    "load_server": ("docs/data/load_server.json", f"{PY} scripts/load_server.py"),
+    "bench_server": ("docs/data/bench_server.json", f"{PY} scripts/bench_server.py"),
     "benchmark": ("docs/data/benchmark.json", None),  # the file records its own command
     "benchmark_heldout": ("docs/data/benchmark_heldout.json", None),  # the file records its own command
     "benchmark_heldout_weakleg": ("docs/data/benchmark_heldout_weakleg.json", None),  # the same, --robot weak-leg
@@ -966,6 +968,44 @@ def robustness_section(fz, soak) -> list[str]:
     return out
 
 
+def server_section(load_r, bench) -> list[str]:
+    """`hexcpg serve`: the load and fault loops, and the speed against the in-process env."""
+    out = ["## The environment server (`hexcpg serve`, dm_env_rpc over gRPC)", ""]
+    if load_r is None:
+        out += missing("load_server")
+    else:
+        c, k, y = load_r["concurrent"], load_r["sigkill"], load_r["cycles"]
+        rows = [[f"{c['clients']} concurrent clients x {c['steps_each']} steps", f"{thousands(c['steps'])} steps, "
+                 f"{c['errors']} errors", f"{c['seconds']:.1f}"],
+                ["a client killed with SIGKILL mid-episode", f"next client served ({k['next_client_steps']} steps); "
+                 f"worlds {k['worlds_before']} before, {k['worlds_after']} after (idle timeout "
+                 f"{k['idle_timeout_s']:g} s)", ""],
+                [f"{thousands(y['cycles'])} create/join/leave/destroy cycles", f"RSS {y['rss_before_mib']:.1f} -> "
+                 f"{y['rss_after_mib']:.1f} MiB ({y['rss_growth_mib']:+.2f})", f"{y['seconds']:.1f}"]]
+        out += [f"Bounded loops on loopback against one server (`{' '.join(load_r['server_args'])}`); "
+                f"**{'all passed' if load_r['passed'] else 'FAILED'}**.", ""]
+        out += table(["loop", "result", "s"], rows)
+        out += [source("load_server"), ""]
+    if bench is None:
+        out += missing("bench_server")
+    else:
+        ip = bench["in_process"]
+        rows = [["in-process `HexCPGEnv`", "1", thousands(ip["steps_per_second"], 1), f"{ip['latency_ms_p50']:.2f}",
+                 f"{ip['latency_ms_p99']:.2f}", "1.00"]]
+        for r in bench["remote"]:
+            rows.append(["`RemoteEnv` over loopback", str(r["clients"]), thousands(r["steps_per_second"], 1),
+                         f"{r['latency_ms_p50']:.2f}", f"{r['latency_ms_p99']:.2f}",
+                         f"{r['steps_per_second'] / ip['steps_per_second']:.2f}"])
+        out += [f"{bench['env']}; {bench['machine']['cpus']} cores, the server on 2 physics threads, each client "
+                f"its own process. One client runs at **{bench['ratio_one_client_vs_in_process']:.2f}x** the "
+                f"in-process env (target {bench['targets']['one_client_vs_in_process']}); 8 clients at "
+                f"**{bench.get('ratio_eight_clients_vs_one', float('nan')):.2f}x** one client (target "
+                f"{bench['targets']['eight_clients_vs_one']}).", ""]
+        out += table(["env", "clients", "env steps/s", "p50 step (ms)", "p99 step (ms)", "vs in-process"], rows)
+        out += [source("bench_server"), ""]
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 # Assembly
 
@@ -994,6 +1034,7 @@ def results_md() -> str:
     out += diagnosis_section(load("diagnosis"))
     out += screening_section()
     out += robustness_section(load("fuzz"), load("soak"))
+    out += server_section(load("load_server"), load("bench_server"))
     out += heldout_section(load("benchmark_heldout"))
     out += heldout_section(load("benchmark_heldout_weakleg"), "benchmark_heldout_weakleg",
                            "### The same on the weak-leg robot (`--robot weak-leg`)")

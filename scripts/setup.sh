@@ -6,7 +6,7 @@
 #                                gymnasium, matplotlib for the plots); no torch, Ray or MuJoCo
 #   bash scripts/setup.sh        everything: the whole Rust workspace (release) and the package
 #                                with the extras scripts/ and tests/ use
-#                                (`hexcpg[scripts,test,rllib]`, declared in pyproject.toml)
+#                                (`hexcpg[scripts,test,rllib,server]`, declared in pyproject.toml)
 #
 # The package is installed editable with a release extension (maturin). The venv remembers what
 # it holds (.venv/.hexcpg-setup: pyproject.toml's hash and the extras), so a later full set-up
@@ -16,13 +16,14 @@ cd "$(dirname "$0")/.."
 size=${1:-full}
 case "$size" in
   main) extras="" ;;
-  full) extras="[scripts,test,rllib]" ;;
+  full) extras="[scripts,test,rllib,server]" ;;
   *) echo "error: setup.sh: size must be main or full, got $size" >&2; exit 2 ;;
 esac
 
 if [ "$size" = main ]; then
   echo "== building the hexcpg program (release)"
-  cargo build --release --quiet -p hexcpg-cli --bin hexcpg
+  # Without the `serve` feature: the evaluation needs no gRPC server (tonic, tokio, rustls).
+  cargo build --release --quiet -p hexcpg-cli --no-default-features --bin hexcpg
 else
   echo "== building the Rust workspace (release)"
   cargo build --release --workspace --quiet

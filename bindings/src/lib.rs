@@ -503,6 +503,37 @@ fn default_config_json() -> String {
     serde_json::to_string(&EpisodeConfig::default()).expect("config serialises")
 }
 
+/// The env's base configuration as JSON text: the default `EpisodeConfig` with
+/// `control_period` (s), `joints` and the overrides `config_json` (JSON text of an object of
+/// `EpisodeConfig` fields, or `None`) merged in (`hexcpg_env::settings::base_config`);
+/// `ValueError` names an unknown key by its dotted path.
+#[pyfunction]
+#[pyo3(signature = (control_period, joints, config_json=None))]
+fn base_config(control_period: f64, joints: &str, config_json: Option<&str>) -> PyResult<String> {
+    let over: Option<serde_json::Value> = config_json
+        .map(|t| serde_json::from_str(t).map_err(|e| PyValueError::new_err(format!("config: {e}"))))
+        .transpose()?;
+    let base = hexcpg_env::settings::base_config(control_period, joints, over.as_ref()).map_err(verr)?;
+    Ok(base.to_string())
+}
+
+/// One episode's configuration as JSON text, validated: the base (from `base_config`) with
+/// the per-episode options (JSON text of an object: `curvature`, `path`, `terrain`,
+/// `obstacle_height`, `density`, `robot`, random choices already drawn) for `task`, and the
+/// episode `seed` (`hexcpg_env::settings::episode_config`, the code the server uses too).
+#[pyfunction]
+fn episode_config(base_json: &str, task: &str, options_json: &str, seed: u64) -> PyResult<String> {
+    let base: serde_json::Value =
+        serde_json::from_str(base_json).map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
+    let opts: serde_json::Value = serde_json::from_str(options_json)
+        .map_err(|e| PyValueError::new_err(format!("options: {e}")))?;
+    let opts = opts
+        .as_object()
+        .ok_or_else(|| PyValueError::new_err("options must be an object"))?;
+    let cfg = hexcpg_env::settings::episode_config(&base, task, opts, seed).map_err(verr)?;
+    serde_json::to_string(&cfg).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
 /// Validates a JSON `EpisodeConfig`; raises `ValueError` naming the bad field.
 #[pyfunction]
 fn validate_config(config_json: &str) -> PyResult<()> {
@@ -528,6 +559,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(py_evaluation_path, m)?)?;
     m.add_function(wrap_pyfunction!(py_random_path, m)?)?;
     m.add_function(wrap_pyfunction!(default_config_json, m)?)?;
+    m.add_function(wrap_pyfunction!(base_config, m)?)?;
+    m.add_function(wrap_pyfunction!(episode_config, m)?)?;
     m.add_function(wrap_pyfunction!(validate_config, m)?)?;
     m.add_function(wrap_pyfunction!(pgm_param_names, m)?)?;
     m.add_function(wrap_pyfunction!(robot_preset_json, m)?)?;

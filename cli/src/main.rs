@@ -2,7 +2,8 @@
 //!
 //! Subcommands: `rollout` (one episode with fixed CPG parameters), `bench` (physics
 //! throughput), the GA pipeline (`ga`, `validate`, `merge`), the PGM's (`train`,
-//! `evaluate`) the tuned tripod's grid search (`tune-tripod`) and the headroom study (`headroom`). Errors print one line
+//! `evaluate`) the tuned tripod's grid search (`tune-tripod`), the headroom study (`headroom`), the library diagnosis (`diagnose`) and
+//! the environment server (`serve`, dm_env_rpc over gRPC; the cargo feature `serve`, on by default). Errors print one line
 //! naming the bad field and exit with status 2.
 //!
 //! One file a subcommand, with its flags and its `run`; `flags` holds the flags several
@@ -22,6 +23,8 @@ mod headroom;
 mod merge;
 mod output;
 mod rollout;
+#[cfg(feature = "serve")]
+mod serve;
 mod throughput;
 mod train;
 mod tune_tripod;
@@ -71,6 +74,10 @@ enum Command {
     /// long rollouts per (robot, obstacle height, curvature): fall hazard, stuck rate and
     /// progress rate, and whether any record beats the tuned tripod.
     Diagnose(diagnose::DiagnoseArgs),
+    /// Serve HexCPG-v0 worlds over DeepMind's dm_env_rpc v1 protocol (gRPC): any dm_env_rpc
+    /// client in any language (Python: hexcpg.remote.RemoteEnv) creates, joins and steps them.
+    #[cfg(feature = "serve")]
+    Serve(serve::ServeArgs),
 }
 
 fn main() -> ExitCode {
@@ -85,6 +92,8 @@ fn main() -> ExitCode {
         Command::TuneTripod(a) => tune_tripod::run(&a),
         Command::Headroom(a) => headroom::run(&a),
         Command::Diagnose(a) => diagnose::run(&a),
+        #[cfg(feature = "serve")]
+        Command::Serve(a) => serve::run_serve(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -18,6 +18,7 @@ pub mod path;
 pub mod render;
 pub mod robot;
 pub mod sensing;
+pub mod settings;
 pub mod terrain;
 
 pub use batch::BatchEpisodes;

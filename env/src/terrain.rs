@@ -38,6 +38,10 @@ fn check_expected_obstacles(r: [f64; 4], density: f64, region: &str) -> Result<(
     Ok(())
 }
 
+/// Commanded curvatures (1/m) of the paper's GA sweep: what the GA's runs command, and what a
+/// `curvature="random"` setting draws from (with a random sign).
+pub const PAPER_CURVATURES: [f64; 5] = [0.0, 0.2, 0.286, 0.4, 1.0];
+
 /// The non-zero [`PAPER_HEIGHTS`]: the heights of the sweep's obstacle fields (0 is flat
 /// ground, a terrain of its own).
 pub fn paper_obstacle_heights() -> Vec<f64> {

@@ -5,6 +5,11 @@ Importing the package registers ``HexCPG-v0`` with Gymnasium::
     import gymnasium, hexcpg
     env = gymnasium.make("HexCPG-v0", task="path", terrain="obstacles")
     vec = gymnasium.make_vec("HexCPG-v0", num_envs=4, vectorization_mode="vector_entry_point")
+
+and ``HexCPGRemote-v0``, the same env served by ``hexcpg serve`` (dm_env_rpc over gRPC; the
+extra ``hexcpg[server]``)::
+
+    env = gymnasium.make("HexCPGRemote-v0", address="127.0.0.1:50051", terrain="obstacles")
 """
 
 import gymnasium
@@ -41,5 +46,12 @@ if "HexCPG-v0" not in gymnasium.registry:
         id="HexCPG-v0",
         entry_point="hexcpg.env:HexCPGEnv",
         vector_entry_point="hexcpg.vector:HexCPGVectorEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )
+
+if "HexCPGRemote-v0" not in gymnasium.registry:
+    gymnasium.register(
+        id="HexCPGRemote-v0",
+        entry_point="hexcpg.remote:RemoteEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )

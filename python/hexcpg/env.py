@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import json
 import math
 from typing import Any
@@ -30,18 +29,6 @@ OBS_NAMES = tuple(_core.obs_names())
 #: observation lies within it.
 OBS_BOUND = float(_core.OBS_BOUND)
 RESET_OPTIONS = ("curvature", "path", "terrain", "obstacle_height", "density", "robot", "episode_seed", "config_json")
-
-
-def _deep_merge(base: dict, over: dict, where: str = "config") -> dict:
-    out = copy.deepcopy(base)
-    for k, v in over.items():
-        if k not in out:
-            raise ValueError(f"{where}: unknown key {k!r}; allowed: {sorted(out)}")
-        if isinstance(v, dict) and isinstance(out[k], dict):
-            out[k] = _deep_merge(out[k], v, f"{where}.{k}")
-        else:
-            out[k] = v
-    return out
 
 
 def _integer(name: str, v: Any, lo: int, hi: int) -> int:
@@ -126,6 +113,65 @@ def observation_batch(observation: Any) -> tuple[np.ndarray, bool]:
         raise ValueError(f"observation must have shape ({_core.OBS_DIM},) or (n, {_core.OBS_DIM}), "
                          f"got {np.shape(observation)}")
     return np.ascontiguousarray(obs), single
+
+
+def draw_episode(task: str, opts: dict, rng: np.random.Generator) -> tuple[int, str | None, dict]:
+    """The random draws of one reset, from Gymnasium's ``np_random``: the episode seed, and for
+    ``terrain="random"`` / ``curvature="random"`` the terrain (and height) and the curvature.
+
+    Returns ``(seed, exact, options)``: ``exact`` is the ``config_json`` option (JSON text,
+    validated) or ``None``; ``options`` are the per-episode options with every random choice
+    drawn, for the Rust ``_core.episode_config`` (``HexCPGEnv``) or the server's Reset settings
+    (``hexcpg.remote.RemoteEnv``), so both run the same episode for the same seed. The Python
+    types are checked here (``TypeError``/``ValueError`` naming the option); the values are
+    checked once, in Rust.
+    """
+    seed = int(rng.integers(0, 2**63 - 1))
+    if opts.get("episode_seed") is not None:
+        seed = _integer("episode_seed", opts["episode_seed"], 0, 2**64 - 1)
+    exact = opts.get("config_json")
+    if exact is not None:
+        if isinstance(exact, dict):
+            exact = json.dumps(exact)
+        if not isinstance(exact, str):
+            raise TypeError(f"config_json must be JSON text or a dict, got {type(exact).__name__}")
+        _core.validate_config(exact)
+        return seed, exact, {}
+    terrain = opts["terrain"]
+    height = opts["obstacle_height"]
+    if isinstance(terrain, str) and terrain == "random":
+        # Drawn after the episode seed, so the other terrains' draws are unchanged.
+        terrain = TERRAINS[int(rng.integers(len(TERRAINS)))]
+        if terrain == "obstacles":
+            height = RANDOM_OBSTACLE_HEIGHTS[int(rng.integers(len(RANDOM_OBSTACLE_HEIGHTS)))]
+    if not isinstance(terrain, str):
+        raise ValueError(f"terrain must be one of {TERRAINS} or 'random', got {terrain!r}")
+    robot = opts["robot"]
+    if not isinstance(robot, (str, dict)):
+        raise TypeError(f"robot must be a preset name {sorted(ROBOTS)} or a dict, got {type(robot).__name__}")
+    out = dict(terrain=terrain, obstacle_height=_real("obstacle_height", height),
+               density=_real("density", opts["density"]), robot=robot)
+    if task == "curvature":
+        c = opts["curvature"]
+        if isinstance(c, str):
+            if c != "random":
+                raise ValueError(f"curvature must be a number or 'random', got {c!r}")
+            c = float(rng.choice(GA_CURVATURES)) * (1.0 if rng.random() < 0.5 else -1.0)
+        out["curvature"] = _real("curvature", c)
+    else:
+        p = opts["path"]
+        if isinstance(p, (list, tuple, np.ndarray)):
+            try:
+                p = np.asarray(p, dtype=np.float64).tolist()
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"path waypoints must be numbers of shape (n, 2): {e}") from None
+        elif isinstance(p, np.integer):
+            p = int(p)
+        elif isinstance(p, bool) or not isinstance(p, (str, int)):
+            raise ValueError(f"path must be 1..{_core.NUM_EVALUATION_PATHS}, 'random' or a list of [x, y] "
+                             f"waypoints, got {p!r}")
+        out["path"] = p
+    return seed, None, out
 
 
 class HexCPGEnv(gym.Env):
@@ -265,10 +311,9 @@ class HexCPGEnv(gym.Env):
         self.render_mode = render_mode
         self._defaults = dict(curvature=curvature, path=path, terrain=terrain, obstacle_height=obstacle_height,
                               density=density, robot=robot)
-        base = json.loads(_core.default_config_json())
-        base["control_period"] = _real("control_period", control_period)
-        base["physics"]["joints"] = joints
-        self._base = _deep_merge(base, config or {})
+        self._base = _core.base_config(_real("control_period", control_period), joints,
+                                       None if config is None else json.dumps(config))
+        self._control_period = json.loads(self._base)["control_period"]
         # Validate the whole configuration once, now, so a bad argument fails at construction
         # (before anything is computed from it).
         self._episode_spec(dict(self._defaults), np.random.default_rng(0))
@@ -280,7 +325,7 @@ class HexCPGEnv(gym.Env):
         self.camera = camera
         self._render_fps = fps
         self._renderer: _core.RendererHandle | None = None  # made at the first render()
-        per_step = max(1, round(1.0 / self._base["control_period"]))
+        per_step = max(1, round(1.0 / self._control_period))
         self.metadata = dict(self.metadata, render_fps=fps if render_mode == "rgb_array_list" else per_step)
         self.action_space = spaces.Box(-1.0, 1.0, (18,), np.float32)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (_core.OBS_DIM,), np.float32)
@@ -291,68 +336,10 @@ class HexCPGEnv(gym.Env):
     def _episode_spec(self, opts: dict, rng: np.random.Generator) -> tuple[int, str]:
         """Draws the episode seed and builds the episode's JSON config from the options; with
         ``config_json`` (an exact episode) that configuration is used verbatim."""
-        seed = int(rng.integers(0, 2**63 - 1))
-        if opts.get("episode_seed") is not None:
-            seed = _integer("episode_seed", opts["episode_seed"], 0, 2**64 - 1)
-        exact = opts.get("config_json")
+        seed, exact, resolved = draw_episode(self.task, opts, rng)
         if exact is not None:
-            if isinstance(exact, dict):
-                exact = json.dumps(exact)
-            if not isinstance(exact, str):
-                raise TypeError(f"config_json must be JSON text or a dict, got {type(exact).__name__}")
-            _core.validate_config(exact)
             return seed, exact
-        cfg = copy.deepcopy(self._base)
-        terrain = opts["terrain"]
-        height = opts["obstacle_height"]
-        if isinstance(terrain, str) and terrain == "random":
-            # Drawn after the episode seed, so the other terrains' draws are unchanged.
-            terrain = TERRAINS[int(rng.integers(len(TERRAINS)))]
-            if terrain == "obstacles":
-                height = RANDOM_OBSTACLE_HEIGHTS[int(rng.integers(len(RANDOM_OBSTACLE_HEIGHTS)))]
-        if not isinstance(terrain, str) or terrain not in TERRAINS:
-            raise ValueError(f"terrain must be one of {TERRAINS} or 'random', got {terrain!r}")
-        cfg["terrain"]["kind"] = terrain
-        cfg["terrain"]["obstacle_height"] = _real("obstacle_height", height)
-        cfg["terrain"]["density"] = _real("density", opts["density"])
-        robot = opts["robot"]
-        if isinstance(robot, str):
-            if robot not in ROBOTS:
-                raise ValueError(f"robot must be one of {sorted(ROBOTS)} or a dict, got {robot!r}")
-            robot = ROBOTS[robot]
-        if not isinstance(robot, dict):
-            raise TypeError(f"robot must be a preset name {sorted(ROBOTS)} or a dict, got {type(robot).__name__}")
-        cfg["robot"] = _deep_merge(ROBOTS["standard"], robot, "robot")
-        if self.task == "curvature":
-            c = opts["curvature"]
-            if isinstance(c, str):
-                if c != "random":
-                    raise ValueError(f"curvature must be a number or 'random', got {c!r}")
-                c = float(rng.choice(GA_CURVATURES)) * (1.0 if rng.random() < 0.5 else -1.0)
-            cfg["task"] = {"kind": "curvature", "c": _real("curvature", c)}
-        else:
-            p = opts["path"]
-            n_paths = _core.NUM_EVALUATION_PATHS
-            if isinstance(p, str) and p == "random":
-                wp = _core.random_path(seed)
-            elif isinstance(p, str) and p.isdigit() and p.isascii():
-                wp = _core.evaluation_path(_integer("path", int(p), 1, n_paths))
-            elif isinstance(p, (int, np.integer)) and not isinstance(p, bool):
-                wp = _core.evaluation_path(_integer("path", p, 1, n_paths))
-            elif not isinstance(p, (list, tuple, np.ndarray)):
-                raise ValueError(f"path must be 1..{n_paths}, 'random' or a list of [x, y] waypoints, got {p!r}")
-            else:
-                try:
-                    wp = np.asarray(p, dtype=np.float64)
-                except (TypeError, ValueError) as e:
-                    raise ValueError(f"path waypoints must be numbers of shape (n, 2): {e}") from None
-                if wp.ndim != 2 or wp.shape[1] != 2:
-                    raise ValueError(f"path waypoints must have shape (n, 2), got {wp.shape}")
-                wp = wp.tolist()
-            cfg["task"] = {"kind": "path", "waypoints": wp}
-        text = json.dumps(cfg)
-        _core.validate_config(text)
-        return seed, text
+        return seed, _core.episode_config(self._base, self.task, json.dumps(resolved), seed)
 
     def _options(self, options: dict | None) -> dict:
         opts = dict(self._defaults)

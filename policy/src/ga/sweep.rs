@@ -156,8 +156,9 @@ fn default_risk_fraction() -> f64 {
     1.0
 }
 
-/// Commanded curvatures (1/m) of the paper's GA sweep (the default [`SweepConfig::curvatures`]).
-pub const PAPER_CURVATURES: [f64; 5] = [0.0, 0.2, 0.286, 0.4, 1.0];
+/// Commanded curvatures (1/m) of the paper's GA sweep (the default [`SweepConfig::curvatures`]);
+/// defined beside the terrain's heights in the env crate, whose `curvature="random"` draws them.
+pub const PAPER_CURVATURES: [f64; 5] = hexcpg_env::terrain::PAPER_CURVATURES;
 
 /// Default [`SweepConfig::fall_penalty`] (m): about what a robust gait walks in a 10 s
 /// rollout, so a fall costs more than any gain in speed.

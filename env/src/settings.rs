@@ -1,0 +1,346 @@
+//! The environment's settings: the keywords of `HexCPG-v0` turned into an [`EpisodeConfig`].
+//!
+//! One implementation for every front end: the Python env (`hexcpg.HexCPGEnv`, through
+//! `_core.base_config` and `_core.episode_config`) and the dm_env_rpc server (`hexcpg serve`'s
+//! CreateWorld and Reset settings) build each episode's configuration here, so both accept the
+//! same values and reject a bad one with the same message, which names the setting and what is
+//! allowed.
+//!
+//! Two steps, as the env does them:
+//!
+//! 1. [`base_config`]: once per env (world), the default [`EpisodeConfig`] with the env's
+//!    `control_period`, `joints` and the `config` overrides merged in (an unknown key is an
+//!    error naming its dotted path).
+//! 2. [`episode_config`]: once per episode, the per-episode options (`curvature`, `path`,
+//!    `terrain`, `obstacle_height`, `density`, `robot`) applied to the base, with the random
+//!    choices already drawn by the caller (the Python env draws them from Gymnasium's
+//!    `np_random`, the server from its world's generator), then validated.
+//!
+//! Values arrive as JSON ([`serde_json::Value`]) because both front ends hold loosely typed
+//! values (Python objects, dm_env_rpc tensors); a value of the wrong kind is an error, never a
+//! guess.
+
+use serde_json::{Map, Value};
+
+use crate::config::EpisodeConfig;
+use crate::error::ConfigError;
+use crate::path::{evaluation_path, random_path, NUM_EVALUATION_PATHS};
+use crate::robot::{RobotModel, ROBOT_PRESETS};
+
+/// The env's tasks (`task=`): hold a commanded curvature, or follow a path.
+pub const TASKS: [&str; 2] = ["curvature", "path"];
+
+/// The terrains an episode can have (`terrain=`, besides `"random"`, which draws one of them).
+pub const TERRAINS: [&str; 3] = ["flat", "obstacles", "course"];
+
+/// The per-episode options [`episode_config`] reads (each also a `reset(options=...)` key of
+/// the Python env and a Reset setting of the server).
+pub const EPISODE_OPTIONS: [&str; 6] = [
+    "curvature",
+    "path",
+    "terrain",
+    "obstacle_height",
+    "density",
+    "robot",
+];
+
+/// Merges `over` into `base` recursively (objects into objects, anything else replaced);
+/// `at` is the dotted name of `base` for the message of an unknown key.
+pub fn merge(base: &mut Value, over: &Value, at: &str) -> Result<(), ConfigError> {
+    let Some(over) = over.as_object() else {
+        return Err(ConfigError::invalid(
+            at,
+            format!("must be an object (dict), got {}", kind(over)),
+        ));
+    };
+    let Some(base_map) = base.as_object_mut() else {
+        return Err(ConfigError::invalid(at, "is not an object"));
+    };
+    for (k, v) in over {
+        let Some(slot) = base_map.get_mut(k) else {
+            let mut allowed: Vec<&String> = base_map.keys().collect();
+            allowed.sort();
+            return Err(ConfigError::invalid(
+                at,
+                format!("unknown key {k:?}; allowed: {allowed:?}"),
+            ));
+        };
+        if v.is_object() && slot.is_object() {
+            merge(slot, v, &format!("{at}.{k}"))?;
+        } else {
+            *slot = v.clone();
+        }
+    }
+    Ok(())
+}
+
+/// The env's base configuration: the default [`EpisodeConfig`] with `control_period` (s),
+/// `joints` (`"impulse"` or `"multibody"`) and the overrides `config` (an object of
+/// `EpisodeConfig` fields, merged by [`merge`]) applied. Validated by [`episode_config`].
+pub fn base_config(
+    control_period: f64,
+    joints: &str,
+    config: Option<&Value>,
+) -> Result<Value, ConfigError> {
+    if !["impulse", "multibody"].contains(&joints) {
+        return Err(ConfigError::invalid(
+            "joints",
+            format!("must be 'impulse' or 'multibody', got {joints:?}"),
+        ));
+    }
+    let mut base = serde_json::to_value(EpisodeConfig::default()).expect("config serialises");
+    base["control_period"] = number(control_period, "control_period")?;
+    base["physics"]["joints"] = Value::from(joints);
+    if let Some(over) = config {
+        merge(&mut base, over, "config")?;
+    }
+    Ok(base)
+}
+
+/// The configuration of one episode: `base` (from [`base_config`]) with the per-episode
+/// `options` (keys of [`EPISODE_OPTIONS`], random choices already drawn) for `task`, and the
+/// episode's `seed` (a `path` of `"random"` is the seeded random path of `seed`). Validated.
+///
+/// | option | value |
+/// |---|---|
+/// | `curvature` | number, 1/m (task `"curvature"`) |
+/// | `path` | 1 to 3 (an evaluation path; an int or its digit string), `"random"`, or 2+ `[x, y]` waypoints (m) (task `"path"`) |
+/// | `terrain` | one of [`TERRAINS`] |
+/// | `obstacle_height` | number, m |
+/// | `density` | number, obstacles per m^2 |
+/// | `robot` | a preset name ([`ROBOT_PRESETS`]) or an object of `RobotModel` fields over the standard robot |
+pub fn episode_config(
+    base: &Value,
+    task: &str,
+    options: &Map<String, Value>,
+    seed: u64,
+) -> Result<EpisodeConfig, ConfigError> {
+    if let Some(k) = options.keys().find(|k| !EPISODE_OPTIONS.contains(&k.as_str())) {
+        return Err(ConfigError::invalid(
+            k,
+            format!("unknown option; allowed: {EPISODE_OPTIONS:?}"),
+        ));
+    }
+    let get = |k: &str| {
+        options
+            .get(k)
+            .ok_or_else(|| ConfigError::invalid(k, "missing"))
+    };
+    let mut cfg = base.clone();
+    let terrain = get("terrain")?;
+    match terrain.as_str() {
+        Some(t) if TERRAINS.contains(&t) => cfg["terrain"]["kind"] = Value::from(t),
+        _ => {
+            return Err(ConfigError::invalid(
+                "terrain",
+                format!("must be one of {TERRAINS:?} or 'random', got {terrain}"),
+            ))
+        }
+    }
+    cfg["terrain"]["obstacle_height"] = real(get("obstacle_height")?, "obstacle_height")?;
+    cfg["terrain"]["density"] = real(get("density")?, "density")?;
+    cfg["robot"] = robot(get("robot")?)?;
+    cfg["task"] = match task {
+        "curvature" => serde_json::json!({"kind": "curvature", "c": real(get("curvature")?, "curvature")?}),
+        "path" => serde_json::json!({"kind": "path", "waypoints": path(get("path")?, seed)?}),
+        _ => {
+            return Err(ConfigError::invalid(
+                "task",
+                format!("must be one of {TASKS:?}, got {task:?}"),
+            ))
+        }
+    };
+    let cfg: EpisodeConfig =
+        serde_json::from_value(cfg).map_err(|e| ConfigError::invalid("config", e.to_string()))?;
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// The robot model of a preset name or of an object of fields over the standard robot.
+fn robot(v: &Value) -> Result<Value, ConfigError> {
+    let mut standard = serde_json::to_value(RobotModel::standard()).expect("robot serialises");
+    match v {
+        Value::String(name) => {
+            let m = RobotModel::preset(name).map_err(|_| {
+                ConfigError::invalid(
+                    "robot",
+                    format!("must be one of {ROBOT_PRESETS:?} or a dict, got {name:?}"),
+                )
+            })?;
+            Ok(serde_json::to_value(m).expect("robot serialises"))
+        }
+        Value::Object(_) => {
+            merge(&mut standard, v, "robot")?;
+            Ok(standard)
+        }
+        _ => Err(ConfigError::invalid(
+            "robot",
+            format!(
+                "must be a preset name {ROBOT_PRESETS:?} or a dict, got {}",
+                kind(v)
+            ),
+        )),
+    }
+}
+
+/// The waypoints of a `path` option.
+fn path(v: &Value, seed: u64) -> Result<Value, ConfigError> {
+    let n = match v {
+        Value::String(s) if s == "random" => return Ok(Value::from(random_path_json(seed))),
+        Value::String(s) if !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) => {
+            s.parse::<u64>().ok()
+        }
+        Value::Number(x) if x.is_u64() || x.is_i64() => x.as_u64().or(Some(0)),
+        Value::Array(rows) => return waypoints(rows),
+        _ => {
+            return Err(ConfigError::invalid(
+                "path",
+                format!(
+                    "must be 1..{NUM_EVALUATION_PATHS}, 'random' or a list of [x, y] waypoints, got {v}"
+                ),
+            ))
+        }
+    };
+    let n = n.unwrap_or(0);
+    if n == 0 || n > NUM_EVALUATION_PATHS as u64 {
+        return Err(ConfigError::OutOfRange {
+            field: "path".into(),
+            value: n as f64,
+            allowed: format!("[1, {NUM_EVALUATION_PATHS}]"),
+        });
+    }
+    let wp = evaluation_path(n as usize)?;
+    Ok(serde_json::to_value(wp).expect("waypoints serialise"))
+}
+
+fn random_path_json(seed: u64) -> Vec<Value> {
+    random_path(seed)
+        .into_iter()
+        .map(|p| Value::from(p.to_vec()))
+        .collect()
+}
+
+/// Waypoints given as rows `[x, y]` of numbers.
+fn waypoints(rows: &[Value]) -> Result<Value, ConfigError> {
+    let bad = |i: usize| {
+        ConfigError::invalid(
+            "path",
+            format!("waypoints must have shape (n, 2) of numbers; row {i} is not [x, y]"),
+        )
+    };
+    let mut out = Vec::with_capacity(rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        let r = r.as_array().ok_or_else(|| bad(i))?;
+        if r.len() != 2 {
+            return Err(bad(i));
+        }
+        let x = r[0].as_f64().ok_or_else(|| bad(i))?;
+        let y = r[1].as_f64().ok_or_else(|| bad(i))?;
+        out.push(Value::from(vec![x, y]));
+    }
+    Ok(Value::Array(out))
+}
+
+/// A real number option (finite; its range is checked by [`EpisodeConfig::validate`]).
+fn real(v: &Value, field: &str) -> Result<Value, ConfigError> {
+    match v.as_f64() {
+        Some(x) => number(x, field),
+        None => Err(ConfigError::invalid(
+            field,
+            format!("must be a number, got {}", kind(v)),
+        )),
+    }
+}
+
+fn number(x: f64, field: &str) -> Result<Value, ConfigError> {
+    serde_json::Number::from_f64(x)
+        .map(Value::Number)
+        .ok_or(ConfigError::NotFinite {
+            field: field.to_string(),
+            value: x,
+        })
+}
+
+/// The kind of a JSON value, for messages.
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "None",
+        Value::Bool(_) => "a bool",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "a list",
+        Value::Object(_) => "a dict",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::TaskConfig;
+    use serde_json::json;
+
+    fn opts(v: Value) -> Map<String, Value> {
+        v.as_object().unwrap().clone()
+    }
+
+    fn defaults() -> Map<String, Value> {
+        opts(json!({"curvature": 0.0, "path": "random", "terrain": "flat",
+                    "obstacle_height": 0.05, "density": 2.0, "robot": "standard"}))
+    }
+
+    #[test]
+    fn defaults_give_the_default_config() {
+        let base = base_config(0.5, "impulse", None).unwrap();
+        let cfg = episode_config(&base, "curvature", &defaults(), 1).unwrap();
+        assert_eq!(cfg, EpisodeConfig::default());
+    }
+
+    #[test]
+    fn every_option_lands_in_its_field() {
+        let base = base_config(0.25, "multibody", Some(&json!({"k_e": 2.0}))).unwrap();
+        let mut o = defaults();
+        o.insert("terrain".into(), json!("obstacles"));
+        o.insert("obstacle_height".into(), json!(0.1));
+        o.insert("density".into(), json!(3.0));
+        o.insert("robot".into(), json!("weak-leg"));
+        o.insert("path".into(), json!("2"));
+        let cfg = episode_config(&base, "path", &o, 7).unwrap();
+        assert_eq!(cfg.control_period, 0.25);
+        assert_eq!(cfg.k_e, 2.0);
+        assert_eq!(cfg.terrain.obstacle_height, 0.1);
+        assert_eq!(cfg.terrain.density, 3.0);
+        assert_eq!(cfg.robot, RobotModel::weak_leg());
+        let want = evaluation_path(2).unwrap();
+        assert_eq!(cfg.task, TaskConfig::Path { waypoints: want });
+        o.insert("path".into(), json!("random"));
+        let cfg = episode_config(&base, "path", &o, 7).unwrap();
+        assert_eq!(cfg.task, TaskConfig::Path { waypoints: random_path(7) });
+    }
+
+    #[test]
+    fn bad_values_name_the_setting() {
+        let base = base_config(0.5, "impulse", None).unwrap();
+        let cases = [
+            ("terrain", json!("lava"), "terrain: must be one of"),
+            ("path", json!(4), "path = 4 is out of range"),
+            ("path", json!([[0.0, 0.0], [1.0]]), "row 1"),
+            ("robot", json!("tall"), "robot: must be one of"),
+            ("robot", json!({"wings": 2}), "robot: unknown key \"wings\""),
+            ("density", json!("many"), "density: must be a number"),
+            ("density", json!(99.0), "terrain.density"),
+        ];
+        for (k, v, want) in cases {
+            let mut o = defaults();
+            o.insert(k.into(), v);
+            let task = if k == "path" { "path" } else { "curvature" };
+            let e = episode_config(&base, task, &o, 0).unwrap_err().to_string();
+            assert!(e.contains(want), "{k}: {e:?} lacks {want:?}");
+        }
+        let e = base_config(0.5, "impulse", Some(&json!({"physics": {"warp": 1}}))).unwrap_err();
+        assert!(e.to_string().starts_with("config.physics: unknown key"), "{e}");
+        assert!(base_config(0.5, "soft", None).is_err());
+        let mut o = defaults();
+        o.insert("gravity".into(), json!(1.0));
+        assert!(episode_config(&base, "curvature", &o, 0).unwrap_err().to_string().contains("gravity"));
+    }
+}
