@@ -1,7 +1,8 @@
 """The server's speed against the in-process env, in the same run (a benchmark, not a test).
 
 Per-step latency (p50/p99) and env steps/s of ``HexCPG-v0`` on obstacles: in-process
-(``HexCPGEnv``, one process), then ``RemoteEnv`` clients of one ``hexcpg serve --threads 2`` on
+(``HexCPGEnv``, one process; alternating with one remote client, the median of ``--repeats``
+runs each), then ``RemoteEnv`` clients of one ``hexcpg serve --threads 2`` on
 loopback, 1, 2, 8 and 32 at once (each client its own process, so the clients' Python does not
 share a GIL). Targets: 1 client >= 0.8x the in-process env; 8 clients >= 1.7x one client.
 Writes ``--out`` (default ``docs/data/bench_server.json``; results.md shows it)::
@@ -77,24 +78,41 @@ def main() -> int:
     ap.add_argument("--out", default=str(ROOT / "docs" / "data" / "bench_server.json"))
     ap.add_argument("--steps", type=int, default=400, help="steps per client (and in-process)")
     ap.add_argument("--clients", default="1,2,8,32")
+    ap.add_argument("--repeats", type=int, default=3, help="alternating in-process / one-client runs")
     a = ap.parse_args()
     import hexcpg
     from hexcpg.remote import LocalServer
 
     local = hexcpg.HexCPGEnv(terrain="obstacles")
     run_env(local, 20, 0)  # warm up
-    t0 = time.perf_counter()
-    lat = np.asarray(run_env(local, a.steps, 0))
-    wall = time.perf_counter() - t0
+
+    def in_process() -> dict:
+        t0 = time.perf_counter()
+        lat = np.asarray(run_env(local, a.steps, 0))
+        wall = time.perf_counter() - t0
+        return {"clients": 0, "steps": a.steps, "seconds": round(wall, 3),
+                "steps_per_second": round(a.steps / wall, 1),
+                "latency_ms_p50": round(float(np.percentile(lat, 50)) * 1e3, 3),
+                "latency_ms_p99": round(float(np.percentile(lat, 99)) * 1e3, 3)}
+
     r = {"machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
          "env": "HexCPG-v0, terrain obstacles, control period 0.5 s (120 physics steps a step)",
-         "in_process": {"steps": a.steps, "seconds": round(wall, 3), "steps_per_second": round(a.steps / wall, 1),
-                        "latency_ms_p50": round(float(np.percentile(lat, 50)) * 1e3, 3),
-                        "latency_ms_p99": round(float(np.percentile(lat, 99)) * 1e3, 3)}}
-    print("== in-process", r["in_process"], flush=True)
+         "repeats": a.repeats}
     with LocalServer(a.binary, "--threads", "2") as server:
-        r["remote"] = []
-        for k in [int(x) for x in a.clients.split(",")]:
+        # The in-process env and one remote client alternate, `repeats` times each (the same
+        # episodes and actions); the median run of each is reported.
+        pairs = []
+        for i in range(a.repeats):
+            pairs.append((in_process(), remote(server.address, 1, a.steps)))
+            print(f"== repeat {i}: in-process {pairs[-1][0]['steps_per_second']}, "
+                  f"1 client {pairs[-1][1]['steps_per_second']} steps/s", flush=True)
+
+        def median(rows):
+            return sorted(rows, key=lambda x: x["steps_per_second"])[len(rows) // 2]
+        r["in_process"] = median([p[0] for p in pairs])
+        r["remote"] = [median([p[1] for p in pairs])]
+        r["repeats_steps_per_second"] = [[p[0]["steps_per_second"], p[1]["steps_per_second"]] for p in pairs]
+        for k in [int(x) for x in a.clients.split(",") if int(x) != 1]:
             row = remote(server.address, k, a.steps if k <= 8 else max(50, a.steps // 4))
             r["remote"].append(row)
             print("== remote", row, flush=True)

@@ -106,6 +106,8 @@ def sigkill(address: str) -> dict:
     os.kill(child.pid, signal.SIGKILL)
     child.wait()
     child.stdout.close()
+    # Right after the kill its world is still there (it goes --idle-timeout after its stream broke).
+    after_kill = world_count(address)
     # The next client is served at once.
     env = RemoteEnv(address)
     env.reset(seed=1)
@@ -120,7 +122,7 @@ def sigkill(address: str) -> dict:
     while after != before and time.monotonic() < deadline:
         time.sleep(0.25)
         after = world_count(address)
-    return {"worlds_before": before, "worlds_after": after, "next_client_steps": n,
+    return {"worlds_before": before, "worlds_after_kill": after_kill, "worlds_after": after, "next_client_steps": n,
             "idle_timeout_s": IDLE_TIMEOUT_S}
 
 
@@ -166,6 +168,7 @@ def main() -> int:
         print("== cycles", r["cycles"], flush=True)
         r["server_alive"] = server.process.poll() is None
     r["passed"] = bool(r["concurrent"]["errors"] == 0 and r["concurrent"]["steps"] == a.clients * a.steps
+                       and r["sigkill"]["worlds_after_kill"] == r["sigkill"]["worlds_before"] + 1
                        and r["sigkill"]["worlds_after"] == r["sigkill"]["worlds_before"]
                        and r["sigkill"]["next_client_steps"] > 0 and r["cycles"]["rss_growth_mib"] <= 10.0
                        and r["server_alive"])

@@ -48,6 +48,7 @@ INPUTS = {
     "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
     "fuzz": ("docs/data/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/data/fuzz.json"),
     "soak": ("docs/data/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/data/soak.json"),
+    "levers": ("docs/data/levers.json", f"{PY} scripts/levers_table.py long warm"),
     "load_server": ("docs/data/load_server.json", f"{PY} scripts/load_server.py"),
     "bench_server": ("docs/data/bench_server.json", f"{PY} scripts/bench_server.py"),
     "benchmark": ("docs/data/benchmark.json", None),  # the file records its own command
@@ -968,6 +969,34 @@ def robustness_section(fz, soak) -> list[str]:
     return out
 
 
+def levers_section(lv) -> list[str]:
+    """Issue 28 rungs 2 and 5: each lever's library on the 600 selection episodes."""
+    out = ["## The GA levers on the selection episodes (rungs 2 and 5)", ""]
+    if lv is None:
+        return out + missing("levers")
+    sp, so = lv["shipped"]["pgm"], lv["shipped"]["oracle"]
+    out += [f"Each lever alone: the full 30-run sweep with the shipped library's GA settings plus the lever, "
+            f"validated and trained as shipped (`scripts/lever_sweep.sh`), then {lv['episodes']}. Successes / "
+            f"falls / time-outs; McNemar's exact p, paired on the same episodes (b: only the first succeeded, "
+            f"c: only the second). The shipped library: PGM {sp['successes']} / {sp['falls']} / {sp['timeouts']}, "
+            f"oracle {so['successes']} / {so['falls']} / {so['timeouts']}.", ""]
+    rows = []
+    for x in lv["levers"]:
+        def cnt(c):
+            return f"{c['successes']} / {c['falls']} / {c['timeouts']}"
+
+        def pair(q):
+            return f"b {q['first_only']}, c {q['second_only']}, p {q['mcnemar_p']:.2g}"
+        rows.append([x["lever"], cnt(x["pgm"]), pair(x["pgm_vs_shipped_pgm"]), cnt(x["oracle"]),
+                     pair(x["oracle_vs_shipped_oracle"]), cnt(x["tuned_tripod"]), pair(x["pgm_vs_tuned_tripod"])])
+    out += table(["lever", "PGM", "PGM vs shipped PGM", "oracle", "oracle vs shipped oracle", "tuned tripod",
+                  "PGM vs tuned tripod"], rows)
+    out += ["Commands (the GA's; validate, train and evaluate as in `scripts/lever_sweep.sh`):", ""]
+    out += [f"- {x['lever']}: `{x['command']}`" for x in lv["levers"]]
+    out += ["", source("levers"), ""]
+    return out
+
+
 def server_section(load_r, bench) -> list[str]:
     """`hexcpg serve`: the load and fault loops, and the speed against the in-process env."""
     out = ["## The environment server (`hexcpg serve`, dm_env_rpc over gRPC)", ""]
@@ -978,7 +1007,8 @@ def server_section(load_r, bench) -> list[str]:
         rows = [[f"{c['clients']} concurrent clients x {c['steps_each']} steps", f"{thousands(c['steps'])} steps, "
                  f"{c['errors']} errors", f"{c['seconds']:.1f}"],
                 ["a client killed with SIGKILL mid-episode", f"next client served ({k['next_client_steps']} steps); "
-                 f"worlds {k['worlds_before']} before, {k['worlds_after']} after (idle timeout "
+                 f"worlds {k['worlds_before']} before, {k['worlds_after_kill']} just after, {k['worlds_after']} after the "
+                 f"idle timeout ("
                  f"{k['idle_timeout_s']:g} s)", ""],
                 [f"{thousands(y['cycles'])} create/join/leave/destroy cycles", f"RSS {y['rss_before_mib']:.1f} -> "
                  f"{y['rss_after_mib']:.1f} MiB ({y['rss_growth_mib']:+.2f})", f"{y['seconds']:.1f}"]]
@@ -997,7 +1027,7 @@ def server_section(load_r, bench) -> list[str]:
                          f"{r['latency_ms_p50']:.2f}", f"{r['latency_ms_p99']:.2f}",
                          f"{r['steps_per_second'] / ip['steps_per_second']:.2f}"])
         out += [f"{bench['env']}; {bench['machine']['cpus']} cores, the server on 2 physics threads, each client "
-                f"its own process. One client runs at **{bench['ratio_one_client_vs_in_process']:.2f}x** the "
+                f"its own process (in-process and one client: the median of {bench.get('repeats', 1)} alternating runs). One client runs at **{bench['ratio_one_client_vs_in_process']:.2f}x** the "
                 f"in-process env (target {bench['targets']['one_client_vs_in_process']}); 8 clients at "
                 f"**{bench.get('ratio_eight_clients_vs_one', float('nan')):.2f}x** one client (target "
                 f"{bench['targets']['eight_clients_vs_one']}).", ""]
@@ -1033,6 +1063,7 @@ def results_md() -> str:
     out += headroom_section(load("headroom"), load("headroom_control"))
     out += diagnosis_section(load("diagnosis"))
     out += screening_section()
+    out += levers_section(load("levers"))
     out += robustness_section(load("fuzz"), load("soak"))
     out += server_section(load("load_server"), load("bench_server"))
     out += heldout_section(load("benchmark_heldout"))

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # One-time (idempotent) set-up on a fresh machine, in one of two sizes:
 #
-#   bash scripts/setup.sh main   the main job's: the `hexcpg` program (release) and a venv in .venv
-#                                with the hexcpg package and its own dependencies (numpy,
-#                                gymnasium, matplotlib for the plots); no torch, Ray or MuJoCo
+#   bash scripts/setup.sh main   the main job's: the `hexcpg` program (release, without the
+#                                server) and a venv in .venv with matplotlib, all that the
+#                                evaluation's plots (scripts/plot_eval.py) import; no extension
+#                                build, no torch, Ray or MuJoCo
 #   bash scripts/setup.sh        everything: the whole Rust workspace (release) and the package
 #                                with the extras scripts/ and tests/ use
 #                                (`hexcpg[scripts,test,rllib,server]`, declared in pyproject.toml)
@@ -37,7 +38,14 @@ stamp=.venv/.hexcpg-setup
 hash=$(sha1sum pyproject.toml | cut -c1-12)
 have=$(cat "$stamp" 2>/dev/null || true)
 # What the venv holds now: "HASH full", "HASH main", or nothing.
-if [ "$have" = "$hash full" ] || { [ "$size" = main ] && [ "$have" = "$hash main" ]; }; then
+if [ "$size" = main ]; then
+  # The plots need matplotlib only; a venv set up in full already has it.
+  if ! .venv/bin/python -c "import matplotlib" 2>/dev/null; then
+    echo "== installing matplotlib into .venv (the plots)"
+    .venv/bin/python -m pip install --quiet "matplotlib>=3.8"
+  fi
+  [ "$have" = "$hash full" ] || echo "$hash main" > "$stamp"
+elif [ "$have" = "$hash full" ]; then
   echo "== installing the hexcpg Python package (editable, release extension)"
   .venv/bin/python -m pip install --quiet --no-build-isolation --no-deps -e .
 else

@@ -14,7 +14,7 @@ import tomllib
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "python" / "hexcpg"
 # Modules of the package that only an extra makes importable (named in their own docstrings).
-OPTIONAL_MODULES = {"sb3.py": "sb3", "benchmarking.py": "sb3"}
+OPTIONAL_MODULES = {"sb3.py": "sb3", "benchmarking.py": "sb3", "remote.py": "server"}
 
 
 def _requirement_names(reqs: list[str]) -> set[str]:
@@ -37,7 +37,7 @@ def test_every_third_party_import_of_the_package_is_declared():
     core = _requirement_names(project["dependencies"])
     extras = {k: _requirement_names(v) for k, v in project["optional-dependencies"].items()}
     # Import name -> distribution name where they differ.
-    dist = {"stable_baselines3": "stable-baselines3", "yaml": "pyyaml"}
+    dist = {"stable_baselines3": "stable-baselines3", "yaml": "pyyaml", "grpc": "grpcio"}
     stdlib = set(sys.stdlib_module_names) | {"__future__", "hexcpg"}
     for f in sorted(PACKAGE.glob("*.py")):
         declared = core | extras.get(OPTIONAL_MODULES.get(f.name, ""), set())

@@ -98,7 +98,7 @@ class CreateDestroyWorldTest(create_destroy_world.CreateDestroyWorld):
     @property
     def invalid_world_settings(self):
         return {"terrain": pack("lava"), "obstacle_height": pack(1.0), "density": pack("many"),
-                "task": pack(3), "robot": pack("tall"), "path": pack(7), "control_period": pack(0.0),
+                "task": pack(3), "robot": pack("tall"), "control_period": pack(0.0),
                 "max_episode_steps": pack(0), "config": pack("{not json"), "unknown_setting": pack(1)}
 
 
@@ -139,7 +139,7 @@ class DmEnvAdaptorTest(test_utils.EnvironmentTestMixin, absltest.TestCase):
 
     def tearDown(self):
         super().tearDown()  # closes the adaptor (LeaveWorld)
-        dm_env_adaptor.destroy_world(self._connection, self._world_name)
+        self._connection.send(pb.DestroyWorldRequest(world_name=self._world_name))
         self._connection.close()
 
     def make_action_sequence(self):
@@ -172,12 +172,17 @@ def test_gymnasium_make_reaches_the_server_and_close_destroys_the_world():
     assert e.value.code == grpc.StatusCode.NOT_FOUND.value[0]
 
 
+# Random actions around the tripod (uniform within +-0.2 of its action), so that episodes walk
+# for a while instead of falling in the first steps.
+TRIPOD = hexcpg._core.params_to_action(hexcpg._core.gait_params("tripod"))
+
+
 def _episode(env, seed: int, limit: int = 200):
     rng = np.random.default_rng(seed)
     obs, info = env.reset(seed=seed)
     rows = [(obs.tobytes(), None, None, None, info["episode_seed"])]
     for _ in range(limit):
-        a = rng.uniform(-1, 1, 18).astype(np.float32)
+        a = np.clip(TRIPOD + rng.uniform(-0.2, 0.2, 18), -1, 1).astype(np.float32)
         obs, r, term, trunc, info = env.step(a)
         rows.append((obs.tobytes(), r, term, info["fall_cause"], info["params"].tobytes(), info["progress"],
                      info["pose"], info["reached_goal"], info["sim_time"]))

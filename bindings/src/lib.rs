@@ -513,7 +513,8 @@ fn base_config(control_period: f64, joints: &str, config_json: Option<&str>) -> 
     let over: Option<serde_json::Value> = config_json
         .map(|t| serde_json::from_str(t).map_err(|e| PyValueError::new_err(format!("config: {e}"))))
         .transpose()?;
-    let base = hexcpg_env::settings::base_config(control_period, joints, over.as_ref()).map_err(verr)?;
+    let base =
+        hexcpg_env::settings::base_config(control_period, joints, over.as_ref()).map_err(verr)?;
     Ok(base.to_string())
 }
 
@@ -523,8 +524,8 @@ fn base_config(control_period: f64, joints: &str, config_json: Option<&str>) -> 
 /// episode `seed` (`hexcpg_env::settings::episode_config`, the code the server uses too).
 #[pyfunction]
 fn episode_config(base_json: &str, task: &str, options_json: &str, seed: u64) -> PyResult<String> {
-    let base: serde_json::Value =
-        serde_json::from_str(base_json).map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
+    let base: serde_json::Value = serde_json::from_str(base_json)
+        .map_err(|e| PyValueError::new_err(format!("config: {e}")))?;
     let opts: serde_json::Value = serde_json::from_str(options_json)
         .map_err(|e| PyValueError::new_err(format!("options: {e}")))?;
     let opts = opts

@@ -47,11 +47,19 @@ pub struct ServeArgs {
 /// Checks the flags into a [`ServeConfig`].
 fn config(a: &ServeArgs) -> Result<ServeConfig, String> {
     let listen: SocketAddr = a.listen.parse().map_err(|_| {
-        format!("--listen must be IP:PORT (e.g. 127.0.0.1:50051), got {:?}", a.listen)
+        format!(
+            "--listen must be IP:PORT (e.g. 127.0.0.1:50051), got {:?}",
+            a.listen
+        )
     })?;
     check_flag("--max-worlds", a.max_worlds as f64, 1.0, MAX_WORLDS as f64)?;
     a.threads.check()?;
-    check_flag("--max-message-bytes", a.max_message_bytes as f64, 1024.0, (1u64 << 30) as f64)?;
+    check_flag(
+        "--max-message-bytes",
+        a.max_message_bytes as f64,
+        1024.0,
+        (1u64 << 30) as f64,
+    )?;
     check_flag("--idle-timeout", a.idle_timeout, 0.0, 1e6)?;
     let tls = match (&a.tls_cert, &a.tls_key) {
         (Some(c), Some(k)) => {

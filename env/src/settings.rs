@@ -115,7 +115,10 @@ pub fn episode_config(
     options: &Map<String, Value>,
     seed: u64,
 ) -> Result<EpisodeConfig, ConfigError> {
-    if let Some(k) = options.keys().find(|k| !EPISODE_OPTIONS.contains(&k.as_str())) {
+    if let Some(k) = options
+        .keys()
+        .find(|k| !EPISODE_OPTIONS.contains(&k.as_str()))
+    {
         return Err(ConfigError::invalid(
             k,
             format!("unknown option; allowed: {EPISODE_OPTIONS:?}"),
@@ -141,7 +144,9 @@ pub fn episode_config(
     cfg["terrain"]["density"] = real(get("density")?, "density")?;
     cfg["robot"] = robot(get("robot")?)?;
     cfg["task"] = match task {
-        "curvature" => serde_json::json!({"kind": "curvature", "c": real(get("curvature")?, "curvature")?}),
+        "curvature" => {
+            serde_json::json!({"kind": "curvature", "c": real(get("curvature")?, "curvature")?})
+        }
         "path" => serde_json::json!({"kind": "path", "waypoints": path(get("path")?, seed)?}),
         _ => {
             return Err(ConfigError::invalid(
@@ -284,8 +289,10 @@ mod tests {
     }
 
     fn defaults() -> Map<String, Value> {
-        opts(json!({"curvature": 0.0, "path": "random", "terrain": "flat",
-                    "obstacle_height": 0.05, "density": 2.0, "robot": "standard"}))
+        opts(
+            json!({"curvature": 0.0, "path": "random", "terrain": "flat",
+                    "obstacle_height": 0.05, "density": 2.0, "robot": "standard"}),
+        )
     }
 
     #[test]
@@ -314,7 +321,12 @@ mod tests {
         assert_eq!(cfg.task, TaskConfig::Path { waypoints: want });
         o.insert("path".into(), json!("random"));
         let cfg = episode_config(&base, "path", &o, 7).unwrap();
-        assert_eq!(cfg.task, TaskConfig::Path { waypoints: random_path(7) });
+        assert_eq!(
+            cfg.task,
+            TaskConfig::Path {
+                waypoints: random_path(7)
+            }
+        );
     }
 
     #[test]
@@ -337,10 +349,16 @@ mod tests {
             assert!(e.contains(want), "{k}: {e:?} lacks {want:?}");
         }
         let e = base_config(0.5, "impulse", Some(&json!({"physics": {"warp": 1}}))).unwrap_err();
-        assert!(e.to_string().starts_with("config.physics: unknown key"), "{e}");
+        assert!(
+            e.to_string().starts_with("config.physics: unknown key"),
+            "{e}"
+        );
         assert!(base_config(0.5, "soft", None).is_err());
         let mut o = defaults();
         o.insert("gravity".into(), json!(1.0));
-        assert!(episode_config(&base, "curvature", &o, 0).unwrap_err().to_string().contains("gravity"));
+        assert!(episode_config(&base, "curvature", &o, 0)
+            .unwrap_err()
+            .to_string()
+            .contains("gravity"));
     }
 }

@@ -45,6 +45,15 @@ def _remote_errors(e: Exception) -> Exception:
     return e
 
 
+def _unpack(t) -> Any:
+    """A tensor's value: a scalar as a Python scalar, an array through dm_env_rpc's
+    ``tensor_utils.unpack_tensor`` (a scalar read straight from its one-element payload is the
+    same value, without unpack_tensor's per-call reshaping, which a step pays 17 times)."""
+    if not t.shape:
+        return getattr(t, t.WhichOneof("payload")).array[0]
+    return tensor_utils.unpack_tensor(t)
+
+
 def _setting(v: Any):
     """A Python setting as what dm_env_rpc packs: dicts (``robot``, ``config``) as JSON text,
     waypoints as a float64 ``(n, 2)`` array."""
@@ -64,9 +73,9 @@ def _setting(v: Any):
 class RemoteEnv(gym.Env):
     r"""``HexCPG-v0`` running in a ``hexcpg serve`` process, reached over dm_env_rpc v1.
 
-    The client is DeepMind's own (``dm_env_rpc.v1.connection`` and ``dm_env_adaptor``): this
-    class creates a world with the env's arguments as CreateWorld settings, joins it, and maps
-    Gymnasium's ``reset``/``step`` onto Reset and Step. Spaces, rewards, episode ends and
+    The client is DeepMind's own (``dm_env_rpc.v1.connection``, ``dm_env_adaptor.create_world``
+    and ``tensor_utils``): this class creates a world with the env's arguments as CreateWorld
+    settings, joins it, and maps Gymnasium's ``reset``/``step`` onto Reset and Step. Spaces, rewards, episode ends and
     ``info`` are those of ``HexCPG-v0`` (see ``hexcpg.HexCPGEnv``); with the same seed and
     actions the observations and rewards are the same, bit for bit, because the random draws
     of ``reset`` are made here from ``np_random`` exactly as ``HexCPGEnv`` makes them and the
@@ -129,7 +138,7 @@ class RemoteEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (18,), np.float32)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (_core.OBS_DIM,), np.float32)
         self._world: str | None = None
-        self._env = None
+        self._joined = False
         self._started = False
         if credentials is None:
             channel = grpc.insecure_channel(address)
@@ -144,11 +153,17 @@ class RemoteEnv(gym.Env):
         self._connection = dm_connection.Connection(channel)
         try:
             packed = {k: _setting(v) for k, v in settings.items()}
-            self._env, self._world = dm_env_adaptor.create_and_join_world(
-                self._connection, create_world_settings=packed, join_world_settings={})
+            self._world = dm_env_adaptor.create_world(self._connection, packed)
+            specs = self._connection.send(dm_env_rpc_pb2.JoinWorldRequest(world_name=self._world)).specs
+            self._joined = True
         except Exception as e:
             self.close()
             raise _remote_errors(e) from None
+        # Every observation is requested at every step (the info dict holds them all); they are
+        # unpacked with dm_env_rpc's tensor_utils by their names in the world's specs.
+        self._obs_uids = {spec.name: uid for uid, spec in specs.observations.items()}
+        self._requested = sorted(self._obs_uids.values())
+        self._action_uid = next(uid for uid, spec in specs.actions.items() if spec.name == "action")
         self.metadata = dict(self.metadata, render_fps=max(1, round(1.0 / float(control_period))))
 
     @property
@@ -167,6 +182,10 @@ class RemoteEnv(gym.Env):
             opts.update(options)
         return opts
 
+    def _send_step(self, actions: dict) -> tuple[int, dict]:
+        r = self._connection.send(dm_env_rpc_pb2.StepRequest(actions=actions, requested_observations=self._requested))
+        return r.state, {name: _unpack(r.observations[uid]) for name, uid in self._obs_uids.items()}
+
     def _info(self, obs: dict) -> dict:
         info = {k: obs[f"info/{k}"] for k in INFO_KEYS}
         info["pose"] = {k: float(x) for k, x in zip(_POSE, info["pose"])}
@@ -181,7 +200,7 @@ class RemoteEnv(gym.Env):
         return info
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        if self._env is None:
+        if not self._joined:
             raise gym.error.ClosedEnvironmentError("the env is closed")
         opts = self._options(options)
         super().reset(seed=seed)
@@ -194,11 +213,11 @@ class RemoteEnv(gym.Env):
         try:
             self._connection.send(dm_env_rpc_pb2.ResetRequest(
                 settings={k: tensor_utils.pack_tensor(v) for k, v in settings.items()}))
-            ts = self._env.step({})
+            _, obs = self._send_step({})  # begins the sequence: the first observation
         except Exception as e:
             raise _remote_errors(e) from None
         self._started = True
-        return ts.observation["observation"], {"episode_seed": ep_seed}
+        return obs["observation"], {"episode_seed": ep_seed}
 
     def step(self, action):
         if not self._started:
@@ -207,24 +226,23 @@ class RemoteEnv(gym.Env):
         # action space's dtype (a float64 action loses its extra bits on the wire).
         a = np.clip(check_action(action), -1.0, 1.0).astype(np.float32)
         try:
-            ts = self._env.step({"action": a})
+            state, obs = self._send_step({self._action_uid: tensor_utils.pack_tensor(a)})
         except Exception as e:
             raise _remote_errors(e) from None
-        info = self._info(ts.observation)
-        terminated = bool(ts.last() and ts.discount == 0.0)
-        truncated = bool(ts.last() and not terminated)
-        if ts.last():
+        terminated = state == dm_env_rpc_pb2.EnvironmentStateType.TERMINATED
+        truncated = state == dm_env_rpc_pb2.EnvironmentStateType.INTERRUPTED
+        if terminated or truncated:
             self._started = False
-        return ts.observation["observation"], float(ts.reward), terminated, truncated, info
+        return obs["observation"], float(obs["reward"]), bool(terminated), bool(truncated), self._info(obs)
 
     def close(self):
         """Leaves and destroys the world and closes the connection."""
-        env, self._env = self._env, None
         try:
-            if env is not None:
-                env.close()  # LeaveWorld
+            if self._joined:
+                self._joined = False
+                self._connection.send(dm_env_rpc_pb2.LeaveWorldRequest())
             if self._world is not None:
-                dm_env_adaptor.destroy_world(self._connection, self._world)
+                self._connection.send(dm_env_rpc_pb2.DestroyWorldRequest(world_name=self._world))
         except Exception:  # noqa: BLE001 - a server already gone has nothing left to destroy
             pass
         self._world = None

@@ -70,7 +70,7 @@ impl Default for ServeConfig {
     }
 }
 
-/// Serves until Ctrl-C or SIGTERM; `on_bound` gets the bound address once the port is open
+/// Serves until Ctrl-C or SIGTERM (open streams get [`SHUTDOWN_GRACE`]); `on_bound` gets the bound address once the port is open
 /// (`hexcpg serve` prints it).
 pub fn run(cfg: ServeConfig, on_bound: impl FnOnce(SocketAddr)) -> Result<(), String> {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -80,7 +80,7 @@ pub fn run(cfg: ServeConfig, on_bound: impl FnOnce(SocketAddr)) -> Result<(), St
         .map_err(|e| format!("physics threads: {e}"))?;
     let registry = Arc::new(service::Registry::new(cfg.max_worlds, pool));
     let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
+        .worker_threads(1)
         .enable_all()
         .build()
         .map_err(|e| format!("async runtime: {e}"))?;
@@ -112,14 +112,30 @@ pub fn run(cfg: ServeConfig, on_bound: impl FnOnce(SocketAddr)) -> Result<(), St
                 .tls_config(ServerTlsConfig::new().identity(Identity::from_pem(cert, key)))
                 .map_err(|e| format!("--tls-cert/--tls-key: {e}"))?;
         }
-        let incoming = tokio_stream::wrappers::TcpListenerStream::new(listener);
-        builder
+        // TCP_NODELAY: a step's small request and response go out at once, never held back by
+        // Nagle's algorithm waiting for the peer's delayed ACK.
+        let incoming =
+            tonic::transport::server::TcpIncoming::from(listener).with_nodelay(Some(true));
+        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let serve = builder
             .add_service(svc)
-            .serve_with_incoming_shutdown(incoming, shutdown())
-            .await
-            .map_err(|e| format!("server: {e}"))
+            .serve_with_incoming_shutdown(incoming, async {
+                let _ = stopped.await;
+            });
+        tokio::pin!(serve);
+        tokio::select! {
+            r = &mut serve => return r.map_err(|e| format!("server: {e}")),
+            _ = shutdown() => {}
+        }
+        // Stop accepting; streams still open get SHUTDOWN_GRACE to end, then the runtime goes.
+        let _ = stop.send(());
+        let _ = tokio::time::timeout(SHUTDOWN_GRACE, serve).await;
+        Ok(())
     })
 }
+
+/// How long a stopping server waits for open streams before it exits anyway.
+pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(2);
 
 /// Resolves at Ctrl-C or SIGTERM.
 async fn shutdown() {

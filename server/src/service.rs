@@ -87,7 +87,10 @@ impl Registry {
             ));
         }
         let name = format!("world-{id}");
-        let world = World::new(parsed, self.clock_seed ^ id.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let world = World::new(
+            parsed,
+            self.clock_seed ^ id.wrapping_mul(0x9e37_79b9_7f4a_7c15),
+        );
         w.insert(
             name.clone(),
             Slot {
@@ -171,7 +174,10 @@ impl Registry {
         match rx.await {
             Ok(Ok(r)) => r,
             Ok(Err(panic)) => Err(panic),
-            Err(_) => Err(RpcError::new(Code::Internal, "the physics pool dropped the request")),
+            Err(_) => Err(RpcError::new(
+                Code::Internal,
+                "the physics pool dropped the request",
+            )),
         }
     }
 }
@@ -196,7 +202,10 @@ impl EnvironmentService {
 
 fn lock_world(w: &Mutex<World>) -> Result<std::sync::MutexGuard<'_, World>, RpcError> {
     w.lock().map_err(|_| {
-        RpcError::new(Code::Internal, "the world was left broken by an earlier internal error")
+        RpcError::new(
+            Code::Internal,
+            "the world was left broken by an earlier internal error",
+        )
     })
 }
 
@@ -209,7 +218,9 @@ async fn handle(reg: &Arc<Registry>, session: &mut Session, req: EnvironmentRequ
             .map(|world_name| Resp::CreateWorld(CreateWorldResponse { world_name })),
         Some(Req::JoinWorld(r)) => join(reg, session, r),
         Some(Req::Step(r)) => match &session.joined {
-            None => Err(RpcError::precondition("step before JoinWorld: join a world first")),
+            None => Err(RpcError::precondition(
+                "step before JoinWorld: join a world first",
+            )),
             Some((name, world)) => {
                 let (name, world) = (name.clone(), world.clone());
                 let out = reg
@@ -225,7 +236,9 @@ async fn handle(reg: &Arc<Registry>, session: &mut Session, req: EnvironmentRequ
             }
         },
         Some(Req::Reset(r)) => match &session.joined {
-            None => Err(RpcError::precondition("reset before JoinWorld: join a world first")),
+            None => Err(RpcError::precondition(
+                "reset before JoinWorld: join a world first",
+            )),
             Some((_, world)) => {
                 let world = world.clone();
                 reg.simulate(move || lock_world(&world)?.reset(&r.settings))
@@ -307,7 +320,17 @@ impl Environment for EnvironmentService {
                         payload: Some(handle(&reg, &mut session, req).await),
                     }),
                     // A transport error (a message over the size limit, a broken stream) ends
-                    // the stream with its status.
+                    // the stream with its status; tonic's OUT_OF_RANGE for an over-size message
+                    // is gRPC's RESOURCE_EXHAUSTED (what grpc's own servers answer).
+                    Err(status)
+                        if status.code() == Code::OutOfRange
+                            && status.message().contains("message length too large") =>
+                    {
+                        Err(Status::resource_exhausted(format!(
+                            "{} (--max-message-bytes)",
+                            status.message()
+                        )))
+                    }
                     Err(status) => Err(status),
                 };
                 let end = out.is_err();
@@ -329,14 +352,19 @@ mod tests {
     use super::*;
 
     fn registry(max: usize) -> Arc<Registry> {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
         Arc::new(Registry::new(max, pool))
     }
 
     #[test]
     fn a_panic_in_a_world_is_internal_and_the_pool_goes_on() {
         let reg = registry(2);
-        let rt = tokio::runtime::Builder::new_current_thread().build().unwrap();
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .build()
+            .unwrap();
         let e = rt
             .block_on(reg.simulate(|| -> Result<(), RpcError> { panic!("boom") }))
             .unwrap_err();
@@ -351,11 +379,18 @@ mod tests {
         let a = reg.create(&HashMap::new()).unwrap();
         let b = reg.create(&HashMap::new()).unwrap();
         assert_ne!(a, b);
-        assert_eq!(reg.create(&HashMap::new()).unwrap_err().code, Code::ResourceExhausted);
+        assert_eq!(
+            reg.create(&HashMap::new()).unwrap_err().code,
+            Code::ResourceExhausted
+        );
         reg.join(&a).unwrap();
         assert_eq!(reg.join(&a).err().unwrap().code, Code::FailedPrecondition);
         assert_eq!(reg.destroy(&a).unwrap_err().code, Code::FailedPrecondition);
-        assert_eq!(reg.destroy_idle(Duration::ZERO), 1, "only the unjoined world goes");
+        assert_eq!(
+            reg.destroy_idle(Duration::ZERO),
+            1,
+            "only the unjoined world goes"
+        );
         reg.leave(&a);
         assert_eq!(reg.destroy_idle(Duration::ZERO), 1);
         assert_eq!(reg.world_count(), 0);

@@ -222,15 +222,23 @@ mod tests {
             .unwrap_err()
             .message
             .contains("float32"));
-        assert_eq!(float_vector(&floats(vec![0.25], &[18]), 18, "a").unwrap(), vec![0.25; 18]);
+        assert_eq!(
+            float_vector(&floats(vec![0.25], &[18]), 18, "a").unwrap(),
+            vec![0.25; 18]
+        );
     }
 
     #[test]
     fn settings_become_json() {
         assert_eq!(setting_value("x", &double(0.5)).unwrap(), Value::from(0.5));
-        assert_eq!(setting_value("x", &string("flat")).unwrap(), Value::from("flat"));
+        assert_eq!(
+            setting_value("x", &string("flat")).unwrap(),
+            Value::from("flat")
+        );
         let rows = setting_value("p", &doubles(vec![0.0, 1.0, 2.0, 3.0], &[2, 2])).unwrap();
         assert_eq!(rows, serde_json::json!([[0.0, 1.0], [2.0, 3.0]]));
-        assert!(setting_value("x", &doubles(vec![f64::NAN], &[])).unwrap().is_string());
+        assert!(setting_value("x", &doubles(vec![f64::NAN], &[]))
+            .unwrap()
+            .is_string());
     }
 }

@@ -169,7 +169,10 @@ impl WorldSettings {
             Some(x) => string(x, "joints")?.to_string(),
             None => "impulse".to_string(),
         };
-        let overrides = v.get("config").map(|x| json_text(x, "config")).transpose()?;
+        let overrides = v
+            .get("config")
+            .map(|x| json_text(x, "config"))
+            .transpose()?;
         let base = base_config(control_period, &joints, overrides.as_ref())?;
         let mut defaults = Map::new();
         for (k, d) in [
@@ -308,7 +311,10 @@ impl World {
     /// with them.
     pub fn reset(&mut self, settings: &HashMap<String, Tensor>) -> Result<(), RpcError> {
         let v = values(settings, &RESET_SETTINGS, "reset")?;
-        let seed = v.get("seed").map(|x| integer(x, "seed", 0, u64::MAX)).transpose()?;
+        let seed = v
+            .get("seed")
+            .map(|x| integer(x, "seed", 0, u64::MAX))
+            .transpose()?;
         let episode_seed = v
             .get("episode_seed")
             .map(|x| integer(x, "episode_seed", 0, u64::MAX))
@@ -394,8 +400,14 @@ impl World {
         Ok(EnvironmentStateType::Running)
     }
 
-    fn advance(&mut self, actions: &HashMap<u64, Tensor>) -> Result<EnvironmentStateType, RpcError> {
-        let ep = self.episode.as_mut().expect("a running sequence has an episode");
+    fn advance(
+        &mut self,
+        actions: &HashMap<u64, Tensor>,
+    ) -> Result<EnvironmentStateType, RpcError> {
+        let ep = self
+            .episode
+            .as_mut()
+            .expect("a running sequence has an episode");
         let mut params = *ep.params();
         for (&uid, t) in actions {
             if uid != ACTION {
@@ -439,7 +451,11 @@ impl World {
         let info = last.result.as_ref().map(|r| &r.info);
         let pose = match info {
             Some(i) => i.pose,
-            None => self.episode.as_ref().map(|e| e.body_pose()).unwrap_or_default(),
+            None => self
+                .episode
+                .as_ref()
+                .map(|e| e.body_pose())
+                .unwrap_or_default(),
         };
         match uid {
             1 => tensor::floats(o.to_vec(), &[hexcpg_env::OBS_DIM as i32]),
@@ -455,9 +471,10 @@ impl World {
                 vec![pose.x, pose.y, pose.z, pose.roll, pose.pitch, pose.yaw],
                 &[6],
             ),
-            11 => tensor::double(
-                info.map_or_else(|| self.episode.as_ref().map_or(0.0, |e| e.sim_time()), |i| i.sim_time),
-            ),
+            11 => tensor::double(info.map_or_else(
+                || self.episode.as_ref().map_or(0.0, |e| e.sim_time()),
+                |i| i.sim_time,
+            )),
             12 => tensor::uint64(info.map_or(0, |i| i.physics_steps)),
             13 => tensor::uint64(info.map_or(0, |i| i.ik_clamps)),
             14 => tensor::double(info.map_or(0.0, |i| i.max_joint_error)),
@@ -475,7 +492,10 @@ mod tests {
     use crate::tensor::{floats, string, uint64};
 
     fn settings(pairs: &[(&str, Tensor)]) -> HashMap<String, Tensor> {
-        pairs.iter().map(|(k, t)| (k.to_string(), t.clone())).collect()
+        pairs
+            .iter()
+            .map(|(k, t)| (k.to_string(), t.clone()))
+            .collect()
     }
 
     #[test]
@@ -499,20 +519,36 @@ mod tests {
         assert_eq!(first.state, EnvironmentStateType::Running as i32);
         let base = base_config(0.5, "impulse", None).unwrap();
         let mut opts = Map::new();
-        for (k, v) in [("terrain", Value::from("obstacles")), ("obstacle_height", Value::from(0.05)),
-                       ("density", Value::from(2.0)), ("robot", Value::from("standard")), ("path", Value::from("2"))] {
+        for (k, v) in [
+            ("terrain", Value::from("obstacles")),
+            ("obstacle_height", Value::from(0.05)),
+            ("density", Value::from(2.0)),
+            ("robot", Value::from("standard")),
+            ("path", Value::from("2")),
+        ] {
             opts.insert(k.into(), v);
         }
         let cfg = episode_config(&base, "path", &opts, 11).unwrap();
         let (mut ep, _) = Episode::reset(11, &cfg).unwrap();
-        assert_eq!(first.observations[&1], tensor::floats(ep.observe().to_vec(), &[29]));
+        assert_eq!(
+            first.observations[&1],
+            tensor::floats(ep.observe().to_vec(), &[29])
+        );
         for i in 0..5 {
             let a = vec![(i as f32) * 0.1 - 0.2; 18];
             let r = w
-                .step(&HashMap::from([(ACTION, floats(a.clone(), &[18]))]), &[1, 2])
+                .step(
+                    &HashMap::from([(ACTION, floats(a.clone(), &[18]))]),
+                    &[1, 2],
+                )
                 .unwrap();
-            let want = ep.step(&action_to_cpg(&a.iter().map(|&x| x as f64).collect::<Vec<_>>()).unwrap()).unwrap();
-            assert_eq!(r.observations[&1], tensor::floats(want.observation.to_vec(), &[29]));
+            let want = ep
+                .step(&action_to_cpg(&a.iter().map(|&x| x as f64).collect::<Vec<_>>()).unwrap())
+                .unwrap();
+            assert_eq!(
+                r.observations[&1],
+                tensor::floats(want.observation.to_vec(), &[29])
+            );
             assert_eq!(r.observations[&2], tensor::double(want.reward));
         }
     }
@@ -526,10 +562,15 @@ mod tests {
         assert_eq!(st(&mut w), EnvironmentStateType::Running as i32);
         assert_eq!(st(&mut w), EnvironmentStateType::Interrupted as i32);
         assert_eq!(st(&mut w), EnvironmentStateType::Running as i32);
-        let e = w.reset(&settings(&[("terrain", string("lava"))])).unwrap_err();
+        let e = w
+            .reset(&settings(&[("terrain", string("lava"))]))
+            .unwrap_err();
         assert!(e.message.contains("terrain"), "{e}");
         assert_eq!(w.phase, Phase::Running);
         let e = w.reset(&settings(&[("gravity", uint64(1))])).unwrap_err();
-        assert!(e.message.contains("unknown reset setting \"gravity\""), "{e}");
+        assert!(
+            e.message.contains("unknown reset setting \"gravity\""),
+            "{e}"
+        );
     }
 }
