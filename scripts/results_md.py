@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import pathlib
 import sys
 
@@ -64,21 +63,6 @@ INPUTS = {
                   f"{HEXCPG} diagnose --out docs/data/diagnosis.json"),
     "pgm_train_report": ("docs/data/pgm_train_report.json", None),
 }
-
-#: The paper's published results (its Tables I-III, average cross-track error in m; Table III
-#: with the successes of 10), the reference printed in brackets beside the PGM. These are the
-#: paper's numbers, not measurements of this repository; the same values as `PAPER_ALL`,
-#: `PAPER_WORST_REMOVED` and `PAPER_SUCCESS` in the Rust evaluation (a test compares them).
-PAPER = {
-    "all": {"flat": [0.35, 0.45, 0.49], "nonflat": [0.81, 0.66, 0.58]},
-    "worst_removed": {"flat": [0.34, 0.44, 0.47], "nonflat": [0.61, 0.59, 0.52]},
-    "success": {"flat": [(0.35, 10), (0.45, 10), (0.49, 10)],
-                "nonflat": [(0.59, 5), (0.37, 1), (None, 0)]},
-}
-
-#: Runs per (terrain, path) of the paper's experiment (its success counts are out of 10); the Rust
-#: evaluation's `PAPER_RUNS`.
-PAPER_RUNS = 10
 
 TERRAIN = {"flat": "flat", "nonflat": "non-flat"}
 CONTROLLER = {"pgm": "PGM", "tripod": "tripod", "tuned-tripod": "tuned tripod", "oracle": "oracle", "ppo": "PPO",
@@ -166,28 +150,26 @@ def eval_index(ev: dict) -> tuple[dict, list, list, list]:
     return rows, terrains, paths, ev["settings"]["controllers"]
 
 
-def paper_cell(kind: str, terrain: str, path: int) -> str:
-    if not 1 <= path <= 3:
+def paper_cells(ev: dict) -> dict[tuple[str, int], dict]:
+    """The paper's figures and the "cell met" verdicts per (terrain, path), as `hexcpg evaluate
+    --json` computed them (`paper_cells`, Rust's `EvalReport::paper_cells`): the paper's numbers
+    and the rule live in Rust only."""
+    return {(c["terrain"], c["path"]): c for c in ev.get("paper_cells", [])}
+
+
+def paper_cell(ev: dict, kind: str, terrain: str, path: int) -> str:
+    c = paper_cells(ev).get((terrain, path))
+    if c is None:
         return ""
     if kind == "success":
-        err, n = PAPER["success"][terrain][path - 1]
-        return f" [{f2(err)} ({n})]"
-    return f" [{f2(PAPER[kind][terrain][path - 1])}]"
+        return f" [{f2(c['paper_success_m'])} ({c['paper_successes']})]"
+    return f" [{f2(c['paper_all_m'] if kind == 'all' else c['paper_worst_removed_m'])}]"
 
 
 def paper_cells_met(ev: dict) -> list[tuple[str, int, bool, bool, int]]:
     """Per PGM (terrain, path 1-3): error at most the paper's, successes at least required."""
-    rows, terrains, paths, _ = eval_index(ev)
-    out = []
-    for t in terrains:
-        for p in paths:
-            r = rows.get((t, p, "pgm"))
-            if r is None or not 1 <= p <= 3:
-                continue
-            err_ok = r["mean_cross_track_m"] <= PAPER["all"][t][p - 1]
-            need = r["runs"] if t == "flat" else math.ceil(PAPER["success"][t][p - 1][1] * r["runs"] / PAPER_RUNS)
-            out.append((t, p, err_ok, r["successes"] >= need, need))
-    return out
+    return [(t, p, c["error_met"], c["successes_met"], c["required_successes"])
+            for (t, p), c in paper_cells(ev).items() if c["error_met"] is not None]
 
 
 def eval_grid(ev: dict, cell) -> list[tuple[str, list[str], int, int]]:
@@ -225,7 +207,7 @@ def evaluation_section(ev: dict) -> list[str]:
                              ("success", "Table III: successful runs only (successes)", "mean_cross_track_success_m")]:
         def cell(r, t, p, c, kind=kind, key=key):
             own = f2(r[key]) + (f" ({r['successes']})" if kind == "success" else "")
-            return own + (paper_cell(kind, t, p) if c == "pgm" else "")
+            return own + (paper_cell(ev, kind, t, p) if c == "pgm" else "")
         body = [[label, *cells] for label, cells, _, _ in eval_grid(ev, cell)]
         out += [f"**{title}**", ""] + table(["terrain, controller", *header[1:]], body)
     out += [src, ""]
@@ -245,7 +227,7 @@ def evaluation_section(ev: dict) -> list[str]:
     met = paper_cells_met(ev)
     if met:
         body = [[TERRAIN[t], p, f"{f2(rows[(t, p, 'pgm')]['mean_cross_track_m'])} vs "
-                 f"{f2(PAPER['all'][t][p - 1])}: {'met' if e else 'NOT met'}",
+                 f"{f2(paper_cells(ev)[(t, p)]['paper_all_m'])}: {'met' if e else 'NOT met'}",
                  f"{rows[(t, p, 'pgm')]['successes']} vs {need}: {'met' if ok else 'NOT met'}"]
                 for t, p, e, ok, need in met]
         n = sum(1 for _, _, e, ok, _ in met if e and ok)
@@ -276,8 +258,9 @@ def headline(ev: dict) -> list[str]:
     s = ev["settings"]
     def cell(r, t, p, c):
         text = f"{f2(r['mean_cross_track_m'])} ({r['successes']}/{r['runs']})"
-        if c == "pgm" and 1 <= p <= 3:
-            text += f" [{f2(PAPER['all'][t][p - 1])} ({PAPER['success'][t][p - 1][1]}/{PAPER_RUNS})]"
+        pc = paper_cells(ev).get((t, p)) if c == "pgm" else None
+        if pc is not None:
+            text += f" [{f2(pc['paper_all_m'])} ({pc['paper_successes']}/{pc['paper_runs']})]"
         return text
     body = [[label, *cells, f"{falls} / {touts}"] for label, cells, falls, touts in eval_grid(ev, cell)]
     out = [f"`bash scripts/evaluate.sh` (seed {s['seed']}, {s['runs']} runs per path and terrain): "

@@ -3,7 +3,6 @@ committed JSON: a stale doc fails here, and the README's table shows what the JS
 
 import json
 import pathlib
-import re
 import subprocess
 import sys
 
@@ -37,23 +36,15 @@ def test_readme_table_shows_the_evaluation_json():
     assert cell.startswith(f"{row['mean_cross_track_m']:.2f} ({row['successes']}/{row['runs']})"), cell
 
 
-def test_paper_figures_match_the_rust_evaluation():
-    """The script's copy of the paper's Tables I-III equals the Rust evaluation's constants."""
-    paper = _module().PAPER
-    src = "\n".join(p.read_text() for p in (ROOT / "policy" / "src").rglob("*.rs"))
-
-    def const(name):
-        m = re.search(rf"const {name}:[^=]*=\s*(\[.*?\]);", src, re.S)
-        assert m, f"{name} not found in policy/src"
-        return m.group(1)
-
-    def floats(text):
-        return [None if t == "None" else float(t) for t in re.findall(r"None|\d+\.\d+", text)]
-
-    for name, key in [("PAPER_ALL", "all"), ("PAPER_WORST_REMOVED", "worst_removed")]:
-        assert floats(const(name)) == paper[key]["flat"] + paper[key]["nonflat"], name
-    succ = const("PAPER_SUCCESS")
-    errs = floats(succ)
-    counts = [int(n) for n in re.findall(r",\s*(\d+)\s*\)", succ)]
-    want = paper["success"]["flat"] + paper["success"]["nonflat"]
-    assert errs == [e for e, _ in want] and counts == [n for _, n in want]
+def test_the_paper_figures_and_the_cell_rule_come_from_the_rust_evaluation():
+    """The script keeps no copy of the paper's Tables I-III nor of the "cell met" rule: it shows
+    the `paper_cells` that `hexcpg evaluate --json` computed (Rust's `EvalReport::paper_cells`)."""
+    mod = _module()
+    assert not hasattr(mod, "PAPER") and not hasattr(mod, "PAPER_RUNS")
+    ev = json.loads((ROOT / "docs" / "data" / "evaluation.json").read_text())
+    cells = ev["paper_cells"]
+    assert {(c["terrain"], c["path"]) for c in cells} == {("flat", p) for p in (1, 2, 3)} | {("nonflat", p) for p in (1, 2, 3)}
+    met = mod.paper_cells_met(ev)
+    assert len(met) == 6 and all(e in (True, False) for _, _, e, _, _ in met)
+    flat1 = next(c for c in cells if c["terrain"] == "flat" and c["path"] == 1)
+    assert flat1["paper_all_m"] == 0.35 and flat1["required_successes"] == flat1["runs"]

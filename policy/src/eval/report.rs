@@ -22,6 +22,40 @@ pub const PAPER_SUCCESS: [[(Option<f64>, usize); 3]; 2] = [
     [(Some(0.59), 5), (Some(0.37), 1), (None, 0)],
 ];
 
+/// The paper's figures for one (terrain, path), beside this evaluation's PGM row, and whether
+/// the paper's cell is met: the PGM's mean cross-track error at most the paper's (Table I), and
+/// its successes at least the paper's scaled to this run count (every run on flat ground).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PaperCell {
+    /// Terrain.
+    pub terrain: EvalTerrain,
+    /// Evaluation path, 1-3.
+    pub path: usize,
+    /// The paper's Table I error (m), all runs.
+    pub paper_all_m: f64,
+    /// The paper's Table II error (m), worst run removed.
+    pub paper_worst_removed_m: f64,
+    /// The paper's Table III error (m), successful runs only (`None`: no success).
+    pub paper_success_m: Option<f64>,
+    /// The paper's successes out of its [`PAPER_RUNS`].
+    pub paper_successes: usize,
+    /// The paper's runs per cell ([`PAPER_RUNS`]).
+    pub paper_runs: usize,
+    /// This evaluation's PGM: mean cross-track error (m), successes and runs (`None` without a
+    /// PGM row for the cell).
+    pub error_m: Option<f64>,
+    /// Successes of the PGM.
+    pub successes: Option<usize>,
+    /// Runs of the PGM.
+    pub runs: Option<usize>,
+    /// Successes the cell requires at this run count.
+    pub required_successes: Option<usize>,
+    /// Error at most the paper's.
+    pub error_met: Option<bool>,
+    /// Successes at least the required.
+    pub successes_met: Option<bool>,
+}
+
 /// One controller on one terrain, over every path and run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Total {
@@ -89,7 +123,53 @@ impl EvalReport {
             "results": self.results,
             "totals": self.totals(),
             "comparisons": self.comparisons(),
+            "paper_cells": self.paper_cells(),
         })
+    }
+
+    /// The paper's cells (paths 1-3 of each terrain evaluated) beside the PGM's rows: the one
+    /// computation of the "cell met" rule, which the text report and `scripts/results_md.py`
+    /// (through `--json`'s `paper_cells`) both show.
+    pub fn paper_cells(&self) -> Vec<PaperCell> {
+        let mut out = Vec::new();
+        for t in self.terrains() {
+            let k = t.index();
+            let mut paths: Vec<usize> = self
+                .results
+                .iter()
+                .filter(|r| r.terrain == t)
+                .map(|r| r.path)
+                .collect();
+            paths.dedup();
+            for p in paths.into_iter().filter(|p| (1..=3).contains(p)) {
+                let i = p - 1;
+                let (paper_success_m, paper_successes) = PAPER_SUCCESS[k][i];
+                let row = self.row(t, p, "pgm");
+                let required = row.map(|r| {
+                    if t == EvalTerrain::Flat {
+                        r.runs
+                    } else {
+                        (paper_successes as f64 * r.runs as f64 / PAPER_RUNS as f64).ceil() as usize
+                    }
+                });
+                out.push(PaperCell {
+                    terrain: t,
+                    path: p,
+                    paper_all_m: PAPER_ALL[k][i],
+                    paper_worst_removed_m: PAPER_WORST_REMOVED[k][i],
+                    paper_success_m,
+                    paper_successes,
+                    paper_runs: PAPER_RUNS,
+                    error_m: row.map(|r| r.mean_cross_track_m),
+                    successes: row.map(|r| r.successes),
+                    runs: row.map(|r| r.runs),
+                    required_successes: required,
+                    error_met: row.map(|r| r.mean_cross_track_m <= PAPER_ALL[k][i]),
+                    successes_met: row.zip(required).map(|(r, n)| r.successes >= n),
+                });
+            }
+        }
+        out
     }
 
     fn terrains(&self) -> Vec<EvalTerrain> {
@@ -274,29 +354,29 @@ impl EvalReport {
         // Where it stands.
         if ctrls.contains(&"pgm") {
             let _ = writeln!(out, "\nWhere it stands (PGM vs the paper's PGM):");
+            let cells = self.paper_cells();
             for &t in &terrains {
                 for (p, n) in &paths {
-                    let (Some(i), Some(r)) = (paper_idx(*p), self.row(t, *p, "pgm")) else {
+                    let Some(c) = cells.iter().find(|c| c.terrain == t && c.path == *p) else {
                         continue;
                     };
-                    let k = t.index();
-                    let err_ok = r.mean_cross_track_m <= PAPER_ALL[k][i];
-                    let need = if t == EvalTerrain::Flat {
-                        r.runs
-                    } else {
-                        ((PAPER_SUCCESS[k][i].1 as f64) * r.runs as f64 / PAPER_RUNS as f64).ceil()
-                            as usize
+                    let (Some(err), Some(ok), Some(need), Some(succ_ok)) = (
+                        c.error_m,
+                        c.error_met,
+                        c.required_successes,
+                        c.successes_met,
+                    ) else {
+                        continue;
                     };
-                    let succ_ok = r.successes >= need;
                     let _ = writeln!(
                         out,
                         "  {:<8} path {n}: error {:.2} m vs paper {:.2} m ({}), successes {}/{} vs required {} ({})",
                         tname(t),
-                        r.mean_cross_track_m,
-                        PAPER_ALL[k][i],
-                        if err_ok { "at most the paper's" } else { "WORSE than the paper's" },
-                        r.successes,
-                        r.runs,
+                        err,
+                        c.paper_all_m,
+                        if ok { "at most the paper's" } else { "WORSE than the paper's" },
+                        c.successes.unwrap_or(0),
+                        c.runs.unwrap_or(0),
                         need,
                         if succ_ok { "met" } else { "NOT met" }
                     );
