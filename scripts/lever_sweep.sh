@@ -4,6 +4,8 @@
 # then rung 5's selection episodes (seeds 1-4 x 50 runs x paths 1-3, course) for the PGM, the
 # oracle and the tuned tripod on the same episodes. Everything goes to work/NAME/ (committed
 # while it runs, removed when its numbers are logged); a stopped run resumes from its checkpoint.
+# The per-episode outcomes (and the GA command) are kept in docs/data/levers/ for
+# scripts/levers_table.py.
 #
 #   bash scripts/lever_sweep.sh NAME [GA FLAGS...]
 #   VALIDATE_FLAGS="--add-tripod tuned" bash scripts/lever_sweep.sh NAME ...   # rung 4 on top
@@ -25,6 +27,9 @@ selection() {
   $bin evaluate --seeds 1-4 --runs 50 --terrains nonflat "$@" --threads "$threads" --json --out $d/eval > $d/selection.json
   python3 scripts/outcomes.py $d/eval/results.json $d/outcomes.json
   rm -rf $d/eval
+  mkdir -p docs/data/levers
+  cp $d/outcomes.json docs/data/levers/$name.outcomes.json
+  [ ! -f $d/command.txt ] || cp $d/command.txt docs/data/levers/$name.command.txt
 }
 if [ "${1:-}" = "--selection-only" ]; then
   selection --controllers pgm,oracle

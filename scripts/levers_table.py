@@ -3,9 +3,9 @@ as shipped: ``scripts/lever_sweep.sh NAME FLAGS``) on the 600 selection episodes
 oracle paired with the shipped library's on the same episodes, and the PGM against the tuned
 tripod (McNemar's exact test, ``hexcpg._core.mcnemar``, the Rust statistics).
 
-Reads ``work/<name>/outcomes.json`` (``scripts/outcomes.py``) and ``work/<name>/command.txt`` for
-every lever named, and ``work/shipped/outcomes.json``; writes ``--out`` (default
-``docs/data/levers.json``; results.md shows it)::
+Reads ``docs/data/levers/<name>.outcomes.json`` (``scripts/outcomes.py``; ``lever_sweep.sh`` copies
+it there) and ``<name>.command.txt`` for every lever named, and ``shipped.outcomes.json``; writes
+``--out`` (default ``docs/data/levers.json``; results.md shows it)::
 
     .venv/bin/python scripts/levers_table.py long warm
 """
@@ -19,11 +19,12 @@ from pathlib import Path
 from hexcpg import _core
 
 ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "docs" / "data" / "levers"
 
 
 def outcomes(name: str) -> dict[str, dict[tuple, dict]]:
     """Per controller, the episodes by (terrain, path, seed, run)."""
-    d = json.loads((ROOT / "work" / name / "outcomes.json").read_text())
+    d = json.loads((DATA / f"{name}.outcomes.json").read_text())
     f = d["fields"]
     out: dict[str, dict[tuple, dict]] = {}
     for row in d["episodes"]:
@@ -59,7 +60,7 @@ def main() -> int:
     rows = []
     for name in a.levers:
         o = outcomes(name)
-        cmd = (ROOT / "work" / name / "command.txt")
+        cmd = DATA / f"{name}.command.txt"
         rows.append({
             "lever": name,
             "command": cmd.read_text().strip() if cmd.exists() else None,

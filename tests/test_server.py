@@ -357,3 +357,22 @@ def test_load_and_fault_loops(tmp_path):
     assert r["sigkill"]["worlds_after"] == r["sigkill"]["worlds_before"]
     assert r["cycles"]["cycles"] == 1000 and r["cycles"]["rss_growth_mib"] <= 10.0
     assert r["passed"] is True
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--listen", "0.0.0.0:0"], ["--listen", "not a loopback address", "--insecure"]),
+    (["--listen", "localhost"], ["--listen", "IP:PORT"]),
+    (["--max-worlds", "0"], ["--max-worlds", "[1, 100000]"]),
+    (["--threads", "9999"], ["--threads"]),
+    (["--max-message-bytes", "10"], ["--max-message-bytes"]),
+    (["--idle-timeout=-1"], ["--idle-timeout"]),
+    (["--tls-cert", "/nonexistent.pem", "--tls-key", "/nonexistent.key"], ["--tls-cert", "/nonexistent.pem"]),
+])
+def test_bad_serve_flags_are_one_error_line_and_exit_2(args, words):
+    import subprocess
+    p = subprocess.run([str(BIN), "serve", *args], capture_output=True, text=True, timeout=30)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    line = p.stderr.strip().splitlines()[-1]
+    assert line.startswith("error:"), p.stderr
+    for w in words:
+        assert w in p.stderr, (w, p.stderr)
