@@ -7,6 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${HEXCPG:-target/release/hexcpg}
 d=work/r4
+mkdir -p $d
 [ -f $d/ga_tripod.json ] || $bin validate --dataset policy/data/ga_dataset.json --add-tripod tuned \
   --out $d/ga_tripod.json --fields 4 --seconds 20 --threads 1 --quiet --json > $d/validate.json
 [ -f $d/pgm_tripod.json ] || $bin train --dataset $d/ga_tripod.json --out $d/pgm_tripod.json --json > $d/train.json
