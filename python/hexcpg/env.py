@@ -115,6 +115,20 @@ def observation_batch(observation: Any) -> tuple[np.ndarray, bool]:
     return np.ascontiguousarray(obs), single
 
 
+def reset_options(defaults: dict, options: dict | None) -> dict:
+    """A reset's options: ``defaults`` (the constructor's) with ``options`` on top; a key outside
+    ``RESET_OPTIONS`` is a ``ValueError`` naming it, a non-dict a ``TypeError``."""
+    opts = dict(defaults)
+    if options is not None and not isinstance(options, dict):
+        raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
+    if options:
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"unknown reset options {unknown}; allowed: {list(RESET_OPTIONS)}")
+        opts.update(options)
+    return opts
+
+
 def draw_episode(task: str, opts: dict, rng: np.random.Generator) -> tuple[int, str | None, dict]:
     """The random draws of one reset, from Gymnasium's ``np_random``: the episode seed, and for
     ``terrain="random"`` / ``curvature="random"`` the terrain (and height) and the curvature.
@@ -342,15 +356,7 @@ class HexCPGEnv(gym.Env):
         return seed, _core.episode_config(self._base, self.task, json.dumps(resolved), seed)
 
     def _options(self, options: dict | None) -> dict:
-        opts = dict(self._defaults)
-        if options is not None and not isinstance(options, dict):
-            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
-        if options:
-            unknown = sorted(set(options) - set(RESET_OPTIONS))
-            if unknown:
-                raise ValueError(f"unknown reset options {unknown}; allowed: {list(RESET_OPTIONS)}")
-            opts.update(options)
-        return opts
+        return reset_options(self._defaults, options)
 
     # -- Gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):

@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _core
-from .env import OBS_BOUND, RESET_OPTIONS, TASKS, check_action, draw_episode
+from .env import OBS_BOUND, TASKS, check_action, draw_episode, reset_options
 
 try:  # the extra hexcpg[server]
     import grpc
@@ -171,17 +171,6 @@ class RemoteEnv(gym.Env):
         """The server's name of this env's world."""
         return self._world
 
-    def _options(self, options: dict | None) -> dict:
-        opts = dict(self._defaults)
-        if options is not None and not isinstance(options, dict):
-            raise TypeError(f"options must be a dict or None, got {type(options).__name__}")
-        if options:
-            unknown = sorted(set(options) - set(RESET_OPTIONS))
-            if unknown:
-                raise ValueError(f"unknown reset options {unknown}; allowed: {list(RESET_OPTIONS)}")
-            opts.update(options)
-        return opts
-
     def _send_step(self, actions: dict) -> tuple[int, dict]:
         r = self._connection.send(dm_env_rpc_pb2.StepRequest(actions=actions, requested_observations=self._requested))
         return r.state, {name: _unpack(r.observations[uid]) for name, uid in self._obs_uids.items()}
@@ -202,7 +191,7 @@ class RemoteEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if not self._joined:
             raise gym.error.ClosedEnvironmentError("the env is closed")
-        opts = self._options(options)
+        opts = reset_options(self._defaults, options)
         super().reset(seed=seed)
         ep_seed, exact, resolved = draw_episode(self.task, opts, self.np_random)
         settings = {"episode_seed": np.uint64(ep_seed)}

@@ -21,7 +21,8 @@ use crate::proto::{EnvironmentStateType, StepResponse, Tensor};
 use crate::specs::{self, ACTION};
 use crate::tensor;
 
-/// The CreateWorld settings: the keywords of `gymnasium.make("HexCPG-v0", ...)` that shape an
+/// The CreateWorld settings (these and [`EPISODE_OPTIONS`]): the keywords of
+/// `gymnasium.make("HexCPG-v0", ...)` that shape an
 /// episode, plus `config_json`, `max_episode_steps` and `seed`.
 ///
 /// | setting | type | default | meaning |
@@ -39,14 +40,10 @@ use crate::tensor;
 /// | `config_json` | string | none | a complete `EpisodeConfig` (JSON) used for every episode |
 /// | `max_episode_steps` | int | 200 | steps before a sequence is INTERRUPTED (the registration's) |
 /// | `seed` | int | from the clock | seeds the world's generator (episode seeds, random choices) |
-pub const WORLD_SETTINGS: [&str; 13] = [
+/// The world settings besides the per-episode options ([`EPISODE_OPTIONS`]), which a world
+/// also takes as its defaults.
+pub const WORLD_ONLY_SETTINGS: [&str; 7] = [
     "task",
-    "curvature",
-    "path",
-    "terrain",
-    "obstacle_height",
-    "density",
-    "robot",
     "control_period",
     "joints",
     "config",
@@ -55,21 +52,11 @@ pub const WORLD_SETTINGS: [&str; 13] = [
     "seed",
 ];
 
-/// The Reset and ResetWorld settings: `seed` (re-seeds the world's generator, as
-/// `reset(seed=...)`), and the options of `HexCPGEnv.reset`: `episode_seed` and `config_json`
-/// (an exact episode) and the per-episode options (`curvature`, `path`, `terrain`,
-/// `obstacle_height`, `density`, `robot`), for the next sequence only.
-pub const RESET_SETTINGS: [&str; 9] = [
-    "seed",
-    "episode_seed",
-    "config_json",
-    "curvature",
-    "path",
-    "terrain",
-    "obstacle_height",
-    "density",
-    "robot",
-];
+/// The Reset and ResetWorld settings besides the per-episode options ([`EPISODE_OPTIONS`], for
+/// the next sequence only): `seed` (re-seeds the world's generator, as `reset(seed=...)`) and
+/// the options of `HexCPGEnv.reset` that give an exact episode, `episode_seed` and
+/// `config_json`.
+pub const RESET_ONLY_SETTINGS: [&str; 3] = ["seed", "episode_seed", "config_json"];
 
 /// The default of `max_episode_steps`: `HexCPG-v0`'s registration (100 s at 0.5 s a step).
 pub const DEFAULT_MAX_EPISODE_STEPS: u64 = 200;
@@ -88,9 +75,10 @@ pub struct WorldSettings {
 /// The JSON values of a settings map; an unknown name is an error listing the allowed ones.
 fn values(
     settings: &HashMap<String, Tensor>,
-    allowed: &[&str],
+    own: &[&str],
     what: &str,
 ) -> Result<Map<String, Value>, RpcError> {
+    let allowed: Vec<&str> = own.iter().chain(EPISODE_OPTIONS.iter()).copied().collect();
     let mut names: Vec<&String> = settings.keys().collect();
     names.sort();
     let mut out = Map::new();
@@ -151,7 +139,7 @@ fn option(name: &str, v: &Value) -> Result<Value, RpcError> {
 impl WorldSettings {
     /// The settings of a CreateWorld request, checked by building one episode's configuration.
     pub fn parse(settings: &HashMap<String, Tensor>) -> Result<WorldSettings, RpcError> {
-        let v = values(settings, &WORLD_SETTINGS, "world")?;
+        let v = values(settings, &WORLD_ONLY_SETTINGS, "world")?;
         let task = match v.get("task") {
             Some(t) => string(t, "task")?.to_string(),
             None => "curvature".to_string(),
@@ -310,7 +298,7 @@ impl World {
     /// Reset or ResetWorld: checks the settings and makes the next Step begin a new sequence
     /// with them.
     pub fn reset(&mut self, settings: &HashMap<String, Tensor>) -> Result<(), RpcError> {
-        let v = values(settings, &RESET_SETTINGS, "reset")?;
+        let v = values(settings, &RESET_ONLY_SETTINGS, "reset")?;
         let seed = v
             .get("seed")
             .map(|x| integer(x, "seed", 0, u64::MAX))
