@@ -18,7 +18,7 @@ script runs ``hexcpg evaluate --controllers ... --out DIR`` and takes its per-ep
 and ``sac`` run in Python on the same episodes (``_core.evaluation_episodes``: the seeds,
 configurations and step limits of ``hexcpg evaluate``; checked episode by episode), all runs
 of a (terrain, path) together in the native batch, with the same measures
-(``hexcpg.benchmarking``, mirroring ``policy/src/eval/``): mean cross-track error
+(``hexcpg.benchmarking``, measured by ``policy/src/eval/``'s meter): mean cross-track error
 (distance to the nearest point of the path at 1 Hz), successes (reached the path's end),
 time to goal (successful runs), falls. The cost table gives the offline compute (GA rollouts
 or RL env steps, both also in simulated seconds, and CPU seconds where recorded) and the
@@ -214,44 +214,39 @@ def aggregate(rows: list[dict]) -> dict:
 def compare(rows_of: dict[str, list[dict]], names: list[str], terrains: list[str]) -> dict:
     """Per terrain: every controller's successes with their Wilson 95 % interval, falls,
     time-outs and mean cross-track error; and against the PGM on the same episodes (paired by
-    path, seed and run): McNemar's exact test of the successes (``b`` only the PGM, ``c`` only
+    path and episode seed): McNemar's exact test of the successes (``b`` only the PGM, ``c`` only
     the other), the paired success-rate difference and the paired mean cross-track difference
     (both other - PGM) with their 95 % t intervals.
-    The statistics are ``hexcpg evaluate``'s (``policy/src/eval/stats.rs`` through ``_core``)."""
+    Computed by ``hexcpg evaluate``'s own totals and comparison (``policy/src/eval/report.rs``
+    through ``_core``), with the other controller first so that its differences are other - PGM."""
     from hexcpg import _core
 
-    key = lambda r: (r["path"], r["seed"], r["run"])  # noqa: E731
+    def tuples(rows):
+        return [(r["path"], r["episode_seed"], bool(r["success"]), bool(r["fell"]), r["mean_cross_track"])
+                for r in rows]
+
     out = {}
     for t in terrains:
-        per = {n: {key(r): r for r in rows_of[n] if r["terrain"] == t} for n in names}
+        eps = {n: tuples([r for r in rows_of[n] if r["terrain"] == t]) for n in names}
         summary = {}
         for n in names:
-            rows = list(per[n].values())
-            k = sum(r["success"] for r in rows)
-            lo, hi = _core.wilson(k, len(rows))
-            ct = [r["mean_cross_track"] for r in rows]
-            summary[n] = {"episodes": len(rows), "successes": k, "success_ci95": [lo, hi],
-                          "falls": sum(r["fell"] for r in rows),
-                          "timeouts": sum(not r["success"] and not r["fell"] for r in rows),
-                          "mean_cross_track_m": float(np.mean(ct)) if ct else None}
+            if not eps[n]:
+                summary[n] = {"episodes": 0, "successes": 0, "success_ci95": list(_core.wilson(0, 0)), "falls": 0,
+                              "timeouts": 0, "mean_cross_track_m": None}
+                continue
+            tot = _core.episode_totals(t, n, eps[n])
+            summary[n] = {k: tot[k] for k in ("episodes", "successes", "success_ci95", "falls", "timeouts",
+                                              "mean_cross_track_m")}
         vs = {}
         if "pgm" in names:
             for n in names:
                 if n == "pgm":
                     continue
-                both = [k for k in per["pgm"] if k in per[n]]
-                b = sum(per["pgm"][k]["success"] and not per[n][k]["success"] for k in both)
-                c = sum(per[n][k]["success"] and not per["pgm"][k]["success"] for k in both)
-                p, mid = _core.mcnemar(b, c)
-                d = _core.paired_mean_difference([per[n][k]["mean_cross_track"] for k in both],
-                                                 [per["pgm"][k]["mean_cross_track"] for k in both])
-                # The success-rate difference (other - PGM): the mean of the paired differences of
-                # the 0/1 outcomes, (c - b) / n, with its paired 95 % t interval.
-                s = _core.paired_mean_difference([float(per[n][k]["success"]) for k in both],
-                                                 [float(per["pgm"][k]["success"]) for k in both])
-                vs[n] = {"episodes": len(both), "pgm_only": b, "other_only": c, "mcnemar_p": p, "mcnemar_mid_p": mid,
-                         "success_difference": {"value": s[0], "ci95": [s[1], s[2]]},
-                         "cross_track_difference_m": {"value": d[0], "ci95": [d[1], d[2]]}}
+                c = _core.compare_episodes(t, n, eps[n], "pgm", eps["pgm"])
+                vs[n] = {"episodes": c["episodes"], "pgm_only": c["second_only"], "other_only": c["first_only"],
+                         "mcnemar_p": c["mcnemar_p"], "mcnemar_mid_p": c["mcnemar_mid_p"],
+                         "success_difference": c["success_difference"],
+                         "cross_track_difference_m": c["cross_track_difference_m"]}
         out[t] = {"summary": summary, "vs_pgm": vs}
     return out
 

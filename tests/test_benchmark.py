@@ -12,6 +12,23 @@ SCRIPT = ROOT / "scripts" / "benchmark.py"
 sys.path.insert(0, str(ROOT / "scripts"))
 
 
+def _assert_close(got, want, where="comparison"):
+    """`got` equals `want` key for key; floats to 1e-12 relative, everything else exactly."""
+    assert type(got) is type(want) or {type(got), type(want)} == {int, float}, where
+    if isinstance(want, dict):
+        assert got.keys() == want.keys(), where
+        for k in want:
+            _assert_close(got[k], want[k], f"{where}/{k}")
+    elif isinstance(want, list):
+        assert len(got) == len(want), where
+        for i, (g, w) in enumerate(zip(got, want)):
+            _assert_close(g, w, f"{where}[{i}]")
+    elif isinstance(want, float):
+        assert got == pytest.approx(want, rel=1e-12, abs=1e-15, nan_ok=True), where
+    else:
+        assert got == want, where
+
+
 def _missing():
     import hexcpg
 
@@ -175,11 +192,55 @@ def test_shipped_heldout_results_are_the_protocols_and_recompute(name, robot):
         got = {(r["terrain"], r["path"], r["seed"], r["run"]): r["episode_seed"] for r in res["episodes"][c]}
         assert got == want, c
         assert benchmark.aggregate(res["episodes"][c]) == res["aggregates"][c]["all"]
-    assert json.loads(json.dumps(benchmark.compare(res["episodes"], res["controllers"], proto["terrains"]))) \
-        == res["comparison"]
+    # The stored comparison was summed in another order (numpy, before the comparison moved to
+    # Rust): equal to the last few bits, every count and p-value exactly.
+    _assert_close(json.loads(json.dumps(benchmark.compare(res["episodes"], res["controllers"], proto["terrains"]))),
+                  res["comparison"])
     assert benchmark.render_tables(res) == res["tables"]
     # the RL rows were trained at the PGM pipeline's budget (seed 0) or a quarter of it
     for c in res["controllers"]:
         if c.split("-")[0] in ("ppo", "sac"):
             meta = res["rl_training"][c]
             assert meta["cpu_budget"] > 0 and meta["cpu_seconds"] >= meta["cpu_budget"] * 0.99, c
+
+
+@pytest.mark.skipif(bool(_missing()), reason=f"this build lacks {_missing()}")
+def test_benchmark_comparison_is_hexcpg_evaluates_own(tmp_path):
+    """`_core.episode_totals` and `_core.compare_episodes` (what `benchmark.compare` calls) give
+    `hexcpg evaluate --json`'s totals and comparisons on the same episodes, bit for bit; and
+    `benchmark.compare` reports other - PGM, the same figures with first and second swapped."""
+    import benchmark
+    from hexcpg import _core
+
+    r = subprocess.run([str(ROOT / "target" / "release" / "hexcpg"), "evaluate", "--controllers", "pgm,tripod,oracle",
+                        "--paths", "1,2", "--terrains", "flat,nonflat", "--runs", "2", "--seeds", "1", "--threads", "1",
+                        "--json", "--out", str(tmp_path)], capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-2000:]
+    summary = json.loads(r.stdout)
+    episodes = json.loads((tmp_path / "results.json").read_text())["episodes"]
+
+    def tuples(t, c):
+        return [(e["path"], e["episode_seed"], e["success"], e["fell"], e["mean_cross_track_m"])
+                for e in episodes if e["terrain"] == t and e["controller"] == c]
+
+    for tot in summary["totals"]:
+        assert _core.episode_totals(tot["terrain"], tot["controller"], tuples(tot["terrain"], tot["controller"])) == tot
+    assert len(summary["comparisons"]) == 4
+    for c in summary["comparisons"]:
+        t = c["terrain"]
+        got = _core.compare_episodes(t, c["first"], tuples(t, c["first"]), c["second"], tuples(t, c["second"]))
+        assert got.pop("success_difference")["value"] == (c["first_only"] - c["second_only"]) / c["episodes"]
+        assert got == c
+    rows = {n: [{"terrain": e["terrain"], "path": e["path"], "episode_seed": e["episode_seed"], "success": e["success"],
+                 "fell": e["fell"], "mean_cross_track": e["mean_cross_track_m"]} for e in episodes if e["controller"] == n]
+            for n in ("pgm", "tripod", "oracle")}
+    bench = benchmark.compare(rows, ["pgm", "tripod", "oracle"], ["flat", "nonflat"])
+    for c in summary["comparisons"]:
+        v = bench[c["terrain"]]["vs_pgm"][c["second"]]
+        assert (v["pgm_only"], v["other_only"], v["mcnemar_p"]) == (c["first_only"], c["second_only"], c["mcnemar_p"])
+        assert v["cross_track_difference_m"]["value"] == pytest.approx(-c["cross_track_difference_m"]["value"],
+                                                                         rel=1e-12, abs=1e-15)
+    with pytest.raises(ValueError, match="terrain"):
+        _core.episode_totals("rocky", "pgm", tuples("flat", "pgm"))
+    with pytest.raises(ValueError, match="episodes must hold at least one"):
+        _core.episode_totals("flat", "pgm", [])

@@ -147,7 +147,10 @@ fn action_matrix<'py>(
 }
 
 /// A serialisable Rust value as the Python object of its JSON (dicts, lists, numbers).
-fn to_python<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn to_python<'py>(
+    py: Python<'py>,
+    v: &impl serde::Serialize,
+) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     py.import("json")?.call_method1("loads", (text,))
 }
@@ -551,6 +554,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stats::mcnemar, m)?)?;
     m.add_function(wrap_pyfunction!(stats::paired_mean_difference, m)?)?;
     m.add_function(wrap_pyfunction!(stats::paired_ratio_of_means, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::episode_totals, m)?)?;
+    m.add_function(wrap_pyfunction!(stats::compare_episodes, m)?)?;
     m.add_function(wrap_pyfunction!(action_to_params, m)?)?;
     m.add_function(wrap_pyfunction!(params_to_action, m)?)?;
     m.add_function(wrap_pyfunction!(gait_params, m)?)?;

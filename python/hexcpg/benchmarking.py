@@ -8,7 +8,7 @@
   stable-baselines3 model; the algorithm is read from the file) and ``"mblind:SPEC"`` (policy SPEC
   shown the standard robot's model features ``M``: the "ignores M" ablation). ``pgm``,
   ``tripod``, ``tuned-tripod`` and ``oracle`` are the Rust controllers of ``hexcpg evaluate``
-  (``policy/src/controller.rs``) behind ``hexcpg._core``. Every policy has stable-baselines3's ``predict(obs, state=None,
+  (``policy/src/control/``) behind ``hexcpg._core``. Every policy has stable-baselines3's ``predict(obs, state=None,
   episode_start=None, deterministic=True) -> (actions, state)`` over a batch of observations.
 - ``EpisodeSpec``: one episode (seed, full JSON config, step limit): what ``HexCPGEnv`` builds
   at a reset, or a row of ``hexcpg._core.evaluation_episodes``.
@@ -16,7 +16,7 @@
   threads, GIL released), the policy called once per control period on the live episodes;
   returns one ``EpisodeResult`` per spec, in order. Same specs, same results.
 
-Metrics per episode, measured in Rust by the evaluation's own meter (``policy/src/metrics.rs``,
+Metrics per episode, measured in Rust by the evaluation's own meter (``policy/src/eval/metrics.rs``,
 the one ``hexcpg evaluate`` uses): ``success`` (reached the path's end), ``fell``, ``steps``,
 ``sim_time``, ``time_to_goal`` (simulated seconds, ``None`` unless successful),
 ``mean_cross_track`` (the distance from the body to the nearest point of the path sampled at
@@ -82,7 +82,7 @@ class EpisodeResult:
 
 # -- policies -------------------------------------------------------------------------------
 class TripodPurePursuit:
-    """The Rust ``TripodController`` (``policy/src/controller.rs``): the fixed tripod gait
+    """The Rust ``TripodController`` (``policy/src/control/``): the fixed tripod gait
     steered by Pure Pursuit's curvature command ``B`` through ``a1 = a0 (1 + g B)``,
     ``a2 = a0 (1 - g B)`` with ``g = _core.TRIPOD_STEERING_GAIN``, computed in Rust
     (``_core.TripodCore``) for the whole batch. ``controller="tuned-tripod"``: the same law with
@@ -157,7 +157,7 @@ class SB3Policy:
 
 
 class OracleLookup:
-    """The Rust ``OracleController`` (``policy/src/controller.rs``) over a GA dataset file: the
+    """The Rust ``OracleController`` (``policy/src/control/``) over a GA dataset file: the
     fittest record of the GA run of the record nearest to ``(E, B)`` for the robot's ``M``; its
     18 CPG parameters are the action (``_core.OracleCore``, the whole batch in Rust)."""
 

@@ -52,5 +52,8 @@ pub mod runner;
 pub mod stats;
 
 pub use episodes::*;
-pub use report::{Comparison, Total, PAPER_ALL, PAPER_SUCCESS, PAPER_WORST_REMOVED};
+pub use report::{
+    compare, pair, success_difference, total, Comparison, Outcome, Total, PAPER_ALL, PAPER_SUCCESS,
+    PAPER_WORST_REMOVED,
+};
 pub use runner::*;

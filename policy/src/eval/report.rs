@@ -194,25 +194,20 @@ impl EvalReport {
         let mut out = Vec::new();
         for t in self.terrains() {
             for c in &self.settings.controllers {
-                let eps = self.episodes_of(t, c.name());
-                if eps.is_empty() {
-                    continue;
+                let eps = self.outcomes_of(t, c.name());
+                if !eps.is_empty() {
+                    out.push(total(t, c.name(), &eps));
                 }
-                let successes = eps.iter().filter(|e| e.success).count();
-                out.push(Total {
-                    terrain: t,
-                    controller: c.name().to_string(),
-                    episodes: eps.len(),
-                    successes,
-                    success_ci95: stats::wilson(successes, eps.len(), stats::Z95),
-                    falls: eps.iter().filter(|e| e.fell).count(),
-                    timeouts: eps.iter().filter(|e| e.timed_out).count(),
-                    mean_cross_track_m: eps.iter().map(|e| e.mean_cross_track_m).sum::<f64>()
-                        / eps.len() as f64,
-                });
             }
         }
         out
+    }
+
+    fn outcomes_of(&self, t: EvalTerrain, c: &str) -> Vec<Outcome> {
+        self.episodes_of(t, c)
+            .into_iter()
+            .map(Outcome::from)
+            .collect()
     }
 
     /// Per terrain, the first controller (the PGM when present, else the first listed)
@@ -224,21 +219,12 @@ impl EvalReport {
         };
         let mut out = Vec::new();
         for t in self.terrains() {
-            let a = self.episodes_of(t, first);
+            let a = self.outcomes_of(t, first);
             for &second in names.iter().filter(|&&c| c != first) {
-                let b = self.episodes_of(t, second);
-                let pairs: Vec<(&EpisodeResult, &EpisodeResult)> = a
-                    .iter()
-                    .filter_map(|x| {
-                        b.iter()
-                            .find(|y| y.path == x.path && y.episode_seed == x.episode_seed)
-                            .map(|y| (*x, *y))
-                    })
-                    .collect();
-                if pairs.is_empty() {
-                    continue;
+                let pairs = pair(&a, &self.outcomes_of(t, second));
+                if !pairs.is_empty() {
+                    out.push(compare(t, first, second, &pairs));
                 }
-                out.push(compare(t, first, second, &pairs));
             }
         }
         out
@@ -506,15 +492,82 @@ impl EvalReport {
     }
 }
 
-/// The comparison of two controllers' paired episodes `(first's, second's)` on terrain `t`.
-fn compare(
+/// What the totals and the paired comparisons read of one episode: an [`EpisodeResult`]'s
+/// outcome, or an episode of a controller run outside `hexcpg evaluate` in the same terms
+/// (`scripts/benchmark.py`'s RL policies, through `_core.compare_episodes`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    /// Path index.
+    pub path: usize,
+    /// The episode's seed: with the path, what pairs two controllers' episodes.
+    pub episode_seed: u64,
+    /// Reached the goal.
+    pub success: bool,
+    /// Fell (a fall ends the episode).
+    pub fell: bool,
+    /// Mean cross-track error (m).
+    pub mean_cross_track_m: f64,
+}
+
+impl Outcome {
+    /// Neither reached the goal nor fell: the time limit ended it.
+    pub fn timed_out(&self) -> bool {
+        !self.success && !self.fell
+    }
+}
+
+impl From<&EpisodeResult> for Outcome {
+    fn from(e: &EpisodeResult) -> Outcome {
+        Outcome {
+            path: e.path,
+            episode_seed: e.episode_seed,
+            success: e.success,
+            fell: e.fell,
+            mean_cross_track_m: e.mean_cross_track_m,
+        }
+    }
+}
+
+/// One controller's totals over `eps` on terrain `t`: successes with their Wilson 95 %
+/// interval, falls, time-outs, mean cross-track error. `eps` must not be empty.
+pub fn total(t: EvalTerrain, controller: &str, eps: &[Outcome]) -> Total {
+    let successes = eps.iter().filter(|e| e.success).count();
+    Total {
+        terrain: t,
+        controller: controller.to_string(),
+        episodes: eps.len(),
+        successes,
+        success_ci95: stats::wilson(successes, eps.len(), stats::Z95),
+        falls: eps.iter().filter(|e| e.fell).count(),
+        timeouts: eps.iter().filter(|e| e.timed_out()).count(),
+        mean_cross_track_m: eps.iter().map(|e| e.mean_cross_track_m).sum::<f64>()
+            / eps.len() as f64,
+    }
+}
+
+/// The episodes of `a` that `b` also ran (same path and episode seed), in `a`'s order, each
+/// with `b`'s.
+pub fn pair(a: &[Outcome], b: &[Outcome]) -> Vec<(Outcome, Outcome)> {
+    a.iter()
+        .filter_map(|x| {
+            b.iter()
+                .find(|y| y.path == x.path && y.episode_seed == x.episode_seed)
+                .map(|y| (*x, *y))
+        })
+        .collect()
+}
+
+/// The comparison of two controllers' paired episodes `(first's, second's)` on terrain `t`
+/// (docs/protocol.md section 4): `b` = only the first succeeded, `c` = only the second,
+/// McNemar's exact test, and every difference first - second.
+pub fn compare(
     t: EvalTerrain,
     first: &str,
     second: &str,
-    pairs: &[(&EpisodeResult, &EpisodeResult)],
+    pairs: &[(Outcome, Outcome)],
 ) -> Comparison {
     let n = pairs.len();
-    let count = |f: &dyn Fn(&EpisodeResult) -> bool| {
+    let count = |f: &dyn Fn(&Outcome) -> bool| {
         [
             pairs.iter().filter(|(a, _)| f(a)).count(),
             pairs.iter().filter(|(_, b)| f(b)).count(),
@@ -541,7 +594,7 @@ fn compare(
         successes,
         success_ci95: successes.map(|s| stats::wilson(s, n, stats::Z95)),
         falls: count(&|e| e.fell),
-        timeouts: count(&|e| e.timed_out),
+        timeouts: count(&|e| e.timed_out()),
         first_only,
         second_only,
         mcnemar_p: m.p,
@@ -550,6 +603,20 @@ fn compare(
         cross_track_difference_m: stats::paired_mean_difference(&ea, &eb),
         cross_track_ratio: stats::paired_ratio_of_means(&ea, &eb),
     }
+}
+
+/// The paired success-rate difference first - second: the mean of the paired differences of
+/// the 0/1 outcomes, `(b - c) / n`, with its paired 95 % t interval.
+pub fn success_difference(pairs: &[(Outcome, Outcome)]) -> Estimate {
+    let a: Vec<f64> = pairs
+        .iter()
+        .map(|(a, _)| f64::from(u8::from(a.success)))
+        .collect();
+    let b: Vec<f64> = pairs
+        .iter()
+        .map(|(_, b)| f64::from(u8::from(b.success)))
+        .collect();
+    stats::paired_mean_difference(&a, &b)
 }
 
 #[cfg(test)]
