@@ -208,19 +208,26 @@ fn box_height_near(spec: &EpisodeSpec, x: f64, y: f64, radius: f64) -> Result<f6
         .fold(0.0, f64::max))
 }
 
-/// Runs the study on `specs` (the course episodes of the selection seeds) on `pool`.
-pub fn run(
+/// A replay: episode `i` with candidate gait `c` in place of the base from period `from` to
+/// period `to` (exclusive).
+#[derive(Debug, Clone, Copy)]
+struct Replay {
+    episode: usize,
+    candidate: usize,
+    from: usize,
+    to: usize,
+}
+
+/// The base gait's run of every episode, with the roughness `E` it observed each period.
+fn run_base(
     specs: &[EpisodeSpec],
-    config: &HeadroomConfig,
+    base: TripodController,
     pool: &rayon::ThreadPool,
     progress: &dyn Progress,
-) -> Result<HeadroomReport, String> {
+) -> Result<Vec<(EpisodeResult, Vec<f64>)>, String> {
     use rayon::prelude::*;
-    config.validate().map_err(|e| e.to_string())?;
-    let base = TripodController::tuned(config.base);
     progress.start("base gait", specs.len() as u64, "episodes");
-    // The base runs, with the roughness each period observed.
-    let base_runs: Vec<(EpisodeResult, Vec<f64>)> = pool.install(|| {
+    let runs = pool.install(|| {
         specs
             .par_iter()
             .map(|s| {
@@ -233,117 +240,117 @@ pub fn run(
             .collect::<Result<Vec<_>, String>>()
     })?;
     progress.finish();
-    let mut failures = Vec::new();
-    let mut plans = Vec::new();
-    let mut controls = Vec::new();
-    for (i, (r, e)) in base_runs.iter().enumerate() {
-        if r.success {
-            if config.control_successes {
-                let dt = specs[i].config.control_period;
-                let from = e
-                    .iter()
-                    .enumerate()
-                    .fold((0, f64::NEG_INFINITY), |(bi, bv), (j, &v)| {
-                        if v > bv {
-                            (j, v)
-                        } else {
-                            (bi, bv)
-                        }
-                    })
-                    .0;
-                let to = from + (config.hold / dt).round().max(1.0) as usize;
-                for c in 0..config.candidates.len() {
-                    controls.push((i, c, from, to));
-                }
+    Ok(runs)
+}
+
+/// The replays of one successful base run (with `control_successes`): every candidate over
+/// the `hold` seconds from the period of the run's highest roughness.
+fn control_replays(i: usize, roughness: &[f64], dt: f64, config: &HeadroomConfig) -> Vec<Replay> {
+    let from = roughness
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |(bi, bv), (j, &v)| {
+            if v > bv {
+                (j, v)
+            } else {
+                (bi, bv)
             }
-            continue;
-        }
-        let spec = &specs[i];
-        let dt = spec.config.control_period;
-        let (failure, failed_at) = if r.fell {
-            ("fall", r.time_s)
-        } else {
-            ("time-out", stuck_time(&r.trajectory))
-        };
-        let rewind = if r.fell {
-            config.rewind_fall
-        } else {
-            config.rewind_stuck
-        };
-        let from = ((failed_at - rewind).max(0.0) / dt).floor() as usize;
-        let to = from + (config.hold / dt).round().max(1.0) as usize;
-        let last = r.trajectory.last().copied().unwrap_or([0.0; 3]);
-        let at = r
-            .trajectory
-            .iter()
-            .rev()
-            .find(|s| s[0] <= failed_at)
-            .copied()
-            .unwrap_or(last);
-        failures.push(FailureReplay {
-            seed: r.seed,
-            path: r.path,
-            run: r.run,
-            episode_seed: r.episode_seed,
-            failure: failure.into(),
-            failed_at_s: failed_at,
-            switch_at_s: from as f64 * dt,
-            roughness_at_switch: e.get(from).copied().unwrap_or(0.0),
-            box_height_at_failure_m: box_height_near(spec, at[1], at[2], FAILURE_BOX_RADIUS_M)
-                .map_err(|e| e.to_string())?,
-            saved_by: Vec::new(),
-        });
-        for c in 0..config.candidates.len() {
-            plans.push((i, failures.len() - 1, c, from, to));
-        }
-    }
-    let replay = |i: usize, c: usize, from: usize, to: usize| {
-        let mut ctl = SwitchingTripod {
-            base,
-            other: TripodController::tuned(config.candidates[c]),
+        })
+        .0;
+    let to = from + (config.hold / dt).round().max(1.0) as usize;
+    (0..config.candidates.len())
+        .map(|candidate| Replay {
+            episode: i,
+            candidate,
             from,
             to,
-            period: 0,
-        };
-        run_episode_with(&specs[i], &mut ctl, |_, _| {})
-            .map(|r| r.success)
-            .map_err(|e| e.to_string())
+        })
+        .collect()
+}
+
+/// A failed base run: what failed where, and the window its replays switch gait in (from
+/// `rewind_fall` or `rewind_stuck` seconds before the failure, for `hold` seconds).
+fn failure_of(
+    spec: &EpisodeSpec,
+    r: &EpisodeResult,
+    roughness: &[f64],
+    config: &HeadroomConfig,
+) -> Result<(FailureReplay, usize, usize), String> {
+    let dt = spec.config.control_period;
+    let (failure, failed_at) = if r.fell {
+        ("fall", r.time_s)
+    } else {
+        ("time-out", stuck_time(&r.trajectory))
     };
-    progress.start("replays", (plans.len() + controls.len()) as u64, "episodes");
-    let kept: Vec<bool> = pool.install(|| {
-        controls
+    let rewind = if r.fell {
+        config.rewind_fall
+    } else {
+        config.rewind_stuck
+    };
+    let from = ((failed_at - rewind).max(0.0) / dt).floor() as usize;
+    let to = from + (config.hold / dt).round().max(1.0) as usize;
+    let last = r.trajectory.last().copied().unwrap_or([0.0; 3]);
+    let at = r
+        .trajectory
+        .iter()
+        .rev()
+        .find(|s| s[0] <= failed_at)
+        .copied()
+        .unwrap_or(last);
+    let replay = FailureReplay {
+        seed: r.seed,
+        path: r.path,
+        run: r.run,
+        episode_seed: r.episode_seed,
+        failure: failure.into(),
+        failed_at_s: failed_at,
+        switch_at_s: from as f64 * dt,
+        roughness_at_switch: roughness.get(from).copied().unwrap_or(0.0),
+        box_height_at_failure_m: box_height_near(spec, at[1], at[2], FAILURE_BOX_RADIUS_M)
+            .map_err(|e| e.to_string())?,
+        saved_by: Vec::new(),
+    };
+    Ok((replay, from, to))
+}
+
+/// Whether each replay reaches the goal, in order.
+fn run_replays(
+    specs: &[EpisodeSpec],
+    base: TripodController,
+    config: &HeadroomConfig,
+    replays: &[Replay],
+    pool: &rayon::ThreadPool,
+    progress: &dyn Progress,
+) -> Result<Vec<bool>, String> {
+    use rayon::prelude::*;
+    pool.install(|| {
+        replays
             .par_iter()
-            .map(|&(i, c, from, to)| {
-                let r = replay(i, c, from, to);
+            .map(|r| {
+                let mut ctl = SwitchingTripod {
+                    base,
+                    other: TripodController::tuned(config.candidates[r.candidate]),
+                    from: r.from,
+                    to: r.to,
+                    period: 0,
+                };
+                let out = run_episode_with(&specs[r.episode], &mut ctl, |_, _| {})
+                    .map(|r| r.success)
+                    .map_err(|e| e.to_string());
                 progress.inc();
-                r
+                out
             })
             .collect::<Result<Vec<_>, String>>()
-    })?;
-    let mut broken = vec![0usize; config.candidates.len()];
-    for (&(_, c, _, _), &ok) in controls.iter().zip(&kept) {
-        if !ok {
-            broken[c] += 1;
-        }
-    }
-    let saved: Vec<bool> = pool.install(|| {
-        plans
-            .par_iter()
-            .map(|&(i, _, c, from, to)| {
-                let r = replay(i, c, from, to);
-                progress.inc();
-                r
-            })
-            .collect::<Result<Vec<_>, String>>()
-    })?;
-    progress.finish();
-    for (&(_, f, c, _, _), &ok) in plans.iter().zip(&saved) {
-        if ok {
-            failures[f].saved_by.push(c);
-        }
-    }
-    let is_fall = |f: &FailureReplay| f.failure == "fall";
-    let candidates = config
+    })
+}
+
+/// Per candidate: the failures it saved (falls, time-outs) and the successes it broke.
+fn tally(
+    config: &HeadroomConfig,
+    failures: &[FailureReplay],
+    broken: &[usize],
+) -> Vec<CandidateTally> {
+    config
         .candidates
         .iter()
         .enumerate()
@@ -355,12 +362,78 @@ pub fn run(
             CandidateTally {
                 gait,
                 saved: by.len(),
-                saved_falls: by.iter().filter(|f| is_fall(f)).count(),
-                saved_timeouts: by.iter().filter(|f| !is_fall(f)).count(),
+                saved_falls: by.iter().filter(|f| f.is_fall()).count(),
+                saved_timeouts: by.iter().filter(|f| !f.is_fall()).count(),
                 broken: broken[c],
             }
         })
-        .collect();
+        .collect()
+}
+
+impl FailureReplay {
+    fn is_fall(&self) -> bool {
+        self.failure == "fall"
+    }
+}
+
+/// Runs the study on `specs` (the course episodes of the selection seeds) on `pool`: the base
+/// gait on every episode, then each candidate replayed over each failure's window (and, with
+/// `control_successes`, over each success's roughest stretch).
+pub fn run(
+    specs: &[EpisodeSpec],
+    config: &HeadroomConfig,
+    pool: &rayon::ThreadPool,
+    progress: &dyn Progress,
+) -> Result<HeadroomReport, String> {
+    config.validate().map_err(|e| e.to_string())?;
+    let base = TripodController::tuned(config.base);
+    let base_runs = run_base(specs, base, pool, progress)?;
+    let mut failures = Vec::new();
+    let mut plans: Vec<(usize, Replay)> = Vec::new();
+    let mut controls = Vec::new();
+    for (i, (r, e)) in base_runs.iter().enumerate() {
+        if r.success {
+            if config.control_successes {
+                controls.extend(control_replays(
+                    i,
+                    e,
+                    specs[i].config.control_period,
+                    config,
+                ));
+            }
+            continue;
+        }
+        let (failure, from, to) = failure_of(&specs[i], r, e, config)?;
+        failures.push(failure);
+        for candidate in 0..config.candidates.len() {
+            plans.push((
+                failures.len() - 1,
+                Replay {
+                    episode: i,
+                    candidate,
+                    from,
+                    to,
+                },
+            ));
+        }
+    }
+    progress.start("replays", (plans.len() + controls.len()) as u64, "episodes");
+    let kept = run_replays(specs, base, config, &controls, pool, progress)?;
+    let mut broken = vec![0usize; config.candidates.len()];
+    for (r, &ok) in controls.iter().zip(&kept) {
+        if !ok {
+            broken[r.candidate] += 1;
+        }
+    }
+    let failure_replays: Vec<Replay> = plans.iter().map(|&(_, r)| r).collect();
+    let saved = run_replays(specs, base, config, &failure_replays, pool, progress)?;
+    progress.finish();
+    for (&(f, r), &ok) in plans.iter().zip(&saved) {
+        if ok {
+            failures[f].saved_by.push(r.candidate);
+        }
+    }
+    let candidates = tally(config, &failures, &broken);
     let any: Vec<&FailureReplay> = failures.iter().filter(|f| !f.saved_by.is_empty()).collect();
     let results: Vec<&EpisodeResult> = base_runs.iter().map(|(r, _)| r).collect();
     Ok(HeadroomReport {
@@ -370,8 +443,8 @@ pub fn run(
         base_falls: results.iter().filter(|r| r.fell).count(),
         base_timeouts: results.iter().filter(|r| r.timed_out).count(),
         saved_by_any: any.len(),
-        saved_falls_by_any: any.iter().filter(|f| is_fall(f)).count(),
-        saved_timeouts_by_any: any.iter().filter(|f| !is_fall(f)).count(),
+        saved_falls_by_any: any.iter().filter(|f| f.is_fall()).count(),
+        saved_timeouts_by_any: any.iter().filter(|f| !f.is_fall()).count(),
         candidates,
         failures,
         successes_replayed: if config.control_successes {
