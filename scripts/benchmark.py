@@ -634,7 +634,8 @@ def rescore(path: Path, args, ap) -> None:
         write_docs(path, png, args.docs)
 
 
-def main(argv=None):
+def parser() -> argparse.ArgumentParser:
+    """The command line (the module docstring is its help)."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--controllers", default=",".join(CONTROLLERS), help=f"subset of {','.join(CONTROLLERS)}")
     ap.add_argument("--paths", default="1,2,3")
@@ -680,20 +681,15 @@ def main(argv=None):
                     help="also write benchmark.json to FILE.json (docs/data/benchmark.json, docs/data/benchmark_heldout.json, "
                          "docs/data/benchmark_heldout_weakleg.json) and regenerate docs/results.md and the README's "
                          "results block from it (scripts/results_md.py)")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def check_args(args, ap) -> None:
+    """Validates and normalises the parsed flags in place (an `error:` line and exit 2 on bad input):
+    controllers, paths, terrains by their canonical names, robot, seeds, runs, the smoke and RL
+    step settings."""
     import train_rl
 
-    if args.docs is not None:
-        import results_md
-
-        known = {v[0] for k, v in results_md.INPUTS.items() if k.startswith("benchmark")}
-        if args.docs not in known:
-            ap.error(f"--docs must be one of {', '.join(sorted(known))} (the files docs/results.md reads), "
-                     f"got {args.docs!r}")
-
-    args.argv = argv
-    if args.rescore is not None:
-        return rescore(Path(args.rescore), args, ap)
     if args.merge is not None and not Path(args.merge).is_file():
         ap.error(f"--merge: {args.merge} is not a file")
     args.controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
@@ -747,7 +743,10 @@ def main(argv=None):
     args.sac_steps = args.sac_steps or train_rl.DEFAULT_STEPS["sac"]
     if args.ppo_steps < 1 or args.sac_steps < 1:
         ap.error("--ppo-steps and --sac-steps must be >= 1")
-    result = run(args)
+
+
+def write_outputs(result: dict, args, argv) -> None:
+    """benchmark.json, its figures and tables under ``--out``; then ``--merge`` and ``--docs``."""
     result["command"] = " ".join(["scripts/benchmark.py"] + (argv if argv is not None else sys.argv[1:]))
     text = print_tables(result)
     result["tables"] = text
@@ -769,6 +768,28 @@ def main(argv=None):
             write_docs(base_path, base_path.with_name("comparison.png"), args.docs)
     elif args.docs:
         write_docs(out / "benchmark.json", out / "comparison.png", args.docs)
+
+
+
+
+def main(argv=None):
+    ap = parser()
+    args = ap.parse_args(argv)
+
+    if args.docs is not None:
+        import results_md
+
+        known = {v[0] for k, v in results_md.INPUTS.items() if k.startswith("benchmark")}
+        if args.docs not in known:
+            ap.error(f"--docs must be one of {', '.join(sorted(known))} (the files docs/results.md reads), "
+                     f"got {args.docs!r}")
+
+    args.argv = argv
+    if args.rescore is not None:
+        return rescore(Path(args.rescore), args, ap)
+    check_args(args, ap)
+    result = run(args)
+    write_outputs(result, args, argv)
 
 
 def merge(base: dict, new: dict) -> dict:
