@@ -20,35 +20,38 @@ from hexcpg import _core
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "docs" / "data" / "levers"
+#: The selection episodes' terrain (the course).
+TERRAIN = "nonflat"
 
 
-def outcomes(name: str) -> dict[str, dict[tuple, dict]]:
-    """Per controller, the episodes by (terrain, path, seed, run)."""
+def outcomes(name: str) -> dict[str, list[tuple]]:
+    """Per controller, its episodes as ``(path, episode_seed, success, fell, mean_cross_track_m)``
+    (what ``_core.episode_totals`` and ``_core.compare_episodes`` read)."""
     d = json.loads((DATA / f"{name}.outcomes.json").read_text())
     f = d["fields"]
-    out: dict[str, dict[tuple, dict]] = {}
+    out: dict[str, list[tuple]] = {}
     for row in d["episodes"]:
         e = dict(zip(f, row))
-        out.setdefault(e["controller"], {})[(e["terrain"], e["path"], e["seed"], e["run"])] = e
+        if e["terrain"] != TERRAIN:
+            raise SystemExit(f"error: {name}.outcomes.json holds a {e['terrain']} episode; the selection is {TERRAIN}")
+        out.setdefault(e["controller"], []).append(
+            (e["path"], e["episode_seed"], e["success"], e["fell"], e["mean_cross_track_m"]))
     return out
 
 
-def counts(eps: dict[tuple, dict]) -> dict:
-    v = list(eps.values())
-    return {"episodes": len(v), "successes": sum(e["success"] for e in v), "falls": sum(e["fell"] for e in v),
-            "timeouts": sum(e["timed_out"] for e in v),
-            "mean_cross_track_m": sum(e["mean_cross_track_m"] for e in v) / len(v)}
+def counts(eps: list[tuple]) -> dict:
+    """Successes, falls, time-outs and mean cross-track error (``hexcpg evaluate``'s totals)."""
+    t = _core.episode_totals(TERRAIN, "", eps)
+    return {k: t[k] for k in ("episodes", "successes", "falls", "timeouts", "mean_cross_track_m")}
 
 
-def paired(a: dict[tuple, dict], b: dict[tuple, dict]) -> dict:
-    """``a`` against ``b`` on their common episodes: b = only ``a`` succeeded, c = only ``b``."""
-    keys = sorted(set(a) & set(b))
-    if len(keys) != len(a) or len(keys) != len(b):
+def paired(a: list[tuple], b: list[tuple]) -> dict:
+    """``a`` against ``b`` on the same episodes (``hexcpg evaluate``'s comparison): b = only ``a``
+    succeeded, c = only ``b``, McNemar's exact test."""
+    c = _core.compare_episodes(TERRAIN, "a", a, "b", b)
+    if c["episodes"] != len(a) or c["episodes"] != len(b):
         raise SystemExit("error: the two runs are not on the same episodes")
-    only_a = sum(a[k]["success"] and not b[k]["success"] for k in keys)
-    only_b = sum(b[k]["success"] and not a[k]["success"] for k in keys)
-    p, mid = _core.mcnemar(only_a, only_b)
-    return {"episodes": len(keys), "first_only": only_a, "second_only": only_b, "mcnemar_p": p, "mcnemar_mid_p": mid}
+    return {k: c[k] for k in ("episodes", "first_only", "second_only", "mcnemar_p", "mcnemar_mid_p")}
 
 
 def main() -> int:
