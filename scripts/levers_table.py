@@ -1,7 +1,8 @@
 """Issue 28's rung-2 and rung-5 table: each GA lever's library (a full sweep, validated and trained
 as shipped: ``scripts/lever_sweep.sh NAME FLAGS``) on the 600 selection episodes, its PGM and its
 oracle paired with the shipped library's on the same episodes, and the PGM against the tuned
-tripod (McNemar's exact test, ``hexcpg._core.mcnemar``, the Rust statistics).
+tripod (McNemar's exact test): ``hexcpg evaluate``'s own totals and comparison through
+``hexcpg._core.episode_totals`` and ``hexcpg._core.compare_episodes``.
 
 Reads ``docs/data/levers/<name>.outcomes.json`` (``scripts/outcomes.py``; ``lever_sweep.sh`` copies
 it there) and ``<name>.command.txt`` for every lever named, and ``shipped.outcomes.json``; writes
