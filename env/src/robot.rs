@@ -282,6 +282,9 @@ impl JointKind {
     }
 }
 
+/// A joint's two bodies and its anchor in each body's frame.
+type JointAnchors = (RigidBodyHandle, RigidBodyHandle, Vector, Vector);
+
 enum JointRef {
     Impulse(ImpulseJointHandle),
     Multibody(MultibodyJointHandle),
@@ -326,13 +329,279 @@ pub struct Hexapod {
     joints: Vec<JointRef>,
     /// Each joint's two bodies and its anchor in each body's frame, in joint order: what
     /// [`Hexapod::max_joint_error`] compares, without looking the joints up.
-    anchors: Vec<(RigidBodyHandle, RigidBodyHandle, Vector, Vector)>,
+    anchors: Vec<JointAnchors>,
     /// Joint kind in use.
     pub joint_kind: JointKind,
 }
 
 fn v3(x: f64, y: f64, z: f64) -> Vector {
     Vector::new(x as Real, y as Real, z as Real)
+}
+
+/// `a - c` as a rapier vector: a world point relative to a link's centre (every body has the
+/// identity orientation at build time, so this is the point in the link's own frame).
+fn offset(a: [f64; 3], c: [f64; 3]) -> Vector {
+    v3(a[0] - c[0], a[1] - c[1], a[2] - c[2])
+}
+
+/// The point `s` (m) along `dir` from `a`.
+fn add(a: [f64; 3], dir: [f64; 3], s: f64) -> [f64; 3] {
+    [a[0] + dir[0] * s, a[1] + dir[1] * s, a[2] + dir[2] * s]
+}
+
+/// Interaction groups of the body's and the feet's colliders: they meet all of the terrain.
+const BODY_AND_FEET_GROUPS: InteractionGroups =
+    InteractionGroups::new(ROBOT_GROUP, TERRAIN_GROUP, InteractionTestMode::And);
+
+/// Interaction groups of the leg links' capsules. A leg link reaches the ground plane only after
+/// its foot (or with the robot upside down), so the links meet the obstacles alone: no
+/// broad-phase pair with the ground.
+const LINK_GROUPS: InteractionGroups =
+    InteractionGroups::new(ROBOT_GROUP, OBSTACLE_GROUP, InteractionTestMode::And);
+
+/// Inserts the body's rigid body at `(0, 0, z0)` and then its box collider (which carries the
+/// body's mass); returns both handles.
+fn insert_body(
+    geom: &RobotGeometry,
+    z0: f64,
+    bodies: &mut RigidBodySet,
+    colliders: &mut ColliderSet,
+) -> (RigidBodyHandle, ColliderHandle) {
+    let body = bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(v3(0.0, 0.0, z0))
+            .can_sleep(false)
+            .build(),
+    );
+    let [sx, sy, sz] = geom.body_size;
+    let body_collider = colliders.insert_with_parent(
+        ColliderBuilder::cuboid((sx / 2.0) as Real, (sy / 2.0) as Real, (sz / 2.0) as Real)
+            .mass(geom.body_mass as Real)
+            .friction(0.5)
+            .collision_groups(BODY_AND_FEET_GROUPS)
+            .build(),
+        body,
+        bodies,
+    );
+    (body, body_collider)
+}
+
+/// One leg at the standing pose in world coordinates (body centre at `(0, 0, z0)`): its joints,
+/// its foot and the centres of its links, m.
+struct LegPose {
+    /// Hip: the coxa (yaw) joint, at the body centre height.
+    hip: [f64; 3],
+    /// Femur joint, at the outer end of the coxa.
+    femur_joint: [f64; 3],
+    /// Knee: the tibia joint, at the outer end of the femur.
+    knee: [f64; 3],
+    /// Foot centre, at the lower end of the tibia.
+    foot: [f64; 3],
+    /// Unit direction of the tibia, from the knee to the foot.
+    tibia_dir: [f64; 3],
+    /// Centres of the coxa, femur and tibia: their bodies' positions.
+    centres: [[f64; 3]; 3],
+    /// Axis of the femur and knee joints: horizontal, across the leg.
+    pitch_axis: [f64; 3],
+}
+
+impl LegPose {
+    /// The leg at its standing angles `leg.q_stand` (the coxa's yaw is the leg's own yaw).
+    fn standing(leg: &LegSetup, z0: f64) -> LegPose {
+        let (so, co) = leg.yaw.sin_cos();
+        let outward = [co, so, 0.0];
+        let [_, q1, q2] = leg.q_stand;
+        let l = leg.lengths;
+        let hip = [leg.hip[0], leg.hip[1], z0];
+        let femur_dir = [outward[0] * q1.cos(), outward[1] * q1.cos(), -q1.sin()];
+        let tibia_dir = [
+            outward[0] * (q1 + q2).cos(),
+            outward[1] * (q1 + q2).cos(),
+            -(q1 + q2).sin(),
+        ];
+        let femur_joint = add(hip, outward, l.coxa);
+        let knee = add(femur_joint, femur_dir, l.femur);
+        let foot = add(knee, tibia_dir, l.tibia);
+        let centres = [
+            add(hip, outward, l.coxa / 2.0),
+            add(femur_joint, femur_dir, l.femur / 2.0),
+            add(knee, tibia_dir, l.tibia / 2.0),
+        ];
+        LegPose {
+            hip,
+            femur_joint,
+            knee,
+            foot,
+            tibia_dir,
+            centres,
+            pitch_axis: [-so, co, 0.0],
+        }
+    }
+
+    /// Each link's two ends in its own frame, `[coxa, femur, tibia]`: hip to femur joint, femur
+    /// joint to knee, knee to foot centre ([`Hexapod::link_ends`]).
+    fn link_ends(&self) -> [[Vector; 2]; 3] {
+        let ends = [
+            (self.hip, self.femur_joint),
+            (self.femur_joint, self.knee),
+            (self.knee, self.foot),
+        ];
+        std::array::from_fn(|k| {
+            let (c, (a, b)) = (self.centres[k], ends[k]);
+            [offset(a, c), offset(b, c)]
+        })
+    }
+}
+
+/// Mass properties of a leg link of length `len` (m): the link mass, with the inertia of a
+/// slender rod about its transverse axes plus the rotor inertia `geom.link_inertia` on every axis.
+fn link_mass_properties(geom: &RobotGeometry, len: f64) -> MassProperties {
+    let inertia = geom.link_inertia as Real;
+    let rod = (geom.link_mass * len * len / 12.0) as Real;
+    MassProperties::new(
+        Vector::ZERO,
+        geom.link_mass as Real,
+        Vector::new(inertia + rod, inertia + rod, inertia + rod),
+    )
+}
+
+/// Inserts a leg's coxa, femur and tibia bodies, in that order, at their standing-pose
+/// centres; returns their handles.
+fn insert_links(
+    geom: &RobotGeometry,
+    leg: &LegSetup,
+    pose: &LegPose,
+    bodies: &mut RigidBodySet,
+) -> [RigidBodyHandle; 3] {
+    let l = leg.lengths;
+    let lens = [l.coxa.max(0.02), l.femur, l.tibia];
+    let mut links = [RigidBodyHandle::invalid(); 3];
+    for k in 0..3 {
+        let c = pose.centres[k];
+        links[k] = bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(v3(c[0], c[1], c[2]))
+                .additional_mass_properties(link_mass_properties(geom, lens[k]))
+                .can_sleep(false)
+                .build(),
+        );
+    }
+    links
+}
+
+/// A massless capsule collider of radius `geom.link_radius` from `a` to `b` on the link
+/// centred at `c`, meeting only the obstacles.
+fn link_capsule(geom: &RobotGeometry, a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> Collider {
+    ColliderBuilder::capsule_from_endpoints(offset(a, c), offset(b, c), geom.link_radius as Real)
+        .density(0.0)
+        .friction(0.5)
+        .collision_groups(LINK_GROUPS)
+        .build()
+}
+
+/// Inserts a leg's colliders on its links (`[coxa, femur, tibia]` handles), in this order: the
+/// foot's massless sphere on the tibia; with [`LegColliders::Tibias`] or
+/// [`LegColliders::Legs`] a capsule along the tibia from the knee to [`TIBIA_CAPSULE_GAP`]
+/// short of the foot's centre; with [`LegColliders::Legs`] a capsule along the femur. Returns
+/// the foot's handle.
+fn insert_leg_colliders(
+    geom: &RobotGeometry,
+    pose: &LegPose,
+    links: &[RigidBodyHandle; 3],
+    bodies: &mut RigidBodySet,
+    colliders: &mut ColliderSet,
+) -> ColliderHandle {
+    let tc = pose.centres[2];
+    let foot = colliders.insert_with_parent(
+        ColliderBuilder::ball(geom.foot_radius as Real)
+            .translation(offset(pose.foot, tc))
+            .density(0.0)
+            .friction(geom.foot_friction as Real)
+            .collision_groups(BODY_AND_FEET_GROUPS)
+            .build(),
+        links[2],
+        bodies,
+    );
+    if geom.leg_colliders != LegColliders::Feet {
+        let shin_end = add(pose.foot, pose.tibia_dir, -TIBIA_CAPSULE_GAP);
+        colliders.insert_with_parent(
+            link_capsule(geom, pose.knee, shin_end, tc),
+            links[2],
+            bodies,
+        );
+    }
+    if geom.leg_colliders == LegColliders::Legs {
+        colliders.insert_with_parent(
+            link_capsule(geom, pose.femur_joint, pose.knee, pose.centres[1]),
+            links[1],
+            bodies,
+        );
+    }
+    foot
+}
+
+/// A leg's three joints with their (parent, child) bodies, in order: body to coxa about the
+/// vertical at the hip, coxa to femur and femur to tibia about the pitch axis at the femur
+/// joint and the knee. Each is a force-based position motor with the leg's `motor` gains and
+/// torque limit, its target 0 (the standing pose), and no contacts between its two bodies.
+fn leg_joints(
+    leg: &LegSetup,
+    pose: &LegPose,
+    z0: f64,
+    body: RigidBodyHandle,
+    links: &[RigidBodyHandle; 3],
+) -> [(RigidBodyHandle, RigidBodyHandle, RevoluteJoint); 3] {
+    let body_c = [0.0, 0.0, z0];
+    let c = pose.centres;
+    // (parent's centre, child's centre, joint position), in world coordinates.
+    let anchors = [
+        (body_c, c[0], pose.hip),
+        (c[0], c[1], pose.femur_joint),
+        (c[1], c[2], pose.knee),
+    ];
+    let parents = [body, links[0], links[1]];
+    let axes = [[0.0, 0.0, 1.0], pose.pitch_axis, pose.pitch_axis];
+    let [kp, kd, max] = leg.motor;
+    std::array::from_fn(|k| {
+        let (c1, c2, a) = anchors[k];
+        let joint = RevoluteJointBuilder::new(v3(axes[k][0], axes[k][1], axes[k][2]))
+            .local_anchor1(offset(a, c1))
+            .local_anchor2(offset(a, c2))
+            .contacts_enabled(false)
+            .motor_model(MotorModel::ForceBased)
+            .motor_position(0.0, kp as Real, kd as Real)
+            .motor_max_force(max as Real)
+            .build();
+        (parents[k], links[k], joint)
+    })
+}
+
+/// Inserts a leg's joints ([`leg_joints`]) in order as `joint_kind` joints, appending each
+/// one's handle to `refs` and, for impulse joints, its bodies and local anchors to `anchors`
+/// (what [`Hexapod::max_joint_error`] compares).
+fn insert_leg_joints(
+    leg_joints: [(RigidBodyHandle, RigidBodyHandle, RevoluteJoint); 3],
+    joint_kind: JointKind,
+    impulse_joints: &mut ImpulseJointSet,
+    multibody_joints: &mut MultibodyJointSet,
+    refs: &mut Vec<JointRef>,
+    anchors: &mut Vec<JointAnchors>,
+) {
+    for (parent, child, joint) in leg_joints {
+        if joint_kind == JointKind::Impulse {
+            anchors.push((parent, child, joint.local_anchor1(), joint.local_anchor2()));
+        }
+        refs.push(match joint_kind {
+            JointKind::Impulse => {
+                JointRef::Impulse(impulse_joints.insert(parent, child, joint, true))
+            }
+            JointKind::Multibody => JointRef::Multibody(
+                multibody_joints
+                    .insert(parent, child, joint, true)
+                    .expect("a tree of revolute joints is always a valid multibody"),
+            ),
+        });
+    }
 }
 
 impl Hexapod {
@@ -376,6 +645,9 @@ impl Hexapod {
 
     /// Builds the robot standing with its body centre at `(0, 0, z0)` and its motors at the
     /// standing pose.
+    ///
+    /// Insertion order (rapier's results depend on it): the body and its collider, then leg by
+    /// leg its three link bodies, its colliders and its three joints.
     pub fn build(
         geom: &RobotGeometry,
         model: &RobotModel,
@@ -387,166 +659,25 @@ impl Hexapod {
         multibody_joints: &mut MultibodyJointSet,
     ) -> Hexapod {
         let legs = Self::leg_setups(geom, model);
-        let robot_groups =
-            InteractionGroups::new(ROBOT_GROUP, TERRAIN_GROUP, InteractionTestMode::And);
-        // A leg link reaches the ground plane only after its foot (or with the robot upside
-        // down), so the links meet the obstacles alone: no broad-phase pair with the ground.
-        let link_groups =
-            InteractionGroups::new(ROBOT_GROUP, OBSTACLE_GROUP, InteractionTestMode::And);
-        let body = bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .translation(v3(0.0, 0.0, z0))
-                .can_sleep(false)
-                .build(),
-        );
-        let [sx, sy, sz] = geom.body_size;
-        let body_collider = colliders.insert_with_parent(
-            ColliderBuilder::cuboid((sx / 2.0) as Real, (sy / 2.0) as Real, (sz / 2.0) as Real)
-                .mass(geom.body_mass as Real)
-                .friction(0.5)
-                .collision_groups(robot_groups)
-                .build(),
-            body,
-            bodies,
-        );
-        let inertia = geom.link_inertia as Real;
-        let link_props = |len: f64| {
-            // Slender rod about its transverse axes plus the rotor inertia on every axis.
-            let rod = (geom.link_mass * len * len / 12.0) as Real;
-            MassProperties::new(
-                Vector::ZERO,
-                geom.link_mass as Real,
-                Vector::new(inertia + rod, inertia + rod, inertia + rod),
-            )
-        };
-        let mut joints = Vec::with_capacity(18);
-        let mut joint_anchors = Vec::with_capacity(18);
+        let (body, body_collider) = insert_body(geom, z0, bodies, colliders);
+        let mut joints = Vec::with_capacity(3 * NUM_LEGS);
+        let mut anchors = Vec::with_capacity(3 * NUM_LEGS);
         let mut links = [[body; 3]; NUM_LEGS];
         let mut feet = [body_collider; NUM_LEGS];
         let mut link_ends = [[[Vector::ZERO; 2]; 3]; NUM_LEGS];
         for (i, leg) in legs.iter().enumerate() {
-            let (so, co) = leg.yaw.sin_cos();
-            let o = [co, so, 0.0];
-            let p = [-so, co, 0.0];
-            let [_, q1, q2] = leg.q_stand;
-            let l = leg.lengths;
-            let hip = [leg.hip[0], leg.hip[1], z0];
-            let add = |a: [f64; 3], dir: [f64; 3], s: f64| {
-                [a[0] + dir[0] * s, a[1] + dir[1] * s, a[2] + dir[2] * s]
-            };
-            let femur_dir = [o[0] * q1.cos(), o[1] * q1.cos(), -q1.sin()];
-            let tibia_dir = [
-                o[0] * (q1 + q2).cos(),
-                o[1] * (q1 + q2).cos(),
-                -(q1 + q2).sin(),
-            ];
-            let femur_joint = add(hip, o, l.coxa);
-            let knee = add(femur_joint, femur_dir, l.femur);
-            let foot = add(knee, tibia_dir, l.tibia);
-            let centres = [
-                add(hip, o, l.coxa / 2.0),
-                add(femur_joint, femur_dir, l.femur / 2.0),
-                add(knee, tibia_dir, l.tibia / 2.0),
-            ];
-            let lens = [l.coxa.max(0.02), l.femur, l.tibia];
-            let ends = [(hip, femur_joint), (femur_joint, knee), (knee, foot)];
-            for k in 0..3 {
-                let (c, (a, b)) = (centres[k], ends[k]);
-                link_ends[i][k] = [
-                    v3(a[0] - c[0], a[1] - c[1], a[2] - c[2]),
-                    v3(b[0] - c[0], b[1] - c[1], b[2] - c[2]),
-                ];
-            }
-            for k in 0..3 {
-                let c = centres[k];
-                links[i][k] = bodies.insert(
-                    RigidBodyBuilder::dynamic()
-                        .translation(v3(c[0], c[1], c[2]))
-                        .additional_mass_properties(link_props(lens[k]))
-                        .can_sleep(false)
-                        .build(),
-                );
-            }
-            let tc = centres[2];
-            feet[i] = colliders.insert_with_parent(
-                ColliderBuilder::ball(geom.foot_radius as Real)
-                    .translation(v3(foot[0] - tc[0], foot[1] - tc[1], foot[2] - tc[2]))
-                    .density(0.0)
-                    .friction(geom.foot_friction as Real)
-                    .collision_groups(robot_groups)
-                    .build(),
-                links[i][2],
-                bodies,
+            let pose = LegPose::standing(leg, z0);
+            link_ends[i] = pose.link_ends();
+            links[i] = insert_links(geom, leg, &pose, bodies);
+            feet[i] = insert_leg_colliders(geom, &pose, &links[i], bodies, colliders);
+            insert_leg_joints(
+                leg_joints(leg, &pose, z0, body, &links[i]),
+                joint_kind,
+                impulse_joints,
+                multibody_joints,
+                &mut joints,
+                &mut anchors,
             );
-            let link_collider = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
-                ColliderBuilder::capsule_from_endpoints(
-                    v3(a[0] - c[0], a[1] - c[1], a[2] - c[2]),
-                    v3(b[0] - c[0], b[1] - c[1], b[2] - c[2]),
-                    geom.link_radius as Real,
-                )
-                .density(0.0)
-                .friction(0.5)
-                .collision_groups(link_groups)
-                .build()
-            };
-            if geom.leg_colliders != LegColliders::Feet {
-                let shin_end = add(foot, tibia_dir, -TIBIA_CAPSULE_GAP);
-                colliders.insert_with_parent(
-                    link_collider(knee, shin_end, tc),
-                    links[i][2],
-                    bodies,
-                );
-            }
-            if geom.leg_colliders == LegColliders::Legs {
-                colliders.insert_with_parent(
-                    link_collider(femur_joint, knee, centres[1]),
-                    links[i][1],
-                    bodies,
-                );
-            }
-            // Joint anchors: every body has the identity orientation at build time, so a local
-            // anchor is the world anchor minus the body's centre.
-            let body_c = [0.0, 0.0, z0];
-            let anchors = [
-                (body_c, centres[0], hip),
-                (centres[0], centres[1], femur_joint),
-                (centres[1], centres[2], knee),
-            ];
-            let parents = [body, links[i][0], links[i][1]];
-            let axes = [[0.0, 0.0, 1.0], p, p];
-            for k in 0..3 {
-                let (c1, c2, a) = anchors[k];
-                let [kp, kd, max] = leg.motor;
-                let joint = RevoluteJointBuilder::new(v3(axes[k][0], axes[k][1], axes[k][2]))
-                    .local_anchor1(v3(a[0] - c1[0], a[1] - c1[1], a[2] - c1[2]))
-                    .local_anchor2(v3(a[0] - c2[0], a[1] - c2[1], a[2] - c2[2]))
-                    .contacts_enabled(false)
-                    .motor_model(MotorModel::ForceBased)
-                    .motor_position(0.0, kp as Real, kd as Real)
-                    .motor_max_force(max as Real)
-                    .build();
-                if joint_kind == JointKind::Impulse {
-                    joint_anchors.push((
-                        parents[k],
-                        links[i][k],
-                        joint.local_anchor1(),
-                        joint.local_anchor2(),
-                    ));
-                }
-                joints.push(match joint_kind {
-                    JointKind::Impulse => JointRef::Impulse(impulse_joints.insert(
-                        parents[k],
-                        links[i][k],
-                        joint,
-                        true,
-                    )),
-                    JointKind::Multibody => JointRef::Multibody(
-                        multibody_joints
-                            .insert(parents[k], links[i][k], joint, true)
-                            .expect("a tree of revolute joints is always a valid multibody"),
-                    ),
-                });
-            }
         }
         Hexapod {
             body,
@@ -556,7 +687,7 @@ impl Hexapod {
             legs,
             link_ends,
             joints,
-            anchors: joint_anchors,
+            anchors,
             joint_kind,
         }
     }

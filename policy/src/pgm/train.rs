@@ -171,6 +171,42 @@ pub fn train(
     mut progress: impl FnMut(usize),
 ) -> Result<PgmModel, String> {
     config.validate()?;
+    let records = select_records(dataset, config)?;
+    let binnings = default_binnings();
+    let (train_idx, held_idx) = split(records.len(), config.holdout, config.seed);
+    let normalisation = fit_normalisation(&records, &train_idx, config.behaviour);
+    let data = TrainingData {
+        ctxs: normalised_contexts(&records, &normalisation, config.behaviour),
+        bins: record_bins(&records, &binnings),
+        train_idx,
+        held_idx,
+    };
+    let dev = Device::Cpu;
+    let mut factors = Vec::new();
+    let mut reports = Vec::new();
+    for variable in 0..NUM_PGM_PARAMS {
+        let (factor, report) = train_factor(variable, &data, &binnings, config, &dev)?;
+        reports.push(report);
+        factors.push(factor);
+        progress(variable);
+    }
+    let report = training_report(config, records.len(), &data, reports);
+    let model = PgmModel {
+        format: MODEL_FORMAT.into(),
+        version: MODEL_VERSION,
+        binnings,
+        normalisation,
+        factors,
+        report,
+    };
+    model.check()?;
+    Ok(model)
+}
+
+/// The records training uses: the dataset's with a fell fraction of at most
+/// `config.max_fell_fraction`, relabelled by [`relabel_roughness_by_height`] (against all of the
+/// dataset's records) with [`RoughnessLabel::HeightMean`]. An error if fewer than 2 remain.
+fn select_records(dataset: &Dataset, config: &TrainConfig) -> Result<Vec<Record>, String> {
     let mut records: Vec<Record> = dataset
         .records
         .iter()
@@ -180,7 +216,6 @@ pub fn train(
     if config.roughness_label == RoughnessLabel::HeightMean {
         relabel_roughness_by_height(&mut records, &dataset.records);
     }
-    let records = &records;
     if records.len() < 2 {
         return Err(format!(
             "the dataset has {} records (with a fell fraction <= {}); training needs at least 2",
@@ -188,118 +223,253 @@ pub fn train(
             config.max_fell_fraction
         ));
     }
-    let binnings = default_binnings();
-    let (train_idx, held_idx) = split(records.len(), config.holdout, config.seed);
+    Ok(records)
+}
+
+/// The context normalisation, fitted on the raw contexts of the training split's records.
+fn fit_normalisation(
+    records: &[Record],
+    train_idx: &[usize],
+    behaviour: Behaviour,
+) -> Normalisation {
     let raw: Vec<[f64; CONTEXT_DIM]> = records
         .iter()
-        .map(|r| record_context(r, config.behaviour).to_array())
+        .map(|r| record_context(r, behaviour).to_array())
         .collect();
     let train_rows: Vec<[f64; CONTEXT_DIM]> = train_idx.iter().map(|&i| raw[i]).collect();
-    let normalisation = Normalisation::fit(&train_rows);
-    let ctxs: Vec<[f32; CONTEXT_DIM]> = records
+    Normalisation::fit(&train_rows)
+}
+
+/// Every record's normalised context (the networks' context input), record order.
+fn normalised_contexts(
+    records: &[Record],
+    normalisation: &Normalisation,
+    behaviour: Behaviour,
+) -> Vec<[f32; CONTEXT_DIM]> {
+    records
         .iter()
-        .map(|r| normalisation.apply(&record_context(r, config.behaviour)))
-        .collect();
-    let bins: Vec<[usize; NUM_PGM_PARAMS]> = records
+        .map(|r| normalisation.apply(&record_context(r, behaviour)))
+        .collect()
+}
+
+/// Every record's PGM parameters as bin indices (the factors' labels and parent inputs),
+/// record order.
+fn record_bins(
+    records: &[Record],
+    binnings: &[Binning; NUM_PGM_PARAMS],
+) -> Vec<[usize; NUM_PGM_PARAMS]> {
+    records
         .iter()
         .map(|r| {
             let v = r.pgm.to_vec();
             std::array::from_fn(|i| binnings[i].index(v[i]))
         })
-        .collect();
-    let dev = Device::Cpu;
-    let mut factors = Vec::new();
-    let mut reports = Vec::new();
-    for variable in 0..NUM_PGM_PARAMS {
-        let ps = parents(variable);
-        let width = CONTEXT_DIM + ps.iter().map(|&p| binnings[p].input_width()).sum::<usize>();
-        let mut rng = ChaCha8Rng::seed_from_u64(
-            config.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (variable as u64 + 1),
-        );
-        let mut dims = vec![width];
-        dims.extend([HIDDEN_UNITS; HIDDEN_LAYERS]);
-        dims.push(binnings[variable].bins);
-        let init = init_layers(&dims, &mut rng);
-        let mut factor = Factor {
-            variable,
-            parents: ps,
-            layers: init.clone(),
-        };
-        let (xtr, ytr, _) = design(&factor, &train_idx, &ctxs, &bins, &binnings);
-        let (xho, yho, _) = design(&factor, &held_idx, &ctxs, &bins, &binnings);
-        let ntr = ytr.len();
-        let nho = yho.len();
-        let xtr_t = Tensor::from_vec(xtr, (ntr, width), &dev).map_err(candle_err)?;
-        let ytr_t = Tensor::from_vec(ytr, ntr, &dev).map_err(candle_err)?;
-        let xho_t = Tensor::from_vec(xho, (nho, width), &dev).map_err(candle_err)?;
-        let yho_t = Tensor::from_vec(yho, nho, &dev).map_err(candle_err)?;
-        let (lin, vars) = candle_layers(&init, &dev)?;
-        let (ho_initial, _) = evaluate_split(&lin, &xho_t, &yho_t, nho)?;
-        let mut opt = candle_nn::AdamW::new(
-            vars.clone(),
-            candle_nn::ParamsAdamW {
-                lr: config.learning_rate,
-                weight_decay: config.weight_decay,
-                ..Default::default()
-            },
-        )
-        .map_err(candle_err)?;
-        let mut best = (f64::INFINITY, 0usize, init.clone());
-        for epoch in 1..=config.epochs {
-            let logits = candle_forward(&lin, &xtr_t).map_err(candle_err)?;
-            let loss = candle_nn::loss::cross_entropy(&logits, &ytr_t).map_err(candle_err)?;
-            opt.backward_step(&loss).map_err(candle_err)?;
-            if nho > 0 && (epoch % config.eval_every == 0 || epoch == config.epochs) {
-                let (l, _) = evaluate_split(&lin, &xho_t, &yho_t, nho)?;
-                if l < best.0 {
-                    best = (l, epoch, snapshot(&vars, &init)?);
-                }
+        .collect()
+}
+
+/// What every factor is fitted on: the seeded split (record indices) and each record's
+/// normalised context and bins.
+struct TrainingData {
+    /// Records of the training split.
+    train_idx: Vec<usize>,
+    /// Records of the held-out split.
+    held_idx: Vec<usize>,
+    /// Normalised context of each record.
+    ctxs: Vec<[f32; CONTEXT_DIM]>,
+    /// Bins of each record's PGM parameters.
+    bins: Vec<[usize; NUM_PGM_PARAMS]>,
+}
+
+/// One split's design matrix and labels for one factor, as candle tensors.
+struct SplitTensors {
+    /// Inputs, `(n, width)`.
+    x: Tensor,
+    /// Output bins, `n`.
+    y: Tensor,
+    /// Records in the split.
+    n: usize,
+}
+
+/// Width of a factor's network input: the context and each parent's bin encoding.
+fn input_width(parents: &[usize], binnings: &[Binning; NUM_PGM_PARAMS]) -> usize {
+    CONTEXT_DIM
+        + parents
+            .iter()
+            .map(|&p| binnings[p].input_width())
+            .sum::<usize>()
+}
+
+/// The seeded initial network of the factor of `variable`: `width` inputs,
+/// `HIDDEN_LAYERS` hidden layers of `HIDDEN_UNITS`, one logit per bin; its ChaCha8 stream
+/// comes from `seed` and the variable.
+fn initial_layers(
+    variable: usize,
+    width: usize,
+    binnings: &[Binning; NUM_PGM_PARAMS],
+    seed: u64,
+) -> Vec<Dense> {
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (variable as u64 + 1));
+    let mut dims = vec![width];
+    dims.extend([HIDDEN_UNITS; HIDDEN_LAYERS]);
+    dims.push(binnings[variable].bins);
+    init_layers(&dims, &mut rng)
+}
+
+/// A factor's design matrix and labels on the records `rows`, as tensors of `width` columns.
+fn split_tensors(
+    factor: &Factor,
+    rows: &[usize],
+    data: &TrainingData,
+    binnings: &[Binning; NUM_PGM_PARAMS],
+    width: usize,
+    dev: &Device,
+) -> Result<SplitTensors, String> {
+    let (x, y, _) = design(factor, rows, &data.ctxs, &data.bins, binnings);
+    let n = y.len();
+    Ok(SplitTensors {
+        x: Tensor::from_vec(x, (n, width), dev).map_err(candle_err)?,
+        y: Tensor::from_vec(y, n, dev).map_err(candle_err)?,
+        n,
+    })
+}
+
+/// Trains the factor of `variable` and reports it: its seeded initial network, fitted on the
+/// training split ([`fit_factor`]) and scored on both splits ([`factor_report`]).
+fn train_factor(
+    variable: usize,
+    data: &TrainingData,
+    binnings: &[Binning; NUM_PGM_PARAMS],
+    config: &TrainConfig,
+    dev: &Device,
+) -> Result<(Factor, FactorReport), String> {
+    let ps = parents(variable);
+    let width = input_width(&ps, binnings);
+    let init = initial_layers(variable, width, binnings, config.seed);
+    let mut factor = Factor {
+        variable,
+        parents: ps,
+        layers: init.clone(),
+    };
+    let train = split_tensors(&factor, &data.train_idx, data, binnings, width, dev)?;
+    let held = split_tensors(&factor, &data.held_idx, data, binnings, width, dev)?;
+    let fit = fit_factor(&init, &train, &held, config, dev)?;
+    factor.layers = fit.layers;
+    let report = factor_report(
+        &factor,
+        binnings[variable].bins,
+        fit.heldout_loss_initial,
+        fit.best_epoch,
+        &train,
+        &held,
+        dev,
+    )?;
+    Ok((factor, report))
+}
+
+/// What fitting one factor's network found.
+struct Fit {
+    /// Held-out cross-entropy with the initial weights (NaN without a held-out split).
+    heldout_loss_initial: f64,
+    /// Epoch of the kept weights.
+    best_epoch: usize,
+    /// The kept weights.
+    layers: Vec<Dense>,
+}
+
+/// Fits a network from `init` by full-batch AdamW on the training split for `config.epochs`
+/// steps, scoring the held-out split every `config.eval_every` epochs and at the last: keeps
+/// the weights of the best held-out loss (the first epoch of a tie), or the last epoch's
+/// without a held-out split.
+fn fit_factor(
+    init: &[Dense],
+    train: &SplitTensors,
+    held: &SplitTensors,
+    config: &TrainConfig,
+    dev: &Device,
+) -> Result<Fit, String> {
+    let (lin, vars) = candle_layers(init, dev)?;
+    let (heldout_loss_initial, _) = evaluate_split(&lin, &held.x, &held.y, held.n)?;
+    let mut opt = candle_nn::AdamW::new(
+        vars.clone(),
+        candle_nn::ParamsAdamW {
+            lr: config.learning_rate,
+            weight_decay: config.weight_decay,
+            ..Default::default()
+        },
+    )
+    .map_err(candle_err)?;
+    let mut best = (f64::INFINITY, 0usize, init.to_vec());
+    for epoch in 1..=config.epochs {
+        let logits = candle_forward(&lin, &train.x).map_err(candle_err)?;
+        let loss = candle_nn::loss::cross_entropy(&logits, &train.y).map_err(candle_err)?;
+        opt.backward_step(&loss).map_err(candle_err)?;
+        if held.n > 0 && (epoch % config.eval_every == 0 || epoch == config.epochs) {
+            let (l, _) = evaluate_split(&lin, &held.x, &held.y, held.n)?;
+            if l < best.0 {
+                best = (l, epoch, snapshot(&vars, init)?);
             }
         }
-        if nho == 0 {
-            best = (f64::NAN, config.epochs, snapshot(&vars, &init)?);
-        }
-        factor.layers = best.2;
-        let (lin_best, _) = candle_layers(&factor.layers, &dev)?;
-        let (tr_loss, tr_acc) = evaluate_split(&lin_best, &xtr_t, &ytr_t, ntr)?;
-        let (ho_loss, ho_acc) = evaluate_split(&lin_best, &xho_t, &yho_t, nho)?;
-        reports.push(FactorReport {
-            variable: PGM_PARAM_NAMES[variable].to_string(),
-            parents: factor
-                .parents
-                .iter()
-                .map(|&p| PGM_PARAM_NAMES[p].to_string())
-                .collect(),
-            bins: binnings[variable].bins,
-            train_loss: tr_loss,
-            heldout_loss_initial: ho_initial,
-            heldout_loss: ho_loss,
-            heldout_log_likelihood: -ho_loss,
-            heldout_accuracy: ho_acc,
-            train_accuracy: tr_acc,
-            best_epoch: best.1,
-        });
-        factors.push(factor);
-        progress(variable);
     }
-    let heldout_joint_nll = reports.iter().map(|r| r.heldout_loss).sum();
-    let model = PgmModel {
-        format: MODEL_FORMAT.into(),
-        version: MODEL_VERSION,
-        binnings,
-        normalisation,
+    if held.n == 0 {
+        best = (f64::NAN, config.epochs, snapshot(&vars, init)?);
+    }
+    Ok(Fit {
+        heldout_loss_initial,
+        best_epoch: best.1,
+        layers: best.2,
+    })
+}
+
+/// A trained factor's report: its kept weights scored on both splits, with its output's
+/// `bins`, the held-out loss of its initial weights and the epoch of the kept weights.
+fn factor_report(
+    factor: &Factor,
+    bins: usize,
+    heldout_loss_initial: f64,
+    best_epoch: usize,
+    train: &SplitTensors,
+    held: &SplitTensors,
+    dev: &Device,
+) -> Result<FactorReport, String> {
+    let (lin_best, _) = candle_layers(&factor.layers, dev)?;
+    let (tr_loss, tr_acc) = evaluate_split(&lin_best, &train.x, &train.y, train.n)?;
+    let (ho_loss, ho_acc) = evaluate_split(&lin_best, &held.x, &held.y, held.n)?;
+    Ok(FactorReport {
+        variable: PGM_PARAM_NAMES[factor.variable].to_string(),
+        parents: factor
+            .parents
+            .iter()
+            .map(|&p| PGM_PARAM_NAMES[p].to_string())
+            .collect(),
+        bins,
+        train_loss: tr_loss,
+        heldout_loss_initial,
+        heldout_loss: ho_loss,
+        heldout_log_likelihood: -ho_loss,
+        heldout_accuracy: ho_acc,
+        train_accuracy: tr_acc,
+        best_epoch,
+    })
+}
+
+/// The report stored with the model: the settings, the record counts of the whole and of
+/// each split, the factors' reports and the sum of their held-out losses.
+fn training_report(
+    config: &TrainConfig,
+    records: usize,
+    data: &TrainingData,
+    factors: Vec<FactorReport>,
+) -> TrainingReport {
+    let heldout_joint_nll = factors.iter().map(|r| r.heldout_loss).sum();
+    TrainingReport {
+        config: config.clone(),
+        records,
+        train_records: data.train_idx.len(),
+        heldout_records: data.held_idx.len(),
         factors,
-        report: TrainingReport {
-            config: config.clone(),
-            records: records.len(),
-            train_records: train_idx.len(),
-            heldout_records: held_idx.len(),
-            factors: reports,
-            heldout_joint_nll,
-        },
-    };
-    model.check()?;
-    Ok(model)
+        heldout_joint_nll,
+    }
 }
 
 #[cfg(test)]
