@@ -8,10 +8,12 @@ use hexcpg_env::robot::RobotModel;
 use hexcpg_env::{Episode, TaskConfig};
 use hexcpg_policy::control::{StuckEvidence, DEFAULT_BEAM_WIDTH, DEFAULT_SWITCH_MARGIN};
 use hexcpg_policy::eval::{
-    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings, PathSpec,
-    DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS, ROUGHNESS_RADIUS_RANGE,
+    evaluate, evaluation_episodes, ControllerKind, EpisodeSpec, EvalReport, EvalSettings,
+    EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS, ROUGHNESS_RADIUS_RANGE,
 };
-use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
+use hexcpg_policy::ga::dataset::{probe_writable, write_atomic, Dataset};
+use hexcpg_policy::pgm::PgmModel;
+use hexcpg_policy::studies::tune::TuneFile;
 use serde_json::json;
 
 use crate::bar::Bar;
@@ -20,7 +22,7 @@ use crate::flags::{
     parse_terrains, seeds_text, JsonFlag, RobotFlag, ThreadsFlag, VideoLookFlags,
 };
 use crate::output::{emit, to_value};
-use crate::video::{record_videos, VideoChoice};
+use crate::video::{record_videos, VideoChoice, VideoSettings};
 
 /// `hexcpg evaluate`'s flags.
 #[derive(clap::Args)]
@@ -114,8 +116,75 @@ pub struct EvaluateArgs {
     look: VideoLookFlags,
 }
 
-/// `hexcpg evaluate`.
+/// `hexcpg evaluate`: checks the flags and reads the files (an error before any episode
+/// runs), evaluates, prints the report, then writes `--out`'s results and plots and
+/// `--video`'s videos.
 pub fn run(a: &EvaluateArgs) -> Result<(), String> {
+    let flags = parse_flags(a)?;
+    let inputs = load_inputs(a, &flags.controllers)?;
+    // The `--out` folder is made before the later flags are checked, as it always was.
+    prepare_out(a)?;
+    let tilt_only_falls = parse_fall_rule(&a.fall_rule)?;
+    let specs = episode_specs(a, &flags, tilt_only_falls)?;
+    let settings = eval_settings(a, &flags, &inputs, tilt_only_falls);
+    let video = prepare_video(a)?;
+    let report = evaluate(
+        &specs,
+        &settings,
+        inputs.model.as_ref(),
+        inputs.dataset.as_ref(),
+        a.threads.threads,
+        &Bar::new(true),
+    )?;
+    print_report(a, &flags, &inputs, &report)?;
+    if let Some(out) = &a.out {
+        write_results(out, &report, &specs)?;
+    }
+    if let Some(video) = video {
+        write_videos(a, &specs, &report, &inputs, video)?;
+    }
+    Ok(())
+}
+
+/// The flags parsed and range-checked: what `hexcpg evaluate` runs.
+struct Flags {
+    /// `--controllers`, in the order given.
+    controllers: Vec<ControllerKind>,
+    /// `--terrains`.
+    terrains: Vec<EvalTerrain>,
+    /// `--path`'s path, else `--paths`.
+    paths: Vec<PathSpec>,
+    /// `--seeds`, else `--seed`.
+    seeds: Vec<u64>,
+    /// The PGM's stuck rule (`--pgm-stuck` and its flags).
+    pgm_stuck: Option<StuckEvidence>,
+    /// `--robot`'s model.
+    robot: RobotModel,
+}
+
+/// The files the chosen controllers read: each `None` unless its controller is evaluated.
+struct Inputs {
+    /// The PGM model (`--model`), for `pgm`.
+    model: Option<PgmModel>,
+    /// The GA dataset (`--dataset`), for `oracle`.
+    dataset: Option<Dataset>,
+    /// The tuned tripod's file (`--tuned-tripod`), for `tuned-tripod`.
+    tuned: Option<TuneFile>,
+}
+
+/// `--video`'s folder, which episodes it films and how.
+struct VideoPlan<'a> {
+    /// The folder.
+    dir: &'a PathBuf,
+    /// `--video-episodes`.
+    choice: VideoChoice,
+    /// Camera, size and frame rate.
+    settings: VideoSettings,
+}
+
+/// Parses the lists (controllers, terrains, paths, seeds) and checks the numeric flags, the
+/// thread count and the robot model, in this order (the first bad flag is the error).
+fn parse_flags(a: &EvaluateArgs) -> Result<Flags, String> {
     let controllers = parse_list("--controllers", &a.controllers, |s| {
         ControllerKind::parse(s).map_err(|e| e.to_string())
     })?;
@@ -133,24 +202,42 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     check("--beam-width", a.beam_width as f64, 1.0, 1000.0)?;
     check("--switch-margin", a.switch_margin, 0.0, 1000.0)?;
     check("--param-ramp", a.param_ramp, 0.0, 10.0)?;
-    let pgm_stuck = if a.pgm_stuck {
-        check("--stuck-window", a.stuck_window as f64, 1.0, 100.0)?;
-        check("--stuck-speed", a.stuck_speed, 0.0, 1.0)?;
-        check("--stuck-b", a.stuck_b, B_RANGE.0, B_RANGE.1)?;
-        check("--stuck-hold", a.stuck_hold as f64, 1.0, 100.0)?;
-        Some(StuckEvidence {
-            window: a.stuck_window,
-            min_speed: a.stuck_speed,
-            b: a.stuck_b,
-            hold: a.stuck_hold,
-        })
-    } else {
-        None
-    };
+    let pgm_stuck = parse_stuck_rule(a)?;
     let (lo, hi) = ROUGHNESS_RADIUS_RANGE;
     check("--roughness-radius", a.roughness_radius, lo, hi)?;
     a.threads.check()?;
     let robot = RobotModel::preset(&a.robot.robot).map_err(|e| format!("--robot: {e}"))?;
+    Ok(Flags {
+        controllers,
+        terrains,
+        paths,
+        seeds,
+        pgm_stuck,
+        robot,
+    })
+}
+
+/// The PGM's stuck rule with `--pgm-stuck` (its four flags checked), else `None` (the flags
+/// unchecked).
+fn parse_stuck_rule(a: &EvaluateArgs) -> Result<Option<StuckEvidence>, String> {
+    if !a.pgm_stuck {
+        return Ok(None);
+    }
+    check_flag("--stuck-window", a.stuck_window as f64, 1.0, 100.0)?;
+    check_flag("--stuck-speed", a.stuck_speed, 0.0, 1.0)?;
+    check_flag("--stuck-b", a.stuck_b, B_RANGE.0, B_RANGE.1)?;
+    check_flag("--stuck-hold", a.stuck_hold as f64, 1.0, 100.0)?;
+    Ok(Some(StuckEvidence {
+        window: a.stuck_window,
+        min_speed: a.stuck_speed,
+        b: a.stuck_b,
+        hold: a.stuck_hold,
+    }))
+}
+
+/// Reads the model, the dataset and the tuned tripod's file, each only when its controller
+/// is among `controllers` (the embedded defaults without the flag).
+fn load_inputs(a: &EvaluateArgs, controllers: &[ControllerKind]) -> Result<Inputs, String> {
     let model = if controllers.contains(&ControllerKind::Pgm) {
         Some(load_model(&a.model)?)
     } else {
@@ -166,25 +253,46 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     } else {
         None
     };
+    Ok(Inputs {
+        model,
+        dataset,
+        tuned,
+    })
+}
+
+/// With `--out`: makes the folder and checks that results.json can be written there.
+fn prepare_out(a: &EvaluateArgs) -> Result<(), String> {
     if let Some(out) = &a.out {
         std::fs::create_dir_all(out).map_err(|e| format!("--out {}: {e}", out.display()))?;
         probe_writable(&out.join("results.json"))?;
     }
-    let tilt_only_falls = match a.fall_rule.trim() {
-        "main" => false,
-        "tilt-only" => true,
-        other => {
-            return Err(format!(
-                "--fall-rule: unknown rule {other:?}; allowed: main, tilt-only"
-            ))
-        }
-    };
+    Ok(())
+}
+
+/// `--fall-rule`: whether only the tilt is a fall (`tilt-only`) rather than also the body
+/// touching the terrain (`main`).
+fn parse_fall_rule(rule: &str) -> Result<bool, String> {
+    match rule.trim() {
+        "main" => Ok(false),
+        "tilt-only" => Ok(true),
+        other => Err(format!(
+            "--fall-rule: unknown rule {other:?}; allowed: main, tilt-only"
+        )),
+    }
+}
+
+/// The evaluation's episodes (every seed, path, terrain and run) under the fall rule.
+fn episode_specs(
+    a: &EvaluateArgs,
+    flags: &Flags,
+    tilt_only_falls: bool,
+) -> Result<Vec<EpisodeSpec>, String> {
     let mut specs = evaluation_episodes(
-        &seeds,
-        &paths,
-        &terrains,
+        &flags.seeds,
+        &flags.paths,
+        &flags.terrains,
         a.runs,
-        &robot,
+        &flags.robot,
         a.param_ramp,
         a.roughness_radius,
     )
@@ -192,94 +300,124 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
     for s in &mut specs {
         s.config.body_contact_falls = !tilt_only_falls;
     }
-    let settings = EvalSettings {
-        seed: seeds[0],
-        seeds: seeds.clone(),
+    Ok(specs)
+}
+
+/// The report's settings: the flags, the controllers' parameters and the tuned tripod's
+/// winner.
+fn eval_settings(
+    a: &EvaluateArgs,
+    flags: &Flags,
+    inputs: &Inputs,
+    tilt_only_falls: bool,
+) -> EvalSettings {
+    EvalSettings {
+        seed: flags.seeds[0],
+        seeds: flags.seeds.clone(),
         runs: a.runs,
-        controllers,
+        controllers: flags.controllers.clone(),
         beam_width: a.beam_width,
         switch_margin: a.switch_margin,
         param_ramp: a.param_ramp,
         roughness_radius: a.roughness_radius,
         robot: a.robot.robot.clone(),
-        tuned_tripod: tuned.as_ref().map(|f| f.winner),
-        pgm_stuck,
+        tuned_tripod: inputs.tuned.as_ref().map(|f| f.winner),
+        pgm_stuck: flags.pgm_stuck,
         tilt_only_falls,
+    }
+}
+
+/// With `--video`: checks `--video-max` and `--video-episodes`, makes the folder, checks that
+/// videos.json can be written there, then checks the camera, size and frame rate.
+fn prepare_video(a: &EvaluateArgs) -> Result<Option<VideoPlan<'_>>, String> {
+    let Some(dir) = &a.video else {
+        return Ok(None);
     };
-    let video = match &a.video {
-        Some(dir) => {
-            check("--video-max", a.video_max as f64, 1.0, 10000.0)?;
-            let choice = VideoChoice::parse(&a.video_episodes).map_err(|e| e.to_string())?;
-            std::fs::create_dir_all(dir).map_err(|e| format!("--video {}: {e}", dir.display()))?;
-            probe_writable(&dir.join("videos.json"))?;
-            Some((dir, choice, a.look.settings()?))
-        }
-        None => None,
+    check_flag("--video-max", a.video_max as f64, 1.0, 10000.0)?;
+    let choice = VideoChoice::parse(&a.video_episodes).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("--video {}: {e}", dir.display()))?;
+    probe_writable(&dir.join("videos.json"))?;
+    Ok(Some(VideoPlan {
+        dir,
+        choice,
+        settings: a.look.settings()?,
+    }))
+}
+
+/// Prints the report: with `--json` its summary object, else the header lines and the
+/// tables.
+fn print_report(
+    a: &EvaluateArgs,
+    flags: &Flags,
+    inputs: &Inputs,
+    report: &EvalReport,
+) -> Result<(), String> {
+    emit(a.json.json, &report.summary_json(), || {
+        format!("{}{}", report_header(a, flags, inputs), report.tables())
+    })
+}
+
+/// The text report's header: what was evaluated (paths, terrains, runs, controllers, seeds,
+/// the PGM's parameters), then where the tuned tripod came from when it ran.
+fn report_header(a: &EvaluateArgs, flags: &Flags, inputs: &Inputs) -> String {
+    let seed = match flags.seeds.as_slice() {
+        [s] => format!("seed {s}"),
+        many => format!("seeds {} ({} seeds)", seeds_text(many), many.len()),
     };
-    let report = evaluate(
-        &specs,
-        &settings,
-        model.as_ref(),
-        dataset.as_ref(),
+    let tuned = match &inputs.tuned {
+        Some(f) => format!(
+            "tuned-tripod from {}: {}\n",
+            a.tuned_tripod
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|| "the embedded policy/data/tuned_tripod.json".into()),
+            f.describe()
+        ),
+        None => String::new(),
+    };
+    format!(
+        "hexcpg evaluate: {} paths x {} terrains x {} runs, controllers {}, {seed}, beam width {}, switch margin {} nats, parameter ramp {} s\n{tuned}",
+        flags.paths.len(),
+        flags.terrains.len(),
+        a.runs,
+        a.controllers,
+        a.beam_width,
+        a.switch_margin,
+        a.param_ramp,
+    )
+}
+
+/// Films the chosen episodes into `video`'s folder and writes videos.json listing them.
+fn write_videos(
+    a: &EvaluateArgs,
+    specs: &[EpisodeSpec],
+    report: &EvalReport,
+    inputs: &Inputs,
+    video: VideoPlan,
+) -> Result<(), String> {
+    let videos = record_videos(
+        specs,
+        report,
+        inputs.model.as_ref(),
+        inputs.dataset.as_ref(),
+        video.choice,
+        a.video_max,
+        video.dir,
+        &video.settings,
         a.threads.threads,
         &Bar::new(true),
     )?;
-    emit(a.json.json, &report.summary_json(), || {
-        let seed = match seeds.as_slice() {
-            [s] => format!("seed {s}"),
-            many => format!("seeds {} ({} seeds)", seeds_text(many), many.len()),
-        };
-        let tuned = match &tuned {
-            Some(f) => format!(
-                "tuned-tripod from {}: {}\n",
-                a.tuned_tripod
-                    .as_ref()
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_else(|| "the embedded policy/data/tuned_tripod.json".into()),
-                f.describe()
-            ),
-            None => String::new(),
-        };
-        format!(
-            "hexcpg evaluate: {} paths x {} terrains x {} runs, controllers {}, {seed}, beam width {}, switch margin {} nats, parameter ramp {} s\n{tuned}{}",
-            paths.len(),
-            terrains.len(),
-            a.runs,
-            a.controllers,
-            a.beam_width,
-            a.switch_margin,
-            a.param_ramp,
-            report.tables()
-        )
-    })?;
-    if let Some(out) = &a.out {
-        write_results(out, &report, &specs)?;
-    }
-    if let Some((dir, choice, settings)) = video {
-        let videos = record_videos(
-            &specs,
-            &report,
-            model.as_ref(),
-            dataset.as_ref(),
-            choice,
-            a.video_max,
-            dir,
-            &settings,
-            a.threads.threads,
-            &Bar::new(true),
-        )?;
-        let index = json!({"camera": a.look.camera, "width": a.look.width, "height": a.look.height,
-                           "fps": a.look.fps, "videos": videos});
-        write_atomic(
-            &dir.join("videos.json"),
-            &serde_json::to_string_pretty(&index).map_err(|e| e.to_string())?,
-        )?;
-        eprintln!(
-            "wrote {} videos and videos.json in {}",
-            videos.len(),
-            dir.display()
-        );
-    }
+    let index = json!({"camera": a.look.camera, "width": a.look.width, "height": a.look.height,
+                       "fps": a.look.fps, "videos": videos});
+    write_atomic(
+        &video.dir.join("videos.json"),
+        &serde_json::to_string_pretty(&index).map_err(|e| e.to_string())?,
+    )?;
+    eprintln!(
+        "wrote {} videos and videos.json in {}",
+        videos.len(),
+        video.dir.display()
+    );
     Ok(())
 }
 

@@ -237,10 +237,31 @@ impl EvalReport {
     }
 
     /// Tables I, II, III in the paper's layout (paper's figures in brackets on the PGM rows),
-    /// a "where it stands" block and a "PGM vs tripod" block on the non-flat course.
+    /// the falls and time-outs per row, a "where it stands" block and a "PGM vs tripod" block
+    /// on the non-flat course, then the per-terrain totals and paired comparisons.
     pub fn tables(&self) -> String {
-        use std::fmt::Write;
+        let layout = self.table_layout();
         let mut out = String::new();
+        for table in PaperTable::ALL {
+            out.push_str(&self.paper_table_text(&layout, table));
+        }
+        out.push_str(&self.falls_text());
+        if layout.controllers.contains(&"pgm") {
+            out.push_str(&self.where_it_stands_text(&layout));
+        }
+        if layout.controllers.contains(&"pgm")
+            && layout.controllers.contains(&"tripod")
+            && layout.terrains.contains(&EvalTerrain::Nonflat)
+        {
+            out.push_str(&self.pgm_vs_tripod_text(&layout));
+        }
+        out.push_str(&self.protocol_text());
+        out
+    }
+
+    /// The paths (index and name), terrains and controller names of the rows, in the order
+    /// the tables show them.
+    fn table_layout(&self) -> TableLayout<'_> {
         let mut paths: Vec<(usize, String)> = Vec::new();
         let mut terrains: Vec<EvalTerrain> = Vec::new();
         for r in &self.results {
@@ -251,81 +272,68 @@ impl EvalReport {
                 terrains.push(r.terrain);
             }
         }
-        let ctrls: Vec<&str> = self.settings.controllers.iter().map(|c| c.name()).collect();
-        let paper_idx = |p: usize| (1..=3).contains(&p).then(|| p - 1);
-        let header = |out: &mut String, title: &str| {
-            let _ = writeln!(out, "\n{title}");
-            let _ = write!(out, "{:<10}{:<9}", "terrain", "ctrl");
-            for (_, n) in &paths {
-                let _ = write!(out, "{:>24}", format!("path {n}"));
-            }
-            let _ = writeln!(out);
-        };
-        let tname = |t: EvalTerrain| {
-            if t == EvalTerrain::Flat {
-                "flat"
-            } else {
-                "non-flat"
-            }
-        };
-        for (ti, title) in [
-            "Table I: average cross-track error (m), all runs [paper]",
-            "Table II: average cross-track error (m), worst run removed [paper]",
-            "Table III: average cross-track error (m), successful runs only (successes) [paper]",
-        ]
-        .iter()
-        .enumerate()
-        {
-            header(&mut out, title);
-            for &t in &terrains {
-                for c in &ctrls {
-                    let label = format!("{:<10}{:<9}", tname(t), c);
-                    // A name longer than the column (tuned-tripod) borrows from the first
-                    // cell, so the columns stay aligned.
-                    let mut width = 24 - (label.len() - 19);
-                    out.push_str(&label);
-                    for (p, _) in &paths {
-                        let cell = match self.row(t, *p, c) {
-                            None => "-".to_string(),
-                            Some(r) => {
-                                let own = match ti {
-                                    0 => format!("{:.2}", r.mean_cross_track_m),
-                                    1 => format!("{:.2}", r.mean_cross_track_worst_removed_m),
-                                    _ => match r.mean_cross_track_success_m {
-                                        Some(v) => format!("{v:.2} ({})", r.successes),
-                                        None => format!("n/a ({})", r.successes),
-                                    },
-                                };
-                                let paper = match (paper_idx(*p), *c == "pgm") {
-                                    (Some(i), true) => {
-                                        let k = t.index();
-                                        match ti {
-                                            0 => format!(" [{:.2}]", PAPER_ALL[k][i]),
-                                            1 => format!(" [{:.2}]", PAPER_WORST_REMOVED[k][i]),
-                                            _ => match PAPER_SUCCESS[k][i] {
-                                                (Some(v), n) => format!(" [{v:.2} ({n})]"),
-                                                (None, n) => format!(" [n/a ({n})]"),
-                                            },
-                                        }
-                                    }
-                                    _ => String::new(),
-                                };
-                                format!("{own}{paper}")
-                            }
-                        };
-                        let _ = write!(out, "{cell:>width$}");
-                        width = 24;
-                    }
-                    let _ = writeln!(out);
+        let controllers = self.settings.controllers.iter().map(|c| c.name()).collect();
+        TableLayout {
+            paths,
+            terrains,
+            controllers,
+        }
+    }
+
+    /// One of Tables I-III: its title and column header, then a line per (terrain,
+    /// controller) with a cell per path.
+    fn paper_table_text(&self, layout: &TableLayout, table: PaperTable) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(out, "\n{}", table.title());
+        let _ = write!(out, "{:<10}{:<9}", "terrain", "ctrl");
+        for (_, n) in &layout.paths {
+            let _ = write!(out, "{:>24}", format!("path {n}"));
+        }
+        let _ = writeln!(out);
+        for &t in &layout.terrains {
+            for c in &layout.controllers {
+                let label = format!("{:<10}{:<9}", terrain_name(t), c);
+                // A name longer than the column (tuned-tripod) borrows from the first
+                // cell, so the columns stay aligned.
+                let mut width = 24 - (label.len() - 19);
+                out.push_str(&label);
+                for (p, _) in &layout.paths {
+                    let cell = self.paper_table_cell(table, t, *p, c);
+                    let _ = write!(out, "{cell:>width$}");
+                    width = 24;
                 }
+                let _ = writeln!(out);
             }
         }
+        out
+    }
+
+    /// One cell of `table`: the row's figure ("-" without a row), followed on a PGM row of
+    /// paths 1-3 by the paper's figure in brackets.
+    fn paper_table_cell(&self, table: PaperTable, t: EvalTerrain, p: usize, c: &str) -> String {
+        let Some(r) = self.row(t, p, c) else {
+            return "-".to_string();
+        };
+        let own = table.own_figure(r);
+        let paper = match ((1..=3).contains(&p), c == "pgm") {
+            (true, true) => table.paper_figure(t.index(), p - 1),
+            _ => String::new(),
+        };
+        format!("{own}{paper}")
+    }
+
+    /// The "falls / time-outs per row" block: successes, falls, time-outs and the mean time
+    /// to goal of every row.
+    fn falls_text(&self) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
         let _ = writeln!(out, "\nfalls / time-outs per row:");
         for r in &self.results {
             let _ = writeln!(
                 out,
                 "  {:<8} path {:<3} {:<7} {:>2}/{} successes, {} falls, {} time-outs, mean time to goal {}",
-                tname(r.terrain),
+                terrain_name(r.terrain),
                 r.path_name,
                 r.controller,
                 r.successes,
@@ -337,87 +345,88 @@ impl EvalReport {
                     .unwrap_or_else(|| "n/a".into())
             );
         }
-        // Where it stands.
-        if ctrls.contains(&"pgm") {
-            let _ = writeln!(out, "\nWhere it stands (PGM vs the paper's PGM):");
-            let cells = self.paper_cells();
-            for &t in &terrains {
-                for (p, n) in &paths {
-                    let Some(c) = cells.iter().find(|c| c.terrain == t && c.path == *p) else {
-                        continue;
-                    };
-                    let (Some(err), Some(ok), Some(need), Some(succ_ok)) = (
-                        c.error_m,
-                        c.error_met,
-                        c.required_successes,
-                        c.successes_met,
-                    ) else {
-                        continue;
-                    };
-                    let _ = writeln!(
-                        out,
-                        "  {:<8} path {n}: error {:.2} m vs paper {:.2} m ({}), successes {}/{} vs required {} ({})",
-                        tname(t),
-                        err,
-                        c.paper_all_m,
-                        if ok { "at most the paper's" } else { "WORSE than the paper's" },
-                        c.successes.unwrap_or(0),
-                        c.runs.unwrap_or(0),
-                        need,
-                        if succ_ok { "met" } else { "NOT met" }
-                    );
-                }
-            }
-        }
-        if ctrls.contains(&"pgm")
-            && ctrls.contains(&"tripod")
-            && terrains.contains(&EvalTerrain::Nonflat)
-        {
-            let _ = writeln!(out, "\nPGM vs tripod on the non-flat course:");
-            let (mut sp, mut st, mut ep, mut et, mut n) = (0, 0, 0.0, 0.0, 0);
-            for (p, name) in &paths {
-                let (Some(a), Some(b)) = (
-                    self.row(EvalTerrain::Nonflat, *p, "pgm"),
-                    self.row(EvalTerrain::Nonflat, *p, "tripod"),
+        out
+    }
+
+    /// The "where it stands" block: each paper cell's PGM error and successes against the
+    /// paper's (the [`EvalReport::paper_cells`] rule), for a report with a PGM row.
+    fn where_it_stands_text(&self, layout: &TableLayout) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(out, "\nWhere it stands (PGM vs the paper's PGM):");
+        let cells = self.paper_cells();
+        for &t in &layout.terrains {
+            for (p, n) in &layout.paths {
+                let Some(c) = cells.iter().find(|c| c.terrain == t && c.path == *p) else {
+                    continue;
+                };
+                let (Some(err), Some(ok), Some(need), Some(succ_ok)) = (
+                    c.error_m,
+                    c.error_met,
+                    c.required_successes,
+                    c.successes_met,
                 ) else {
                     continue;
                 };
-                sp += a.successes;
-                st += b.successes;
-                ep += a.mean_cross_track_m;
-                et += b.mean_cross_track_m;
-                n += 1;
                 let _ = writeln!(
                     out,
-                    "  path {name}: successes {} vs {} ({:+}), cross-track {:.2} vs {:.2} m ({:+.2} m, {:+.0} %)",
-                    a.successes,
-                    b.successes,
-                    a.successes as i64 - b.successes as i64,
-                    a.mean_cross_track_m,
-                    b.mean_cross_track_m,
-                    a.mean_cross_track_m - b.mean_cross_track_m,
-                    100.0 * (a.mean_cross_track_m - b.mean_cross_track_m) / b.mean_cross_track_m
-                );
-            }
-            if n > 0 {
-                let verdict = if sp > st || (sp == st && ep < et) {
-                    "the PGM beats the tripod"
-                } else if sp == st && ep == et {
-                    "a tie"
-                } else {
-                    "the PGM does NOT beat the tripod"
-                };
-                let _ = writeln!(
-                    out,
-                    "  all paths: successes {sp} vs {st} ({:+}), mean cross-track {:.2} vs {:.2} m ({:+.0} %): {verdict}",
-                    sp as i64 - st as i64,
-                    ep / n as f64,
-                    et / n as f64,
-                    100.0 * (ep - et) / et
+                    "  {:<8} path {n}: error {:.2} m vs paper {:.2} m ({}), successes {}/{} vs required {} ({})",
+                    terrain_name(t),
+                    err,
+                    c.paper_all_m,
+                    if ok { "at most the paper's" } else { "WORSE than the paper's" },
+                    c.successes.unwrap_or(0),
+                    c.runs.unwrap_or(0),
+                    need,
+                    if succ_ok { "met" } else { "NOT met" }
                 );
             }
         }
-        out.push_str(&self.protocol_text());
+        out
+    }
+
+    /// The "PGM vs tripod on the non-flat course" block: per path the two rows' successes and
+    /// cross-track errors, then over all paths with the verdict.
+    fn pgm_vs_tripod_text(&self, layout: &TableLayout) -> String {
+        use std::fmt::Write;
+        let mut out = String::new();
+        let _ = writeln!(out, "\nPGM vs tripod on the non-flat course:");
+        let (mut sp, mut st, mut ep, mut et, mut n) = (0, 0, 0.0, 0.0, 0);
+        for (p, name) in &layout.paths {
+            let (Some(a), Some(b)) = (
+                self.row(EvalTerrain::Nonflat, *p, "pgm"),
+                self.row(EvalTerrain::Nonflat, *p, "tripod"),
+            ) else {
+                continue;
+            };
+            sp += a.successes;
+            st += b.successes;
+            ep += a.mean_cross_track_m;
+            et += b.mean_cross_track_m;
+            n += 1;
+            let _ = writeln!(
+                out,
+                "  path {name}: successes {} vs {} ({:+}), cross-track {:.2} vs {:.2} m ({:+.2} m, {:+.0} %)",
+                a.successes,
+                b.successes,
+                a.successes as i64 - b.successes as i64,
+                a.mean_cross_track_m,
+                b.mean_cross_track_m,
+                a.mean_cross_track_m - b.mean_cross_track_m,
+                100.0 * (a.mean_cross_track_m - b.mean_cross_track_m) / b.mean_cross_track_m
+            );
+        }
+        if n > 0 {
+            let _ = writeln!(
+                out,
+                "  all paths: successes {sp} vs {st} ({:+}), mean cross-track {:.2} vs {:.2} m ({:+.0} %): {}",
+                sp as i64 - st as i64,
+                ep / n as f64,
+                et / n as f64,
+                100.0 * (ep - et) / et,
+                pgm_vs_tripod_verdict(sp, st, ep, et)
+            );
+        }
         out
     }
 
@@ -425,13 +434,6 @@ impl EvalReport {
     fn protocol_text(&self) -> String {
         use std::fmt::Write;
         let mut out = String::new();
-        let tname = |t: EvalTerrain| {
-            if t == EvalTerrain::Flat {
-                "flat"
-            } else {
-                "non-flat"
-            }
-        };
         let pct = |x: f64| format!("{:.1} %", 100.0 * x);
         let _ = writeln!(
             out,
@@ -441,7 +443,7 @@ impl EvalReport {
             let _ = writeln!(
                 out,
                 "  {:<8} {:<12} {:>4}/{} successes ({}, Wilson {}-{}), {} falls, {} time-outs, cross-track {:.3} m",
-                tname(r.terrain),
+                terrain_name(r.terrain),
                 r.controller,
                 r.successes,
                 r.episodes,
@@ -467,7 +469,7 @@ impl EvalReport {
             let _ = writeln!(
                 out,
                 "  {:<8} {} vs {}: successes {} vs {} of {} ({:+}), b {} c {}, p {:.4} (mid-p {:.4}); cross-track {:.3} vs {:.3} m, {:+.3} m [{:+.3}, {:+.3}], ratio {:.2} [{:.2}, {:.2}]",
-                tname(c.terrain),
+                terrain_name(c.terrain),
                 c.first,
                 c.second,
                 c.successes[0],
@@ -489,6 +491,95 @@ impl EvalReport {
             );
         }
         out
+    }
+}
+
+/// The rows' paths (index and name), terrains and controller names in table order: the
+/// columns and lines of Tables I-III and the order of the blocks after them.
+struct TableLayout<'a> {
+    /// Path index and name, in the order of first appearance in the rows.
+    paths: Vec<(usize, String)>,
+    /// Terrains, in the order of first appearance in the rows.
+    terrains: Vec<EvalTerrain>,
+    /// Controller names, in the settings' order.
+    controllers: Vec<&'a str>,
+}
+
+/// One of the paper's Tables I-III.
+#[derive(Debug, Clone, Copy)]
+enum PaperTable {
+    /// Table I: all runs.
+    All,
+    /// Table II: worst run removed.
+    WorstRemoved,
+    /// Table III: successful runs only, with the successes.
+    Success,
+}
+
+impl PaperTable {
+    /// The three tables in the report's order.
+    const ALL: [PaperTable; 3] = [
+        PaperTable::All,
+        PaperTable::WorstRemoved,
+        PaperTable::Success,
+    ];
+
+    /// The table's title line.
+    fn title(self) -> &'static str {
+        match self {
+            PaperTable::All => "Table I: average cross-track error (m), all runs [paper]",
+            PaperTable::WorstRemoved => {
+                "Table II: average cross-track error (m), worst run removed [paper]"
+            }
+            PaperTable::Success => {
+                "Table III: average cross-track error (m), successful runs only (successes) [paper]"
+            }
+        }
+    }
+
+    /// This evaluation's figure for row `r`.
+    fn own_figure(self, r: &Row) -> String {
+        match self {
+            PaperTable::All => format!("{:.2}", r.mean_cross_track_m),
+            PaperTable::WorstRemoved => format!("{:.2}", r.mean_cross_track_worst_removed_m),
+            PaperTable::Success => match r.mean_cross_track_success_m {
+                Some(v) => format!("{v:.2} ({})", r.successes),
+                None => format!("n/a ({})", r.successes),
+            },
+        }
+    }
+
+    /// The paper's figure in brackets for terrain index `k` and path index `i` (0-2).
+    fn paper_figure(self, k: usize, i: usize) -> String {
+        match self {
+            PaperTable::All => format!(" [{:.2}]", PAPER_ALL[k][i]),
+            PaperTable::WorstRemoved => format!(" [{:.2}]", PAPER_WORST_REMOVED[k][i]),
+            PaperTable::Success => match PAPER_SUCCESS[k][i] {
+                (Some(v), n) => format!(" [{v:.2} ({n})]"),
+                (None, n) => format!(" [n/a ({n})]"),
+            },
+        }
+    }
+}
+
+/// A terrain's name in the text report: "flat" or "non-flat".
+fn terrain_name(t: EvalTerrain) -> &'static str {
+    if t == EvalTerrain::Flat {
+        "flat"
+    } else {
+        "non-flat"
+    }
+}
+
+/// The verdict of "PGM vs tripod" from the summed successes (`sp` PGM, `st` tripod) and the
+/// summed mean cross-track errors (`ep`, `et`): more successes win, then the lower error.
+fn pgm_vs_tripod_verdict(sp: usize, st: usize, ep: f64, et: f64) -> &'static str {
+    if sp > st || (sp == st && ep < et) {
+        "the PGM beats the tripod"
+    } else if sp == st && ep == et {
+        "a tie"
+    } else {
+        "the PGM does NOT beat the tripod"
     }
 }
 
