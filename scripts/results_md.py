@@ -47,7 +47,7 @@ INPUTS = {
     "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
     "fuzz": ("docs/data/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/data/fuzz.json"),
     "soak": ("docs/data/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/data/soak.json"),
-    "levers": ("docs/data/levers.json", f"{PY} scripts/levers_table.py long warm warm-tripod survival"),
+    "levers": ("docs/data/levers.json", f"{PY} scripts/levers_table.py long warm warm-tripod survival pooled"),
     "load_server": ("docs/data/load_server.json", f"{PY} scripts/load_server.py"),
     "bench_server": ("docs/data/bench_server.json", f"{PY} scripts/bench_server.py"),
     "benchmark": ("docs/data/benchmark.json", None),  # the file records its own command
