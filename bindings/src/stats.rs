@@ -75,10 +75,6 @@ fn outcomes(episodes: Vec<EpisodeTuple>) -> Vec<report::Outcome> {
         .collect()
 }
 
-fn parse_terrain(name: &str) -> PyResult<EvalTerrain> {
-    EvalTerrain::parse(name).map_err(|e| PyValueError::new_err(e.to_string()))
-}
-
 /// One controller's totals on `terrain` (`hexcpg evaluate --json`'s `totals` entry): `episodes`
 /// are `(path, episode_seed, success, fell, mean_cross_track_m)` tuples, at least one.
 #[pyfunction]
@@ -88,7 +84,7 @@ pub(crate) fn episode_totals<'py>(
     controller: &str,
     episodes: Vec<EpisodeTuple>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let t = parse_terrain(terrain)?;
+    let t = EvalTerrain::parse(terrain).map_err(crate::verr)?;
     if episodes.is_empty() {
         return Err(PyValueError::new_err(
             "episodes must hold at least one episode, got 0",
@@ -117,7 +113,7 @@ pub(crate) fn compare_episodes<'py>(
     second: &str,
     second_episodes: Vec<EpisodeTuple>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let t = parse_terrain(terrain)?;
+    let t = EvalTerrain::parse(terrain).map_err(crate::verr)?;
     let pairs = report::pair(&outcomes(first_episodes), &outcomes(second_episodes));
     let c = report::compare(t, first, second, &pairs);
     let d = PyDict::new(py);

@@ -600,10 +600,16 @@ pub struct Outcome {
     pub mean_cross_track_m: f64,
 }
 
+/// Whether an episode that did or did not reach the goal (`success`) and fall (`fell`) was
+/// ended by the time limit: neither.
+pub fn timed_out(success: bool, fell: bool) -> bool {
+    !success && !fell
+}
+
 impl Outcome {
-    /// Neither reached the goal nor fell: the time limit ended it.
+    /// Neither reached the goal nor fell: the time limit ended it ([`timed_out`]).
     pub fn timed_out(&self) -> bool {
-        !self.success && !self.fell
+        timed_out(self.success, self.fell)
     }
 }
 

@@ -115,7 +115,7 @@ pub fn run_episode_observed(
         episode_seed: spec.episode_seed,
         success: m.success,
         fell: m.fell,
-        timed_out: !m.success && !m.fell,
+        timed_out: super::report::timed_out(m.success, m.fell),
         time_s: m.sim_time,
         mean_cross_track_m: m.mean_cross_track,
         max_cross_track_m: m.max_cross_track,
