@@ -9,6 +9,9 @@
 #
 #   bash scripts/lever_sweep.sh NAME [GA FLAGS...]
 #   VALIDATE_FLAGS="--add-tripod tuned" bash scripts/lever_sweep.sh NAME ...   # rung 4 on top
+#   TRAIN_FLAGS="--descriptor obstacle-ahead" bash scripts/lever_sweep.sh NAME ...   # rung 3
+#   DATASET=policy/data/ga_dataset.json bash scripts/lever_sweep.sh NAME   # no GA: this library
+#                                   # (already validated: validated again only with VALIDATE_FLAGS)
 #   bash scripts/lever_sweep.sh shipped --selection-only   # the shipped library's PGM and oracle
 #
 # HEXCPG (default target/release/hexcpg) and THREADS (default 1) as in the other scripts.
@@ -36,13 +39,22 @@ if [ "${1:-}" = "--selection-only" ]; then
   echo "== $name selection done"
   exit 0
 fi
-echo "$bin ga --population 16 --generations 10 --fields 6 --seconds 12 --fall-penalty 4 --seed 0 $*" > $d/command.txt
-resume=""; [ -f $d/ga-checkpoint.json ] && resume="--resume"
-[ -f $d/ga.json ] || $bin ga --population 16 --generations 10 --fields 6 --seconds 12 --fall-penalty 4 --seed 0 "$@" \
-  --out $d/ga.json --checkpoint $d $resume --threads "$threads" --quiet --json > $d/ga_report.json
+if [ -n "${DATASET:-}" ]; then
+  echo "library $DATASET (no GA)" > $d/command.txt
+  [ -f $d/ga.json ] || cp "$DATASET" $d/ga.json
+  [ -n "${VALIDATE_FLAGS:-}" ] || { [ -f $d/ga_v.json ] || cp "$DATASET" $d/ga_v.json; }
+else
+  echo "$bin ga --population 16 --generations 10 --fields 6 --seconds 12 --fall-penalty 4 --seed 0 $*" > $d/command.txt
+  resume=""; [ -f $d/ga-checkpoint.json ] && resume="--resume"
+  [ -f $d/ga.json ] || $bin ga --population 16 --generations 10 --fields 6 --seconds 12 --fall-penalty 4 --seed 0 "$@" \
+    --out $d/ga.json --checkpoint $d $resume --threads "$threads" --quiet --json > $d/ga_report.json
+fi
+[ -z "${VALIDATE_FLAGS:-}" ] || echo "validate ${VALIDATE_FLAGS}" >> $d/command.txt
+[ -z "${TRAIN_FLAGS:-}" ] || echo "train ${TRAIN_FLAGS}" >> $d/command.txt
 # shellcheck disable=SC2086
 [ -f $d/ga_v.json ] || $bin validate --dataset $d/ga.json ${VALIDATE_FLAGS:-} --out $d/ga_v.json --fields 4 --seconds 20 \
   --threads "$threads" --quiet --json > $d/validate.json
-[ -f $d/pgm.json ] || $bin train --dataset $d/ga_v.json --out $d/pgm.json --json > $d/train.json
+# shellcheck disable=SC2086
+[ -f $d/pgm.json ] || $bin train --dataset $d/ga_v.json ${TRAIN_FLAGS:-} --out $d/pgm.json --json > $d/train.json
 selection --controllers pgm,oracle,tuned-tripod --model $d/pgm.json --dataset $d/ga_v.json
 echo "== $name done"

@@ -22,10 +22,69 @@ def test_gymnasium_and_sb3_checkers_pass_without_warnings(kwargs):
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        # Gymnasium's make says that v1 exists; nothing else may warn.
+        warnings.filterwarnings("ignore", message=".*HexCPG-v0 is out of date.*")
         env = gymnasium.make("HexCPG-v0", render_mode="rgb_array", **kwargs)
         gym_check(env.unwrapped)
         sb3_check(gymnasium.make("HexCPG-v0", **kwargs))
     env.close()
+
+
+@pytest.mark.parametrize("kwargs", TASKS, ids=["curvature", "path"])
+def test_v1_passes_the_checkers_without_warnings(kwargs):
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gymnasium.make("HexCPG-v1", render_mode="rgb_array", **kwargs)
+        assert env.observation_space.shape == (_core.OBS_DIM_V1,) == (30,)
+        gym_check(env.unwrapped)
+        sb3_check(gymnasium.make("HexCPG-v1", **kwargs))
+    env.close()
+
+
+def test_v1_is_v0_bit_for_bit_with_the_obstacle_ahead_appended():
+    from hexcpg.env import OBS_NAMES, OBS_NAMES_V1
+
+    assert OBS_NAMES_V1 == OBS_NAMES + ("obstacle_ahead_H",)
+    assert OBS_NAMES_V1[_core.OBS_OBSTACLE_AHEAD] == "obstacle_ahead_H"
+    v0 = hexcpg.HexCPGEnv(task="path", path=2, terrain="course")
+    v1 = hexcpg.HexCPGEnvV1(task="path", path=2, terrain="course")
+    rng = np.random.default_rng(3)
+    seen = []
+    for seed in (0, 1):
+        o0, i0 = v0.reset(seed=seed)
+        o1, i1 = v1.reset(seed=seed)
+        assert i0 == i1 and o1.dtype == np.float32
+        np.testing.assert_array_equal(o1[:29], o0)
+        for _ in range(40):
+            a = rng.uniform(-1, 1, 18).astype(np.float32)
+            r0 = v0.step(a)
+            r1 = v1.step(a)
+            np.testing.assert_array_equal(r1[0][:29], r0[0])
+            assert r1[1:4] == r0[1:4]
+            assert r1[0][29] == np.float32(r1[4]["obstacle_ahead"]) == np.float32(r0[4]["obstacle_ahead"])
+            seen.append(float(r1[0][29]))
+            if r0[2]:
+                break
+    # H reads boxes of the course (heights rising to 0.10 m along the path), never above them.
+    assert max(seen) > 0.0 and max(seen) <= 0.10 + 1e-6 and min(seen) >= 0.0
+
+
+def test_v1_vector_env_matches_the_single_env():
+    vec = gymnasium.make_vec("HexCPG-v1", num_envs=2, vectorization_mode="vector_entry_point", terrain="obstacles")
+    single = hexcpg.HexCPGEnvV1(terrain="obstacles")
+    assert vec.single_observation_space == single.observation_space
+    obs, _ = vec.reset(seed=5)
+    o, _ = single.reset(seed=6)
+    np.testing.assert_array_equal(obs[1], o)
+    a = np.zeros((2, 18), np.float32)
+    obs, *_rest, info = vec.step(a)
+    o, *_ = single.step(a[1])
+    np.testing.assert_array_equal(obs[1], o)
+    assert obs[1][29] == np.float32(info["obstacle_ahead"][1])
+    vec.close()
 
 
 def test_make_by_module_path_and_spaces():

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import hexcpg
+from hexcpg import _core
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BIN = ROOT / "target" / "release" / "hexcpg"
@@ -33,6 +34,38 @@ def files(tmp_path_factory):
     model = d / "model.json"
     run("train", "--dataset", ds, "--out", model, "--epochs", "150")
     return ds, model
+
+
+def test_a_model_on_the_obstacle_ahead_reads_v1_observations(files, tmp_path):
+    """``hexcpg train --descriptor obstacle-ahead``: the terrain input is labelled by the GA run's
+    obstacle height (the normalisation's range is the dataset's heights) and the policy reads
+    ``H`` from entry 29 of ``HexCPG-v1``'s observation; a v0 observation is refused."""
+    model = tmp_path / "h.json"
+    run("train", "--dataset", files[0], "--out", model, "--epochs", "150", "--descriptor", "obstacle-ahead")
+    m = json.loads(model.read_text())
+    assert m["report"]["config"]["descriptor"] == "obstacle-ahead"
+    assert (m["normalisation"]["min"][0], m["normalisation"]["max"][0]) == (0.0, 0.05)
+    p = hexcpg.PGMPolicy(model)
+    env = hexcpg.HexCPGEnvV1(task="path", path=2, terrain="course")
+    obs, _ = env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"obstacle ahead H.*\(n, 30\)"):
+        p.predict(obs[:29])
+    a, _ = p.predict(obs)
+    assert a.shape == (18,)
+    # The input is H, not E: changing E leaves every decision as it was, changing H moves one.
+    rows = np.tile(obs, (2, 1)).astype(np.float64)
+    rows[1, _core.OBS_ROUGHNESS] += 0.05
+    d = p.distribution(rows)
+    assert d[0] == d[1]
+    rows[1, _core.OBS_ROUGHNESS] = rows[0, _core.OBS_ROUGHNESS]
+    rows[1, _core.OBS_OBSTACLE_AHEAD] = 0.05 - rows[0, _core.OBS_OBSTACLE_AHEAD]
+    d = p.distribution(rows)
+    assert d[0] != d[1]
+    # The shipped model (on E) takes either version's observation.
+    default = hexcpg.PGMPolicy.default()
+    np.testing.assert_array_equal(default.predict(obs)[0], default.predict(obs[:29])[0])
+    with pytest.raises(ValueError, match="HexCPG-v1"):
+        default.predict(np.zeros(31))
 
 
 @pytest.fixture(scope="module")

@@ -23,6 +23,7 @@ use hexcpg_env::params::{
 use hexcpg_env::path::{evaluation_path, random_path, NUM_EVALUATION_PATHS};
 use hexcpg_env::robot::{RobotModel, ROBOT_PRESETS};
 use hexcpg_env::terrain::paper_obstacle_heights;
+use hexcpg_env::obs_layout::{OBS_DIM_V1, OBS_OBSTACLE_AHEAD, OBS_OBSTACLE_AHEAD_NAME};
 use hexcpg_env::{Episode, EpisodeConfig, Observation, StepResult, OBS_DIM, OBS_NAMES};
 use hexcpg_policy::ga::sweep::PAPER_CURVATURES;
 use numpy::{
@@ -90,12 +91,13 @@ fn parse_configs(jsons: &[String]) -> PyResult<Vec<EpisodeConfig>> {
     jsons.iter().map(|c| parse_config(c)).collect()
 }
 
-/// The observations of an `(n, OBS_DIM)` array named `name`; `ValueError` names a bad row.
+/// The observations of an `(n, OBS_DIM)` (`HexCPG-v0`) or `(n, OBS_DIM_V1)` (`HexCPG-v1`)
+/// array named `name`; `ValueError` names a bad row.
 fn observations_of(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Observation>> {
     let shape = a.shape();
-    if shape[1] != OBS_DIM {
+    if shape[1] != OBS_DIM && shape[1] != OBS_DIM_V1 {
         return Err(PyValueError::new_err(format!(
-            "{name}: expected shape (n, {OBS_DIM}), got {shape:?}"
+            "{name}: expected shape (n, {OBS_DIM}) (HexCPG-v0) or (n, {OBS_DIM_V1}) (HexCPG-v1), got {shape:?}"
         )));
     }
     a.as_array()
@@ -155,13 +157,52 @@ pub(crate) fn to_python<'py>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
-fn obs_array<'py>(py: Python<'py>, o: &Observation) -> Bound<'py, PyArray1<f32>> {
-    o.to_vec().into_pyarray(py)
+/// The observation vector's version: `HexCPG-v0`'s (29 entries) or `HexCPG-v1`'s (30, with the
+/// obstacle ahead `H`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct ObsVersion(u32);
+
+impl ObsVersion {
+    /// Checks `version` (0 or 1); `ValueError` names it.
+    fn new(version: u32) -> PyResult<ObsVersion> {
+        if version > 1 {
+            return Err(verr(format!(
+                "observation version = {version} is out of range: allowed 0 (HexCPG-v0) or 1 (HexCPG-v1)"
+            )));
+        }
+        Ok(ObsVersion(version))
+    }
+
+    /// Entries of the vector.
+    fn dim(self) -> usize {
+        if self.0 == 1 {
+            OBS_DIM_V1
+        } else {
+            OBS_DIM
+        }
+    }
+
+    /// The float32 vector of an observation.
+    fn vec(self, o: &Observation) -> Vec<f32> {
+        if self.0 == 1 {
+            o.to_vec_v1()
+        } else {
+            o.to_vec()
+        }
+    }
 }
 
-fn obs_matrix<'py>(py: Python<'py>, obs: &[Observation]) -> PyResult<Bound<'py, PyArray2<f32>>> {
-    let rows: Vec<Vec<f32>> = obs.iter().map(|o| o.to_vec()).collect();
-    matrix(py, &rows, OBS_DIM)
+fn obs_array<'py>(py: Python<'py>, o: &Observation, v: ObsVersion) -> Bound<'py, PyArray1<f32>> {
+    v.vec(o).into_pyarray(py)
+}
+
+fn obs_matrix<'py>(
+    py: Python<'py>,
+    obs: &[Observation],
+    v: ObsVersion,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let rows: Vec<Vec<f32>> = obs.iter().map(|o| v.vec(o)).collect();
+    matrix(py, &rows, v.dim())
 }
 
 fn info_dict<'py>(
@@ -190,6 +231,7 @@ fn info_dict<'py>(
     d.set_item("max_joint_error", i.max_joint_error)?;
     d.set_item("cross_track", r.observation.cross_track)?;
     d.set_item("roughness", r.observation.roughness)?;
+    d.set_item("obstacle_ahead", r.observation.obstacle_ahead)?;
     d.set_item("curvature_cmd", r.observation.curvature_cmd)?;
     d.set_item("params", params.to_vec().into_pyarray(py))?;
     Ok(d)
@@ -205,26 +247,31 @@ fn action_slice(a: &PyReadonlyArray1<'_, f64>) -> PyResult<Vec<f64>> {
 #[pyclass(module = "hexcpg._core")]
 pub(crate) struct EpisodeHandle {
     pub(crate) inner: Mutex<Episode>,
+    version: ObsVersion,
 }
 
 #[pymethods]
 impl EpisodeHandle {
-    /// Resets an episode with `seed` and a JSON `EpisodeConfig`.
+    /// Resets an episode with `seed` and a JSON `EpisodeConfig`; its observations are
+    /// `HexCPG-v<version>`'s (0 or 1).
     #[new]
-    fn new(py: Python<'_>, seed: u64, config_json: &str) -> PyResult<Self> {
+    #[pyo3(signature = (seed, config_json, version=0))]
+    fn new(py: Python<'_>, seed: u64, config_json: &str, version: u32) -> PyResult<Self> {
+        let version = ObsVersion::new(version)?;
         let cfg = parse_config(config_json)?;
         let (ep, _) = detach(py, || Episode::reset(seed, &cfg))?.map_err(verr)?;
         Ok(EpisodeHandle {
             inner: Mutex::new(ep),
+            version,
         })
     }
 
-    /// The current observation (float32, length `OBS_DIM`).
+    /// The current observation (float32, length `OBS_DIM`, or `OBS_DIM_V1` for version 1).
     fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f32>>> {
         // The lock is taken and released inside `detach`, so a thread waiting for it never
         // holds the GIL that the lock's owner needs back.
         let o = detach(py, || lock(&self.inner).map(|g| g.observe()))??;
-        Ok(obs_array(py, &o))
+        Ok(obs_array(py, &o, self.version))
     }
 
     /// Steps with an action in `[-1, 1]^18`; returns `(obs, reward, terminated, info)`.
@@ -315,7 +362,7 @@ impl EpisodeHandle {
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, Bound<'py, PyDict>)> {
         let r = detach(py, || lock(&self.inner).map(|mut g| g.step(&params)))??.map_err(verr)?;
         Ok((
-            obs_array(py, &r.observation),
+            obs_array(py, &r.observation, self.version),
             r.reward,
             r.terminated,
             info_dict(py, &r, &params)?,
@@ -328,30 +375,36 @@ impl EpisodeHandle {
 struct BatchHandle {
     inner: Mutex<BatchEpisodes>,
     initial: Mutex<Vec<Observation>>,
+    version: ObsVersion,
 }
 
 #[pymethods]
 impl BatchHandle {
-    /// One episode per `(seed, config_json)` on `threads` threads (0 = one per core).
+    /// One episode per `(seed, config_json)` on `threads` threads (0 = one per core); the
+    /// observations are `HexCPG-v<version>`'s (0 or 1).
     #[new]
+    #[pyo3(signature = (seeds, config_jsons, threads, version=0))]
     fn new(
         py: Python<'_>,
         seeds: Vec<u64>,
         config_jsons: Vec<String>,
         threads: usize,
+        version: u32,
     ) -> PyResult<Self> {
+        let version = ObsVersion::new(version)?;
         let cfgs = parse_configs(&config_jsons)?;
         let (b, obs) =
             detach(py, || BatchEpisodes::from_seeds(&seeds, &cfgs, threads))?.map_err(verr)?;
         Ok(BatchHandle {
             inner: Mutex::new(b),
             initial: Mutex::new(obs),
+            version,
         })
     }
 
     /// Observations at construction, shape `(n, OBS_DIM)`.
     fn initial_observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        obs_matrix(py, &lock(&self.initial)?)
+        obs_matrix(py, &lock(&self.initial)?, self.version)
     }
 
     /// Steps the episodes at `indices`, each with its row of `actions` (`(k, 18)` in
@@ -389,7 +442,7 @@ impl BatchHandle {
             .map(|(r, p)| info_dict(py, r, p))
             .collect::<PyResult<Vec<_>>>()?;
         Ok((
-            obs_matrix(py, &obs)?,
+            obs_matrix(py, &obs, self.version)?,
             rewards.into_pyarray(py),
             terms.into_pyarray(py),
             infos,
@@ -409,7 +462,7 @@ impl BatchHandle {
             lock(&self.inner).map(|mut g| g.reset_each(&indices, &seeds, &cfgs))
         })??
         .map_err(verr)?;
-        obs_matrix(py, &obs)
+        obs_matrix(py, &obs, self.version)
     }
 
     /// Number of episodes.
@@ -463,10 +516,15 @@ fn param_names() -> Vec<&'static str> {
     CPG_PARAM_NAMES.to_vec()
 }
 
-/// Names of the observation entries.
+/// Names of the observation entries of `HexCPG-v<version>` (0 or 1).
 #[pyfunction]
-fn obs_names() -> Vec<&'static str> {
-    OBS_NAMES.to_vec()
+#[pyo3(signature = (version=0))]
+fn obs_names(version: u32) -> PyResult<Vec<&'static str>> {
+    let mut names = OBS_NAMES.to_vec();
+    if ObsVersion::new(version)?.dim() == OBS_DIM_V1 {
+        names.push(OBS_OBSTACLE_AHEAD_NAME);
+    }
+    Ok(names)
 }
 
 /// Names of the 9 PGM parameters (`a1, a2, b, h, k1..k5`).
@@ -581,6 +639,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ga::sweep_config, m)?)?;
     m.add_function(wrap_pyfunction!(ga::default_sweep_config_json, m)?)?;
     m.add("OBS_DIM", OBS_DIM)?;
+    m.add("OBS_DIM_V1", OBS_DIM_V1)?;
+    m.add("OBS_OBSTACLE_AHEAD", OBS_OBSTACLE_AHEAD)?;
     m.add("OBS_CURVATURE", OBS_CURVATURE)?;
     m.add("OBS_ROUGHNESS", OBS_ROUGHNESS)?;
     m.add("OBS_MODEL", (OBS_MODEL.start, OBS_MODEL.end))?;

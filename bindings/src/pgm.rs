@@ -2,11 +2,13 @@
 //! `hexcpg.PGMPolicy`) and the evaluation's episode list ([`evaluation_episodes`]), so Python
 //! code replays exactly the episodes of `hexcpg evaluate`.
 
+use hexcpg_env::obs_layout::{OBS_DIM_V1, OBS_OBSTACLE_AHEAD};
 use hexcpg_env::params::{CpgParams, PgmParams, NUM_PGM_PARAMS};
 use hexcpg_env::robot::RobotModel;
-use hexcpg_policy::control::{observation_context, Decision, PgmController};
+use hexcpg_env::Observation;
+use hexcpg_policy::control::{Decision, PgmController};
 use hexcpg_policy::eval::{self, EvalTerrain, PathSpec};
-use hexcpg_policy::pgm::PgmModel;
+use hexcpg_policy::pgm::{PgmModel, TerrainDescriptor};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
@@ -22,6 +24,22 @@ type Candidate = (Vec<f64>, f64, f64);
 #[pyclass(module = "hexcpg._core")]
 pub struct PgmCore {
     model: PgmModel,
+}
+
+impl PgmCore {
+    /// The observations of `obs` (`HexCPG-v0` or `v1` rows); a model that reads the obstacle
+    /// ahead `H` needs `v1`'s, and `ValueError` says so.
+    fn observations(&self, obs: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<Observation>> {
+        if self.model.report.config.descriptor == TerrainDescriptor::ObstacleAhead
+            && obs.shape()[1] != OBS_DIM_V1
+        {
+            return Err(verr(format!(
+                "observation: this model reads the obstacle ahead H (entry {OBS_OBSTACLE_AHEAD} of HexCPG-v1's observation): expected shape (n, {OBS_DIM_V1}), got {:?}",
+                obs.shape()
+            )));
+        }
+        observations_of(obs, "observation")
+    }
 }
 
 #[pymethods]
@@ -52,7 +70,7 @@ impl PgmCore {
         Bound<'py, PyArray2<f64>>,
         Bound<'py, PyArray1<bool>>,
     )> {
-        let rows = observations_of(&obs, "observation")?;
+        let rows = self.observations(&obs)?;
         let n = rows.len();
         if state.shape() != [n, NUM_PGM_PARAMS] {
             return Err(verr(format!(
@@ -84,7 +102,7 @@ impl PgmCore {
                 .map(|(o, cur)| {
                     PgmController::decide(
                         model,
-                        &observation_context(o),
+                        &model.context_of(o),
                         cur.as_ref(),
                         beam_width,
                         switch_margin,
@@ -113,13 +131,13 @@ impl PgmCore {
         if !(1..=1000).contains(&k) {
             return Err(verr(format!("k = {k} is out of range [1, 1000]")));
         }
-        let rows = observations_of(&obs, "observation")?;
+        let rows = self.observations(&obs)?;
         let model = &self.model;
         detach(py, || {
             rows.iter()
                 .map(|o| {
                     model
-                        .beam_search(&observation_context(o), k)
+                        .beam_search(&model.context_of(o), k)
                         .into_iter()
                         .map(|c| (c.params.to_vec(), c.probability, c.log_prob))
                         .collect()

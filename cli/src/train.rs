@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
-use hexcpg_policy::pgm::{train, Behaviour, RoughnessLabel, TrainConfig};
+use hexcpg_policy::pgm::{train, Behaviour, RoughnessLabel, TerrainDescriptor, TrainConfig};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
@@ -36,6 +36,9 @@ pub struct TrainArgs {
     /// Which roughness labels a record's terrain E: height-mean (the mean measured E of the dataset's records with its obstacle height) or measured (the record's own, the paper's label).
     #[arg(long, default_value = "height-mean")]
     roughness_label: String,
+    /// The terrain descriptor the model conditions on: roughness (E, the mean height around the body; HexCPG-v0) or obstacle-ahead (H, the tallest terrain in the footprint ahead, labelled by the record's obstacle height; HexCPG-v1).
+    #[arg(long, default_value = "roughness")]
+    descriptor: String,
     /// Leave out records that fell on more than this fraction of their fields (the validation's when the record has one, else the GA's), in [0, 1].
     #[arg(long, default_value_t = TrainConfig::default().max_fell_fraction, allow_hyphen_values = true)]
     max_fell_fraction: f64,
@@ -52,6 +55,8 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         behaviour: Behaviour::parse(&a.behaviour).map_err(|e| format!("--behaviour: {e}"))?,
         roughness_label: RoughnessLabel::parse(&a.roughness_label)
             .map_err(|e| format!("--roughness-label: {e}"))?,
+        descriptor: TerrainDescriptor::parse(&a.descriptor)
+            .map_err(|e| format!("--descriptor: {e}"))?,
         max_fell_fraction: a.max_fell_fraction,
         ..Default::default()
     };

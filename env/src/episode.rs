@@ -71,6 +71,11 @@ pub struct Observation {
     pub curvature_cmd: f64,
     /// Terrain roughness `E` (m) from the height map.
     pub roughness: f64,
+    /// The obstacle ahead `H` (m): the tallest terrain in the footprint ahead of the body
+    /// ([`HeightMap::obstacle_ahead_at`]); entry 29 of `HexCPG-v1`'s vector
+    /// ([`Observation::to_vec_v1`]), not part of `v0`'s.
+    #[serde(default)]
+    pub obstacle_ahead: f64,
     /// Robot model features `M` ([`crate::robot::RobotModel::features`]).
     pub model: [f64; 4],
     /// Body roll (rad).
@@ -609,11 +614,11 @@ impl Episode {
         let t0 = self.profile.map(|_| Instant::now());
         let (reward, info) = self.advance_blind(params);
         let t1 = self.profile.map(|_| Instant::now());
-        let roughness = self.roughness();
+        let terrain = self.terrain_features();
         if let (Some(p), Some(t1)) = (&mut self.profile, t1) {
             p.sensing_s += t1.elapsed().as_secs_f64();
         }
-        let observation = self.observation(roughness);
+        let observation = self.observation(terrain);
         if let (Some(p), Some(t0)) = (&mut self.profile, t0) {
             p.total_s += t0.elapsed().as_secs_f64();
         }
@@ -805,25 +810,27 @@ impl Episode {
         }
     }
 
-    /// The roughness `E` around the body: the ray casts of the height map's cells within the
-    /// roughness radius ([`HeightMap::roughness_at`]).
-    fn roughness(&self) -> f64 {
+    /// The terrain seen from the body now: the roughness `E` (the ray casts of the height
+    /// map's cells within the roughness radius, [`HeightMap::roughness_at`]) and the obstacle
+    /// ahead `H` ([`HeightMap::obstacle_ahead_at`]).
+    fn terrain_features(&self) -> (f64, f64) {
         let p = self.body_pose();
-        HeightMap::roughness_at(
-            &self.config.heightmap,
-            [p.x, p.y],
-            RayScene::of(&self.world),
+        let scene = RayScene::of(&self.world);
+        let hm = &self.config.heightmap;
+        (
+            HeightMap::roughness_at(hm, [p.x, p.y], scene),
+            HeightMap::obstacle_ahead_at(hm, [p.x, p.y], p.yaw, scene),
         )
     }
 
-    /// Builds the observation (roughness from the height map, Pure Pursuit, body state,
-    /// phases).
+    /// Builds the observation (roughness and the obstacle ahead from the height map, Pure
+    /// Pursuit, body state, phases).
     pub fn observe(&self) -> Observation {
-        self.observation(self.roughness())
+        self.observation(self.terrain_features())
     }
 
-    /// The observation, given the roughness `E` measured now.
-    fn observation(&self, roughness: f64) -> Observation {
+    /// The observation, given the roughness `E` and the obstacle ahead `H` measured now.
+    fn observation(&self, (roughness, obstacle_ahead): (f64, f64)) -> Observation {
         let rb = &self.world.bodies[self.robot.body];
         let pose = self.body_pose();
         let xy = V2::new(pose.x, pose.y);
@@ -840,6 +847,7 @@ impl Episode {
         Observation {
             curvature_cmd,
             roughness,
+            obstacle_ahead,
             model: self.config.robot.features(),
             roll: pose.roll,
             pitch: pose.pitch,

@@ -1,6 +1,9 @@
 //! Where each quantity sits in the flat observation vector ([`Observation::to_vec`], names
 //! [`OBS_NAMES`]), and the way back from such a vector to an [`Observation`], so that code
 //! holding the vector (a Python policy, a batch) can run the Rust controllers on it.
+//!
+//! `HexCPG-v0`'s vector has [`OBS_DIM`] entries; `HexCPG-v1`'s ([`Observation::to_vec_v1`])
+//! appends the obstacle ahead `H` as entry [`OBS_OBSTACLE_AHEAD`], [`OBS_DIM_V1`] in all.
 
 use std::ops::Range;
 
@@ -13,6 +16,13 @@ use crate::params::NUM_LEGS;
 /// below it; a blow-up is caught before it reaches the observation). The Python observation
 /// space is `Box(-OBS_BOUND, OBS_BOUND)`.
 pub const OBS_BOUND: f32 = 1000.0;
+
+/// Length of `HexCPG-v1`'s vector ([`Observation::to_vec_v1`]): `v0`'s and `H`.
+pub const OBS_DIM_V1: usize = OBS_DIM + 1;
+/// Index of the obstacle ahead `H` (m) in `HexCPG-v1`'s vector.
+pub const OBS_OBSTACLE_AHEAD: usize = OBS_DIM;
+/// Name of entry [`OBS_OBSTACLE_AHEAD`] of `HexCPG-v1`'s vector.
+pub const OBS_OBSTACLE_AHEAD_NAME: &str = "obstacle_ahead_H";
 
 /// Index of the commanded curvature `B` (1/m).
 pub const OBS_CURVATURE: usize = 0;
@@ -62,18 +72,39 @@ impl Observation {
         v
     }
 
+    /// `HexCPG-v1`'s flat float64 vector: [`Observation::to_f64_vec`] and the obstacle ahead
+    /// `H` ([`OBS_DIM_V1`] entries).
+    pub fn to_f64_vec_v1(&self) -> Vec<f64> {
+        let mut v = self.to_f64_vec();
+        v.push(self.obstacle_ahead);
+        v
+    }
+
+    /// `HexCPG-v1`'s flat float32 vector: [`Observation::to_f64_vec_v1`] rounded.
+    pub fn to_vec_v1(&self) -> Vec<f32> {
+        self.to_f64_vec_v1().into_iter().map(|x| x as f32).collect()
+    }
+
     /// The observation of a flat vector in the order of [`Observation::to_vec`] (length
-    /// [`OBS_DIM`], finite entries); each leg's phase is `atan2(sin, cos)` of its pair.
+    /// [`OBS_DIM`]) or of [`Observation::to_vec_v1`] (length [`OBS_DIM_V1`]), finite entries;
+    /// each leg's phase is `atan2(sin, cos)` of its pair. A `v0` vector has no `H`: it reads
+    /// as 0 (flat ahead), so a controller that needs `H` checks the vector's length first.
     pub fn from_slice(v: &[f64]) -> Result<Observation, ConfigError> {
-        if v.len() != OBS_DIM {
+        if v.len() != OBS_DIM && v.len() != OBS_DIM_V1 {
             return Err(ConfigError::invalid(
                 "observation",
-                format!("expected {OBS_DIM} values, got {}", v.len()),
+                format!(
+                    "expected {OBS_DIM} (HexCPG-v0) or {OBS_DIM_V1} (HexCPG-v1) values, got {}",
+                    v.len()
+                ),
             ));
         }
         if let Some(i) = v.iter().position(|x| !x.is_finite()) {
             return Err(ConfigError::NotFinite {
-                field: format!("observation[{i}] ({})", OBS_NAMES[i]),
+                field: format!(
+                    "observation[{i}] ({})",
+                    OBS_NAMES.get(i).copied().unwrap_or(OBS_OBSTACLE_AHEAD_NAME)
+                ),
                 value: v[i],
             });
         }
@@ -84,6 +115,7 @@ impl Observation {
         Ok(Observation {
             curvature_cmd: v[OBS_CURVATURE],
             roughness: v[OBS_ROUGHNESS],
+            obstacle_ahead: v.get(OBS_OBSTACLE_AHEAD).copied().unwrap_or(0.0),
             model: [m[0], m[1], m[2], m[3]],
             roll: v[OBS_ROLL],
             pitch: v[OBS_PITCH],
@@ -109,6 +141,7 @@ mod tests {
         let o = Observation {
             curvature_cmd: 0.4,
             roughness: 0.02,
+            obstacle_ahead: 0.07,
             model: [1.1, 2.0 / 6.0, 0.3, 1.0],
             roll: 0.01,
             pitch: -0.02,
@@ -145,15 +178,26 @@ mod tests {
         assert!(OBS_NAMES[OBS_MODEL].iter().all(|n| n.starts_with("M_")));
         assert_eq!(OBS_NAMES[OBS_CROSS_TRACK], "cross_track");
         assert_eq!(OBS_NAMES[OBS_PHASES.start], "cos_phase_0");
+        // v1 appends H; v0's vector reads it as 0.
+        let v1 = o.to_f64_vec_v1();
+        assert_eq!(v1.len(), OBS_DIM_V1);
+        assert_eq!(v1[..OBS_DIM], wide[..]);
+        assert_eq!(v1[OBS_OBSTACLE_AHEAD], 0.07);
+        assert_eq!(Observation::from_slice(&v1).unwrap().obstacle_ahead, 0.07);
+        assert_eq!(Observation::from_slice(&wide).unwrap().obstacle_ahead, 0.0);
     }
 
     #[test]
     fn bad_vectors_name_the_problem() {
         let e = Observation::from_slice(&[0.0; 3]).unwrap_err().to_string();
-        assert!(e.contains("expected 29 values, got 3"), "{e}");
+        assert!(e.contains("expected 29 (HexCPG-v0) or 30 (HexCPG-v1) values, got 3"), "{e}");
         let mut v = vec![0.0; OBS_DIM];
         v[OBS_ROUGHNESS] = f64::NAN;
         let e = Observation::from_slice(&v).unwrap_err().to_string();
         assert!(e.contains("observation[1] (roughness_E)"), "{e}");
+        let mut v = vec![0.0; OBS_DIM_V1];
+        v[OBS_OBSTACLE_AHEAD] = f64::INFINITY;
+        let e = Observation::from_slice(&v).unwrap_err().to_string();
+        assert!(e.contains("observation[29] (obstacle_ahead_H)"), "{e}");
     }
 }

@@ -1,5 +1,6 @@
 //! Simulated sensing (docs/design.md section 4): a 2.5D height map from downward ray casts (a stand-in
-//! for the on-board depth camera) and the paper's terrain-roughness estimate `E`.
+//! for the on-board depth camera), the paper's terrain-roughness estimate `E`, and the obstacle
+//! ahead `H` (the tallest terrain in the footprint ahead of the body, `HexCPG-v1`).
 
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -19,6 +20,12 @@ pub struct HeightMapConfig {
     pub roughness_radius: f64,
     /// Height (m) from which the rays are cast downward. Default 1.0.
     pub ray_height: f64,
+    /// Length (m) ahead of the body centre, along its heading, of the footprint over which the
+    /// obstacle ahead `H` is the tallest cell. Default 1.0 (Pure Pursuit's look-ahead).
+    pub ahead_length: f64,
+    /// Half width (m), across the heading, of that footprint. Default 0.4 (the feet's lateral
+    /// reach: hip 0.15 m + coxa 0.08 m + neutral reach 0.16 m).
+    pub ahead_half_width: f64,
 }
 
 impl Default for HeightMapConfig {
@@ -28,6 +35,8 @@ impl Default for HeightMapConfig {
             half_extent: 0.5,
             roughness_radius: 0.5,
             ray_height: 1.0,
+            ahead_length: 1.0,
+            ahead_half_width: 0.4,
         }
     }
 }
@@ -43,7 +52,9 @@ impl HeightMapConfig {
             0.0,
             5.0,
         )?;
-        ConfigError::check_range("heightmap.ray_height", self.ray_height, 0.2, 10.0)
+        ConfigError::check_range("heightmap.ray_height", self.ray_height, 0.2, 10.0)?;
+        ConfigError::check_range("heightmap.ahead_length", self.ahead_length, 0.0, 5.0)?;
+        ConfigError::check_range("heightmap.ahead_half_width", self.ahead_half_width, 0.0, 5.0)
     }
 }
 
@@ -154,6 +165,36 @@ impl HeightMap {
             mean_height_within(grid, center, config.roughness_radius, |_, _, x, y| {
                 cast(x, y)
             })
+        })
+    }
+
+    /// The obstacle ahead `H` (m): the tallest terrain height under the cells of a body-aligned
+    /// grid (the map's cell size) that covers `x` in `(0, ahead_length]` along the heading `yaw`
+    /// and `y` in `[-ahead_half_width, ahead_half_width]` across it, from `center`; 0 when no
+    /// ray hits. It sees the box the legs will meet, where `E` averages it with the free
+    /// ground around the body.
+    pub fn obstacle_ahead_at(
+        config: &HeightMapConfig,
+        center: [f64; 2],
+        yaw: f64,
+        scene: RayScene,
+    ) -> f64 {
+        let along = (config.ahead_length / config.cell).round() as i64;
+        let across = (config.ahead_half_width / config.cell).round() as i64;
+        let (s, c) = yaw.sin_cos();
+        scene.with_terrain_rays(config.ray_height, |cast| {
+            let mut top = 0.0f64;
+            for i in 1..=along {
+                for j in -across..=across {
+                    let (u, v) = (i as f64 * config.cell, j as f64 * config.cell);
+                    let x = center[0] + c * u - s * v;
+                    let y = center[1] + s * u + c * v;
+                    if let Some(h) = cast(x, y) {
+                        top = top.max(h as f64);
+                    }
+                }
+            }
+            top
         })
     }
 

@@ -342,6 +342,23 @@ fn height_map_sees_boxes_and_roughness_follows() {
         let e = HeightMap::roughness_at(&cfg, center, scene);
         assert_eq!(e, map.roughness(center, radius));
     }
+    // H: the box (x 0.2..0.4) is ahead when facing +x, behind when facing -x, beside when
+    // facing +y (0.3 m to the right, inside the 0.4 m half width) and out of a 0.1 m wide
+    // footprint facing +y.
+    let h = |center: [f64; 2], yaw: f64, cfg: &HeightMapConfig| {
+        HeightMap::obstacle_ahead_at(cfg, center, yaw, scene)
+    };
+    assert!((h([0.0, 0.0], 0.0, &cfg) - 0.05).abs() < 1e-4);
+    assert_eq!(h([0.0, 0.0], std::f64::consts::PI, &cfg), 0.0);
+    assert!((h([0.0, 0.0], std::f64::consts::FRAC_PI_2, &cfg) - 0.05).abs() < 1e-4);
+    let narrow = HeightMapConfig {
+        ahead_half_width: 0.1,
+        ..cfg
+    };
+    assert_eq!(h([0.0, 0.0], std::f64::consts::FRAC_PI_2, &narrow), 0.0);
+    // Beyond the footprint's length: 1.5 m behind the box's far edge sees nothing.
+    assert_eq!(h([-1.2, 0.0], 0.0, &cfg), 0.0);
+    assert!((h([-0.7, 0.0], 0.0, &cfg) - 0.05).abs() < 1e-4);
 }
 
 #[test]
@@ -360,6 +377,29 @@ fn roughness_is_zero_on_flat_ground_and_positive_on_obstacles() {
         }
     }
     assert!(e > 0.0);
+}
+
+#[test]
+fn the_obstacle_ahead_is_zero_on_flat_ground_and_the_field_height_on_obstacles() {
+    let (_, o) = Episode::reset(0, &EpisodeConfig::default()).unwrap();
+    assert_eq!(o.obstacle_ahead, 0.0);
+    let cfg = EpisodeConfig {
+        terrain: TerrainConfig::obstacles(0.05, 2.0),
+        ..Default::default()
+    };
+    let (mut seen, mut n) = (0, 0);
+    for seed in 0..5 {
+        let (mut ep, _) = Episode::reset(seed, &cfg).unwrap();
+        for _ in 0..10 {
+            let h = ep.step(&tripod()).unwrap().observation.obstacle_ahead;
+            // Either free ground ahead or a box of the field's one height (an f32 ray hit).
+            assert!(h == 0.0 || (h - 0.05).abs() < 1e-4, "H = {h}");
+            seen += usize::from(h > 0.0);
+            n += 1;
+        }
+    }
+    // At 2 boxes per m^2 a box is in the 1 m x 0.8 m footprint most of the time.
+    assert!(seen * 2 > n, "H > 0 in {seen} of {n} periods");
 }
 
 #[test]

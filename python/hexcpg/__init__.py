@@ -1,10 +1,14 @@
 """hexcpg: an 18-joint hexapod driven by a task-space CPG, simulated in Rust (rapier3d).
 
-Importing the package registers ``HexCPG-v0`` with Gymnasium::
+Importing the package registers ``HexCPG-v0`` and ``HexCPG-v1`` with Gymnasium::
 
     import gymnasium, hexcpg
     env = gymnasium.make("HexCPG-v0", task="path", terrain="obstacles")
     vec = gymnasium.make_vec("HexCPG-v0", num_envs=4, vectorization_mode="vector_entry_point")
+
+``HexCPG-v1`` (``HexCPGEnvV1``) is the same environment with the obstacle ahead ``H`` appended
+to the observation (entry 29), the terrain input of models trained with
+``hexcpg train --descriptor obstacle-ahead``.
 
 and ``HexCPGRemote-v0``, the same env served by ``hexcpg serve`` (dm_env_rpc over gRPC; the
 extra ``hexcpg[server]``)::
@@ -15,9 +19,9 @@ extra ``hexcpg[server]``)::
 import gymnasium
 
 from . import _core
-from .env import HexCPGEnv
+from .env import HexCPGEnv, HexCPGEnvV1
 from .pgm import PGMPolicy
-from .vector import HexCPGVectorEnv
+from .vector import HexCPGVectorEnv, HexCPGVectorEnvV1
 
 # The genetic algorithm (Rust): ask/tell, the batch evaluator, the sweep of ``hexcpg ga``.
 GeneticAlgorithm = _core.GeneticAlgorithm
@@ -28,7 +32,9 @@ sweep_config = _core.sweep_config
 
 __all__ = [
     "HexCPGEnv",
+    "HexCPGEnvV1",
     "HexCPGVectorEnv",
+    "HexCPGVectorEnvV1",
     "PGMPolicy",
     "GeneticAlgorithm",
     "GASweep",
@@ -46,6 +52,14 @@ if "HexCPG-v0" not in gymnasium.registry:
         id="HexCPG-v0",
         entry_point="hexcpg.env:HexCPGEnv",
         vector_entry_point="hexcpg.vector:HexCPGVectorEnv",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )
+
+if "HexCPG-v1" not in gymnasium.registry:
+    gymnasium.register(
+        id="HexCPG-v1",
+        entry_point="hexcpg.env:HexCPGEnvV1",
+        vector_entry_point="hexcpg.vector:HexCPGVectorEnvV1",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
 

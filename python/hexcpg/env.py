@@ -1,4 +1,5 @@
-"""The Gymnasium environment ``HexCPG-v0``."""
+"""The Gymnasium environments ``HexCPG-v0`` and ``HexCPG-v1`` (v0's observation and the
+obstacle ahead ``H``)."""
 
 from __future__ import annotations
 
@@ -25,6 +26,9 @@ ROBOTS = {name: json.loads(_core.robot_preset_json(name)) for name in _core.ROBO
 #: Names of the observation entries, in order (Rust ``OBS_NAMES``); ``_core.OBS_CURVATURE``,
 #: ``_core.OBS_ROUGHNESS`` and ``slice(*_core.OBS_MODEL)`` index ``B``, ``E`` and ``M``.
 OBS_NAMES = tuple(_core.obs_names())
+#: Names of ``HexCPG-v1``'s observation entries: ``OBS_NAMES`` and ``"obstacle_ahead_H"``
+#: (index ``_core.OBS_OBSTACLE_AHEAD``).
+OBS_NAMES_V1 = tuple(_core.obs_names(1))
 #: Observation bound (Rust ``OBS_BOUND``): finite (Gymnasium warns on infinite boxes); every
 #: observation lies within it.
 OBS_BOUND = float(_core.OBS_BOUND)
@@ -102,15 +106,17 @@ def check_action(action: Any, n: int | None = None) -> np.ndarray:
 
 
 def observation_batch(observation: Any) -> tuple[np.ndarray, bool]:
-    """An observation ``(OBS_DIM,)`` or a batch ``(n, OBS_DIM)`` as a contiguous float64 batch,
+    """An observation ``(OBS_DIM,)`` or a batch ``(n, OBS_DIM)`` (``HexCPG-v0``; ``OBS_DIM_V1``
+    for ``HexCPG-v1``) as a contiguous float64 batch,
     and whether it was a single one; ``TypeError``/``ValueError`` name the problem (the values
     themselves are checked in Rust)."""
     obs = _real_array("observation", observation)
     single = obs.ndim == 1
     if single:
         obs = obs[None, :]
-    if obs.ndim != 2 or obs.shape[1] != _core.OBS_DIM:
-        raise ValueError(f"observation must have shape ({_core.OBS_DIM},) or (n, {_core.OBS_DIM}), "
+    if obs.ndim != 2 or obs.shape[1] not in (_core.OBS_DIM, _core.OBS_DIM_V1):
+        raise ValueError(f"observation must have shape ({_core.OBS_DIM},) or (n, {_core.OBS_DIM}) (HexCPG-v0), "
+                         f"or ({_core.OBS_DIM_V1},) or (n, {_core.OBS_DIM_V1}) (HexCPG-v1), "
                          f"got {np.shape(observation)}")
     return np.ascontiguousarray(obs), single
 
@@ -225,6 +231,11 @@ class HexCPGEnv(gym.Env):
     | 14 | heading error (path tangent minus body yaw) | rad |
     | 15, 16 | Pure Pursuit look-ahead point (1 m) in the body frame | m |
     | 17-28 | cos and sin of each leg's CPG phase, leg order RF, RM, RH, LH, LM, LF | - |
+    | 29 | ``HexCPG-v1`` only: the obstacle ahead H, the tallest terrain in the footprint 1 m ahead of the body centre and 0.4 m to either side (``config["heightmap"]["ahead_length"]``, ``"ahead_half_width"``) | m |
+
+    ``HexCPG-v1`` (``HexCPGEnvV1``) is this environment with entry 29 appended:
+    ``Box(-1000, 1000, (30,), float32)``, names ``OBS_NAMES_V1``; everything else is the same,
+    bit for bit. ``info["obstacle_ahead"]`` holds ``H`` in both versions.
 
     ## Rewards
     The increment over the period of the paper's fitness: the line integral of the body's
@@ -291,7 +302,11 @@ class HexCPGEnv(gym.Env):
     | version | what |
     |---|---|
     | ``v0`` | the environment as documented here; rendering options (cameras, sizes, ``"rgb_array_list"``) are additions that change no observation, reward or dynamics |
+    | ``v1`` | the observation gains entry 29, the obstacle ahead ``H`` (the terrain descriptor of PGM models trained with ``hexcpg train --descriptor obstacle-ahead``); dynamics, rewards, episode ends and entries 0-28 are v0's |
     """
+
+    #: The observation vector's version (``HexCPG-v0``).
+    _OBS_VERSION = 0
 
     metadata = {"render_modes": ["rgb_array", "rgb_array_list"], "render_fps": 30}
 
@@ -342,7 +357,8 @@ class HexCPGEnv(gym.Env):
         per_step = max(1, round(1.0 / self._control_period))
         self.metadata = dict(self.metadata, render_fps=fps if render_mode == "rgb_array_list" else per_step)
         self.action_space = spaces.Box(-1.0, 1.0, (18,), np.float32)
-        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (_core.OBS_DIM,), np.float32)
+        dim = _core.OBS_DIM_V1 if self._OBS_VERSION == 1 else _core.OBS_DIM
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (dim,), np.float32)
         self._ep: _core.EpisodeHandle | None = None
         self._last_params = None
 
@@ -363,7 +379,7 @@ class HexCPGEnv(gym.Env):
         opts = self._options(options)
         super().reset(seed=seed)
         ep_seed, cfg = self._episode_spec(opts, self.np_random)
-        self._ep = _core.EpisodeHandle(ep_seed, cfg)
+        self._ep = _core.EpisodeHandle(ep_seed, cfg, self._OBS_VERSION)
         if self.render_mode == "rgb_array_list":
             self._ep.record_frames(self._render_fps)
         self._last_params = None
@@ -409,3 +425,16 @@ class HexCPGEnv(gym.Env):
 
     def close(self):
         self._ep = None
+
+
+class HexCPGEnvV1(HexCPGEnv):
+    """``HexCPG-v1``: ``HexCPG-v0`` (:class:`HexCPGEnv`, whose docstring is the manual) with the
+    obstacle ahead ``H`` appended to the observation as entry 29, ``Box(-1000, 1000, (30,),
+    float32)``, names ``OBS_NAMES_V1``. ``H`` is the tallest terrain height under a
+    body-aligned grid of 0.05 m cells covering 1 m ahead of the body centre and 0.4 m to either
+    side (``config["heightmap"]["ahead_length"]`` and ``"ahead_half_width"``): the box the legs
+    will meet, where ``E`` averages it with the free ground around the body. Entries 0-28,
+    rewards, dynamics and episode ends are v0's, bit for bit.
+    """
+
+    _OBS_VERSION = 1

@@ -1,4 +1,5 @@
-"""The native vector env of ``HexCPG-v0``: all episodes step in Rust on threads, GIL released."""
+"""The native vector envs of ``HexCPG-v0`` and ``HexCPG-v1``: all episodes step in Rust on threads,
+GIL released."""
 
 from __future__ import annotations
 
@@ -9,10 +10,10 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from .env import HexCPGEnv, check_action, check_batch_args, check_seeds
+from .env import HexCPGEnv, HexCPGEnvV1, check_action, check_batch_args, check_seeds
 
 INFO_KEYS = ("reward_line_integral", "fell", "reached_goal", "cross_track", "roughness", "curvature_cmd",
-             "sim_time", "ik_clamps", "progress")
+             "sim_time", "ik_clamps", "progress", "obstacle_ahead")
 
 
 class HexCPGVectorEnv(VectorEnv):
@@ -27,6 +28,8 @@ class HexCPGVectorEnv(VectorEnv):
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    #: The single env's class (its observation version).
+    _ENV = HexCPGEnv
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, threads: int = 0, **kwargs):
         num_envs, max_episode_steps, threads = check_batch_args(num_envs, max_episode_steps, threads)
@@ -35,7 +38,7 @@ class HexCPGVectorEnv(VectorEnv):
         self.num_envs = num_envs
         self.max_episode_steps = max_episode_steps
         self._threads = threads
-        self._protos = [HexCPGEnv(**kwargs) for _ in range(self.num_envs)]
+        self._protos = [self._ENV(**kwargs) for _ in range(self.num_envs)]
         self.single_action_space = self._protos[0].action_space
         self.single_observation_space = self._protos[0].observation_space
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -43,7 +46,7 @@ class HexCPGVectorEnv(VectorEnv):
         self._batch: _core.BatchHandle | None = None
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
-        self._obs = np.zeros((self.num_envs, _core.OBS_DIM), dtype=np.float32)
+        self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, dtype=np.float32)
 
     def _specs(self, indices, options):
         specs = []
@@ -62,7 +65,7 @@ class HexCPGVectorEnv(VectorEnv):
         ep_seeds = [s for s, _ in specs]
         cfgs = [c for _, c in specs]
         if self._batch is None:
-            self._batch = _core.BatchHandle(ep_seeds, cfgs, self._threads)
+            self._batch = _core.BatchHandle(ep_seeds, cfgs, self._threads, self._ENV._OBS_VERSION)
             self._obs = np.array(self._batch.initial_observations())
         else:
             self._obs = np.array(self._batch.reset_each(idx, ep_seeds, cfgs))
@@ -108,3 +111,9 @@ class HexCPGVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs):
         self._batch = None
+
+
+class HexCPGVectorEnvV1(HexCPGVectorEnv):
+    """The native vector env of ``HexCPG-v1`` (:class:`HexCPGEnvV1`'s observation)."""
+
+    _ENV = HexCPGEnvV1

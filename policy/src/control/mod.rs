@@ -14,14 +14,14 @@
 //!   is the same law with the base gait `(a0, b, h)` that `hexcpg tune-tripod` chose
 //!   ([`TripodController::tuned`], `policy/data/tuned_tripod.json`).
 //! - [`OracleController`]: the GA dataset's record nearest to `(E, B)` for the robot's `M`
-//!   (a lookup instead of inference).
+//!   (a lookup instead of inference; on `(H, B)` beside a model trained on the obstacle ahead).
 
 use hexcpg_env::params::{CpgParams, Gait, PgmParams, A_RANGE, B_RANGE, H_RANGE, NUM_PGM_PARAMS};
 use hexcpg_env::{ConfigError, Observation};
 use serde::{Deserialize, Serialize};
 
 use crate::ga::dataset::{Dataset, Record};
-use crate::pgm::{var, Context, Evidence, PgmModel};
+use crate::pgm::{var, Context, Evidence, PgmModel, TerrainDescriptor};
 
 /// Steering gain `g` (m) of the tripod baseline's law `a1 = a0 (1 + g B)`, `a2 = a0 (1 - g B)`.
 ///
@@ -320,5 +320,27 @@ mod tests {
             .fold(f64::NEG_INFINITY, f64::max);
         assert_eq!(r.fitness, best);
         assert!(OracleController::new(&synthetic::dataset(0, 1)).is_err());
+    }
+
+    #[test]
+    fn oracle_on_the_obstacle_ahead_looks_up_by_obstacle_height() {
+        let mut ds = synthetic::dataset(60, 1);
+        for (i, r) in ds.records.iter_mut().enumerate() {
+            r.obstacle_height = [0.0, 0.05, 0.1][i % 3];
+            // E says the opposite of the height, so the two lookups disagree.
+            r.roughness = [0.01, 0.005, 0.0][i % 3];
+        }
+        let mut o = OracleController::with_descriptor(&ds, TerrainDescriptor::ObstacleAhead).unwrap();
+        let mut e = OracleController::new(&ds).unwrap();
+        let mut x = obs(0.0, 0.4);
+        x.obstacle_ahead = 0.1;
+        let by_h = o.act_pgm(&x);
+        let by_e = e.act_pgm(&x);
+        let rec = |p: &PgmParams| ds.records.iter().find(|r| r.pgm == *p).unwrap();
+        assert_eq!(rec(&by_h).obstacle_height, 0.1);
+        assert_eq!(rec(&by_e).obstacle_height, 0.1);
+        x.obstacle_ahead = 0.0;
+        assert_eq!(rec(&o.act_pgm(&x)).obstacle_height, 0.0);
+        assert_eq!(rec(&e.act_pgm(&x)).obstacle_height, 0.1);
     }
 }

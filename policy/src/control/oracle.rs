@@ -4,7 +4,9 @@ use super::*;
 
 /// The oracle: a nearest-neighbour lookup in the GA dataset.
 ///
-/// Distance in `(E, B)` with each axis divided by the dataset's standard deviation; among the
+/// Distance in `(E, B)` with each axis divided by the dataset's standard deviation (with the
+/// descriptor [`TerrainDescriptor::ObstacleAhead`]: in `(H, B)`, a record's `H` being its
+/// obstacle height); among the
 /// records of the nearest record's GA run (same obstacle height, curvature, robot and mirror
 /// flag: the individuals the GA kept for that situation) the fittest is returned. Only records
 /// whose model features equal the observation's `M` are used (all records when none match).
@@ -12,11 +14,20 @@ use super::*;
 pub struct OracleController<'a> {
     records: &'a [Record],
     scale: (f64, f64),
+    descriptor: TerrainDescriptor,
 }
 
 impl<'a> OracleController<'a> {
-    /// An oracle over a dataset (at least one record).
+    /// An oracle over a dataset (at least one record), on the roughness `E`.
     pub fn new(dataset: &'a Dataset) -> Result<Self, String> {
+        OracleController::with_descriptor(dataset, TerrainDescriptor::Roughness)
+    }
+
+    /// An oracle over a dataset (at least one record) on the given terrain descriptor.
+    pub fn with_descriptor(
+        dataset: &'a Dataset,
+        descriptor: TerrainDescriptor,
+    ) -> Result<Self, String> {
         let r = &dataset.records;
         if r.is_empty() {
             return Err("the oracle needs a dataset with at least one record".into());
@@ -31,10 +42,23 @@ impl<'a> OracleController<'a> {
                 1.0
             }
         };
+        let terrain = move |x: &Record| match descriptor {
+            TerrainDescriptor::Roughness => x.roughness,
+            TerrainDescriptor::ObstacleAhead => x.obstacle_height,
+        };
         Ok(OracleController {
             records: r,
-            scale: (sd(&|x| x.roughness), sd(&|x| x.curvature)),
+            scale: (sd(&terrain), sd(&|x| x.curvature)),
+            descriptor,
         })
+    }
+
+    /// A record's terrain descriptor: its roughness `E`, or its obstacle height as `H`.
+    fn terrain(&self, r: &Record) -> f64 {
+        match self.descriptor {
+            TerrainDescriptor::Roughness => r.roughness,
+            TerrainDescriptor::ObstacleAhead => r.obstacle_height,
+        }
     }
 
     /// The record chosen for a context.
@@ -42,7 +66,7 @@ impl<'a> OracleController<'a> {
         let any_match = self.records.iter().any(|r| r.model == ctx.model);
         let usable = |r: &&Record| !any_match || r.model == ctx.model;
         let dist = |r: &Record| {
-            ((r.roughness - ctx.roughness) / self.scale.0).powi(2)
+            ((self.terrain(r) - ctx.roughness) / self.scale.0).powi(2)
                 + ((r.curvature - ctx.curvature) / self.scale.1).powi(2)
         };
         let nearest = self
@@ -74,6 +98,10 @@ impl Controller for OracleController<'_> {
     fn reset(&mut self) {}
 
     fn act_pgm(&mut self, obs: &Observation) -> PgmParams {
-        self.lookup(&observation_context(obs)).pgm
+        let ctx = Context {
+            roughness: self.descriptor.of(obs),
+            ..observation_context(obs)
+        };
+        self.lookup(&ctx).pgm
     }
 }

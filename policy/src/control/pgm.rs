@@ -141,7 +141,7 @@ impl Controller for PgmController<'_> {
             let mut ev: Evidence = [None; NUM_PGM_PARAMS];
             ev[var::B] = Some(self.model.binnings[var::B].index(rule.b));
             let best = &self.model.beam_search_with_evidence(
-                &observation_context(obs),
+                &self.model.context_of(obs),
                 self.beam_width,
                 &ev,
             )[0];
@@ -156,7 +156,7 @@ impl Controller for PgmController<'_> {
         }
         let d = PgmController::decide(
             self.model,
-            &observation_context(obs),
+            &self.model.context_of(obs),
             self.current.as_ref(),
             self.beam_width,
             self.switch_margin,

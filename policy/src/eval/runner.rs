@@ -381,14 +381,16 @@ pub struct ControllerFactory<'a> {
 }
 
 impl<'a> ControllerFactory<'a> {
-    /// A factory for `settings`' controllers; the oracle is built from `dataset` when given.
+    /// A factory for `settings`' controllers; the oracle is built from `dataset` when given,
+    /// on the model's terrain descriptor (the PGM's evidence; `E` without a model).
     pub fn new(
         settings: &'a EvalSettings,
         model: Option<&'a PgmModel>,
         dataset: Option<&'a Dataset>,
     ) -> Result<Self, String> {
+        let descriptor = model.map_or(Default::default(), |m| m.report.config.descriptor);
         let oracle = match dataset {
-            Some(d) => Some(OracleController::new(d)?),
+            Some(d) => Some(OracleController::with_descriptor(d, descriptor)?),
             None => None,
         };
         Ok(ControllerFactory {

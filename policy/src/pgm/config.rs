@@ -29,6 +29,12 @@ pub struct TrainConfig {
     /// Which roughness of a record is its terrain `E`. Default [`RoughnessLabel::HeightMean`];
     /// [`RoughnessLabel::Measured`] is the paper's label.
     pub roughness_label: RoughnessLabel,
+    /// Which terrain descriptor is the context's terrain input: [`TerrainDescriptor::Roughness`]
+    /// (`E`, labelled per `roughness_label`; the default and the paper's) or
+    /// [`TerrainDescriptor::ObstacleAhead`] (`H`, labelled by the record's obstacle height;
+    /// `roughness_label` is then unused). The controller reads the same descriptor from each
+    /// observation.
+    pub descriptor: TerrainDescriptor,
     /// Records whose fraction of fields with a fall exceeds this are left out, in `[0, 1]`
     /// (1 = keep every record): the fraction of the record's validation on unseen fields
     /// (`hexcpg validate`) when it has one, else the GA's own. Default 0: only gaits that
@@ -74,6 +80,43 @@ pub enum RoughnessLabel {
     HeightMean,
 }
 
+/// The terrain descriptor a model conditions on: what labels a record in training and what
+/// the controller reads from an observation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TerrainDescriptor {
+    /// The paper's roughness `E`: the mean height within the roughness radius of the body
+    /// (`Observation::roughness`, `HexCPG-v0`).
+    #[default]
+    Roughness,
+    /// The obstacle ahead `H`: the tallest terrain in the footprint ahead of the body
+    /// (`Observation::obstacle_ahead`, entry 29 of `HexCPG-v1`), labelled in training by the
+    /// obstacle height of the record's GA run: the box the legs will meet, not its average
+    /// with the free ground around it.
+    ObstacleAhead,
+}
+
+impl TerrainDescriptor {
+    /// Parses `roughness` or `obstacle-ahead`.
+    pub fn parse(s: &str) -> Result<TerrainDescriptor, String> {
+        match s {
+            "roughness" => Ok(TerrainDescriptor::Roughness),
+            "obstacle-ahead" => Ok(TerrainDescriptor::ObstacleAhead),
+            other => Err(format!(
+                "unknown descriptor {other:?}; allowed: roughness, obstacle-ahead"
+            )),
+        }
+    }
+
+    /// The descriptor's value in an observation.
+    pub fn of(self, obs: &hexcpg_env::Observation) -> f64 {
+        match self {
+            TerrainDescriptor::Roughness => obs.roughness,
+            TerrainDescriptor::ObstacleAhead => obs.obstacle_ahead,
+        }
+    }
+}
+
 impl RoughnessLabel {
     /// Parses `measured` or `height-mean`.
     pub fn parse(s: &str) -> Result<RoughnessLabel, String> {
@@ -98,6 +141,7 @@ impl Default for TrainConfig {
             eval_every: 10,
             behaviour: Behaviour::Realized,
             roughness_label: RoughnessLabel::HeightMean,
+            descriptor: TerrainDescriptor::Roughness,
             max_fell_fraction: 0.0,
         }
     }
@@ -151,5 +195,15 @@ mod tests {
         );
         let e = RoughnessLabel::parse("mean").unwrap_err();
         assert!(e.contains("measured, height-mean"), "{e}");
+        assert_eq!(
+            TerrainDescriptor::parse("obstacle-ahead"),
+            Ok(TerrainDescriptor::ObstacleAhead)
+        );
+        assert_eq!(
+            TerrainDescriptor::parse("roughness"),
+            Ok(TerrainDescriptor::Roughness)
+        );
+        let e = TerrainDescriptor::parse("max").unwrap_err();
+        assert!(e.contains("roughness, obstacle-ahead"), "{e}");
     }
 }

@@ -8,7 +8,8 @@ pub const CONTEXT_DIM: usize = 6;
 /// The PGM's evidence about the situation: `C = (E, B, M)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Context {
-    /// Terrain roughness `E` (m).
+    /// The terrain descriptor (m): the roughness `E`, or the obstacle ahead `H` for a model
+    /// trained with [`super::TerrainDescriptor::ObstacleAhead`].
     pub roughness: f64,
     /// Desired curvature `B` (1/m, positive = left).
     pub curvature: f64,

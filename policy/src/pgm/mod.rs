@@ -47,7 +47,7 @@ mod train;
 
 pub use binning::{default_binnings, Binning};
 pub use candle::{candle_forward, candle_log_probs};
-pub use config::{Behaviour, RoughnessLabel, TrainConfig};
+pub use config::{Behaviour, RoughnessLabel, TerrainDescriptor, TrainConfig};
 pub use context::{Context, Normalisation, CONTEXT_DIM};
 pub use factor::{parents, var, Dense, Factor, HIDDEN_LAYERS, HIDDEN_UNITS};
 pub use model::{Candidate, Evidence, PgmModel, BEAM_STAGES, MODEL_FORMAT, MODEL_VERSION};

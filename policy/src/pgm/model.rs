@@ -62,6 +62,16 @@ pub const BEAM_STAGES: [&[usize]; 7] = [
 ];
 
 impl PgmModel {
+    /// The model's context of an observation: its terrain descriptor
+    /// ([`super::TrainConfig::descriptor`]), the commanded curvature `B` and the robot model `M`.
+    pub fn context_of(&self, obs: &hexcpg_env::Observation) -> Context {
+        Context {
+            roughness: self.report.config.descriptor.of(obs),
+            curvature: obs.curvature_cmd,
+            model: obs.model,
+        }
+    }
+
     /// Parses a model from JSON; any problem is "not a valid PGM model file: ...".
     pub fn from_json(text: &str) -> Result<PgmModel, String> {
         let m: PgmModel =

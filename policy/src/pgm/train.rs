@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::candle::{candle_err, candle_forward, candle_layers, evaluate_split, snapshot};
 use super::{
     default_binnings, parents, Behaviour, Binning, Context, Dense, Factor, Normalisation, PgmModel,
-    RoughnessLabel, TrainConfig, CONTEXT_DIM, HIDDEN_LAYERS, HIDDEN_UNITS, MODEL_FORMAT,
+    RoughnessLabel, TerrainDescriptor, TrainConfig, CONTEXT_DIM, HIDDEN_LAYERS, HIDDEN_UNITS, MODEL_FORMAT,
     MODEL_VERSION,
 };
 use crate::ga::dataset::{Dataset, Record};
@@ -204,8 +204,9 @@ pub fn train(
 }
 
 /// The records training uses: the dataset's with a fell fraction of at most
-/// `config.max_fell_fraction`, relabelled by [`relabel_roughness_by_height`] (against all of the
-/// dataset's records) with [`RoughnessLabel::HeightMean`]. An error if fewer than 2 remain.
+/// `config.max_fell_fraction`, their terrain input relabelled: by [`relabel_roughness_by_height`]
+/// (against all of the dataset's records) with [`RoughnessLabel::HeightMean`], by the record's
+/// obstacle height with [`TerrainDescriptor::ObstacleAhead`]. An error if fewer than 2 remain.
 fn select_records(dataset: &Dataset, config: &TrainConfig) -> Result<Vec<Record>, String> {
     let mut records: Vec<Record> = dataset
         .records
@@ -213,8 +214,16 @@ fn select_records(dataset: &Dataset, config: &TrainConfig) -> Result<Vec<Record>
         .filter(|r| r.robust_fell_fraction() <= config.max_fell_fraction)
         .cloned()
         .collect();
-    if config.roughness_label == RoughnessLabel::HeightMean {
-        relabel_roughness_by_height(&mut records, &dataset.records);
+    match config.descriptor {
+        TerrainDescriptor::ObstacleAhead => {
+            for r in &mut records {
+                r.roughness = r.obstacle_height;
+            }
+        }
+        TerrainDescriptor::Roughness if config.roughness_label == RoughnessLabel::HeightMean => {
+            relabel_roughness_by_height(&mut records, &dataset.records);
+        }
+        TerrainDescriptor::Roughness => {}
     }
     if records.len() < 2 {
         return Err(format!(
@@ -526,6 +535,42 @@ mod tests {
         // A height the dataset does not hold keeps its own value.
         assert_eq!(kept[2].roughness, 0.006);
     }
+    #[test]
+    fn obstacle_ahead_models_are_labelled_by_height_and_read_h() {
+        // Same heights, E scrambled: an obstacle-ahead model is the same whatever E was, its
+        // terrain input spans the dataset's heights, and it reads an observation's H, not E.
+        let mut a = synthetic::dataset(40, 5);
+        for (i, r) in a.records.iter_mut().enumerate() {
+            r.obstacle_height = [0.0, 0.05, 0.1][i % 3];
+        }
+        let mut b = a.clone();
+        for (i, r) in b.records.iter_mut().enumerate() {
+            r.roughness = (i % 7) as f64 / 1000.0;
+        }
+        assert_ne!(a.records, b.records);
+        let cfg = TrainConfig {
+            epochs: 30,
+            descriptor: TerrainDescriptor::ObstacleAhead,
+            ..Default::default()
+        };
+        let (ma, mb) = (
+            train(&a, &cfg, |_| {}).unwrap(),
+            train(&b, &cfg, |_| {}).unwrap(),
+        );
+        assert_eq!(ma, mb);
+        assert_eq!(
+            (ma.normalisation.min[0], ma.normalisation.max[0]),
+            (0.0, 0.1)
+        );
+        let (_, mut obs) =
+            hexcpg_env::Episode::reset(0, &hexcpg_env::EpisodeConfig::default()).unwrap();
+        obs.roughness = 0.003;
+        obs.obstacle_ahead = 0.07;
+        assert_eq!(ma.context_of(&obs).roughness, 0.07);
+        let e_model = train(&a, &TrainConfig { epochs: 30, ..Default::default() }, |_| {}).unwrap();
+        assert_eq!(e_model.context_of(&obs).roughness, 0.003);
+    }
+
     #[test]
     fn height_mean_training_ignores_the_spread_of_e_within_a_height() {
         // Two datasets whose records differ only in how E spreads around the same per-height
