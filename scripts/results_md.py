@@ -47,7 +47,7 @@ INPUTS = {
     "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
     "fuzz": ("docs/data/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/data/fuzz.json"),
     "soak": ("docs/data/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/data/soak.json"),
-    "levers": ("docs/data/levers.json", f"{PY} scripts/levers_table.py long warm warm-tripod survival pooled"),
+    "levers": ("docs/data/levers.json", f"{PY} scripts/levers_table.py long warm warm-tripod survival pooled h3 h3-tripod h3-s h3-best"),
     "load_server": ("docs/data/load_server.json", f"{PY} scripts/load_server.py"),
     "bench_server": ("docs/data/bench_server.json", f"{PY} scripts/bench_server.py"),
     "benchmark": ("docs/data/benchmark.json", None),  # the file records its own command
@@ -954,12 +954,15 @@ def robustness_section(fz, soak) -> list[str]:
 
 def levers_section(lv) -> list[str]:
     """Issue 28 rungs 2 and 5: each lever's library on the 600 selection episodes."""
-    out = ["## The GA levers on the selection episodes (rungs 2 and 5)", ""]
+    out = ["## The GA levers, the descriptor and the library's cut on the selection episodes (rungs 2-5)", ""]
     if lv is None:
         return out + missing("levers")
     sp, so = lv["shipped"]["pgm"], lv["shipped"]["oracle"]
-    out += [f"Each lever alone: the full 30-run sweep with the shipped library's GA settings plus the lever, "
-            f"validated and trained as shipped (`scripts/lever_sweep.sh`), then {lv['episodes']}. Successes / "
+    out += [f"Each GA lever alone: the full 30-run sweep with the shipped library's GA settings plus the lever, "
+            f"validated and trained as shipped (`scripts/lever_sweep.sh`); the `h3` rows keep the shipped "
+            f"library (no GA) and train on the obstacle ahead `H` (rung 3, `--descriptor obstacle-ahead`), "
+            f"with the tuned tripod's records (rung 4) and, for `h3-s` and `h3-best`, the library cut by "
+            f"rung 1's survival score (`scripts/select_library.py`); then {lv['episodes']}. Successes / "
             f"falls / time-outs; McNemar's exact p, paired on the same episodes (b: only the first succeeded, "
             f"c: only the second). The shipped library: PGM {sp['successes']} / {sp['falls']} / {sp['timeouts']}, "
             f"oracle {so['successes']} / {so['falls']} / {so['timeouts']}.", ""]
@@ -974,8 +977,9 @@ def levers_section(lv) -> list[str]:
                      pair(x["oracle_vs_shipped_oracle"]), cnt(x["tuned_tripod"]), pair(x["pgm_vs_tuned_tripod"])])
     out += table(["lever", "PGM", "PGM vs shipped PGM", "oracle", "oracle vs shipped oracle", "tuned tripod",
                   "PGM vs tuned tripod"], rows)
-    out += ["Commands (the GA's; validate, train and evaluate as in `scripts/lever_sweep.sh`):", ""]
-    out += [f"- {x['lever']}: `{x['command']}`" for x in lv["levers"]]
+    out += ["Commands (the GA's or the library, then the validate and train flags; the rest as in "
+            "`scripts/lever_sweep.sh`):", ""]
+    out += [f"- {x['lever']}: `{'; '.join(x['command'].splitlines())}`" for x in lv["levers"]]
     out += ["", source("levers"), ""]
     return out
 

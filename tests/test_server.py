@@ -204,6 +204,32 @@ def test_remote_is_bit_identical_to_in_process_on_course_episodes(path):
     assert a == b
 
 
+def test_remote_v1_is_in_process_v1_bit_for_bit_and_its_spec_has_30_entries():
+    from hexcpg.remote import RemoteEnvV1
+
+    kw = dict(task="path", terrain="course", path=2)
+    local = hexcpg.HexCPGEnvV1(**kw)
+    remote = RemoteEnvV1(SERVER.address, **kw)
+    try:
+        assert remote.observation_space == local.observation_space
+        assert remote.observation_space.shape == (30,)
+        a, b = _episode(local, 7, limit=60), _episode(remote, 7, limit=60)
+    finally:
+        remote.close()
+    assert len(a) == len(b) > 10
+    assert a == b
+    with connect() as conn:
+        world = conn.send(pb.CreateWorldRequest(settings={"version": tensor_utils.pack_tensor(np.int64(1))})).world_name
+        specs = conn.send(pb.JoinWorldRequest(world_name=world)).specs
+        obs = next(sp for sp in specs.observations.values() if sp.name == "observation")
+        assert list(obs.shape) == [30]
+        conn.send(pb.LeaveWorldRequest())
+        conn.send(pb.DestroyWorldRequest(world_name=world))
+        with pytest.raises(error.DmEnvRpcError) as e:
+            conn.send(pb.CreateWorldRequest(settings={"version": tensor_utils.pack_tensor(np.int64(2))}))
+        assert e.value.code == grpc.StatusCode.INVALID_ARGUMENT.value[0] and "version" in e.value.message
+
+
 def test_remote_reset_options_and_random_draws_match_in_process():
     kw = dict(terrain="random", curvature="random")
     local = hexcpg.HexCPGEnv(**kw)

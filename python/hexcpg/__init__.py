@@ -69,3 +69,10 @@ if "HexCPGRemote-v0" not in gymnasium.registry:
         entry_point="hexcpg.remote:RemoteEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
+
+if "HexCPGRemote-v1" not in gymnasium.registry:
+    gymnasium.register(
+        id="HexCPGRemote-v1",
+        entry_point="hexcpg.remote:RemoteEnvV1",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )

@@ -1,4 +1,5 @@
-"""``HexCPGRemote-v0``: ``HexCPG-v0`` served by ``hexcpg serve`` (dm_env_rpc v1 over gRPC)."""
+"""``HexCPGRemote-v0`` and ``-v1``: ``HexCPG-v0`` and ``HexCPG-v1`` served by ``hexcpg serve``
+(dm_env_rpc v1 over gRPC)."""
 
 from __future__ import annotations
 
@@ -98,9 +99,12 @@ class RemoteEnv(gym.Env):
     | version | what |
     |---|---|
     | ``v0`` | ``HexCPG-v0`` over dm_env_rpc v1 |
+    | ``v1`` | ``HexCPG-v1`` (:class:`RemoteEnvV1`: the world setting ``version`` 1, the observation's entry 29 the obstacle ahead ``H``) |
     """
 
     metadata = {"render_modes": [], "render_fps": 2}
+    #: The observation's version (the world setting ``version``; ``HexCPG-v0``).
+    _OBS_VERSION = 0
 
     def __init__(
         self,
@@ -131,12 +135,15 @@ class RemoteEnv(gym.Env):
                               density=density, robot=robot)
         settings = dict(self._defaults, task=task, control_period=control_period, joints=joints,
                         max_episode_steps=_NO_LIMIT if max_episode_steps is None else max_episode_steps)
+        if self._OBS_VERSION:
+            settings["version"] = self._OBS_VERSION
         if config is not None:
             if not isinstance(config, dict):
                 raise TypeError(f"config must be a dict of EpisodeConfig overrides or None, got {type(config).__name__}")
             settings["config"] = config
         self.action_space = spaces.Box(-1.0, 1.0, (18,), np.float32)
-        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (_core.OBS_DIM,), np.float32)
+        dim = _core.OBS_DIM_V1 if self._OBS_VERSION == 1 else _core.OBS_DIM
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (dim,), np.float32)
         self._world: str | None = None
         self._joined = False
         self._started = False
@@ -241,6 +248,13 @@ class RemoteEnv(gym.Env):
         if getattr(self, "_channel", None) is not None:
             self._channel.close()
             self._channel = None
+
+
+class RemoteEnvV1(RemoteEnv):
+    """``HexCPGRemote-v1``: ``HexCPG-v1`` (the obstacle ahead ``H`` as the observation's entry 29)
+    in a ``hexcpg serve``; otherwise :class:`RemoteEnv`."""
+
+    _OBS_VERSION = 1
 
 
 class LocalServer:

@@ -241,13 +241,16 @@ async fn handle(reg: &Arc<Registry>, session: &mut Session, req: EnvironmentRequ
             )),
             Some((_, world)) => {
                 let world = world.clone();
-                reg.simulate(move || lock_world(&world)?.reset(&r.settings))
-                    .await
-                    .map(|()| {
-                        Resp::Reset(ResetResponse {
-                            specs: Some(specs::specs()),
-                        })
+                reg.simulate(move || {
+                    let mut w = lock_world(&world)?;
+                    w.reset(&r.settings).map(|()| w.version())
+                })
+                .await
+                .map(|version| {
+                    Resp::Reset(ResetResponse {
+                        specs: Some(specs::specs(version)),
                     })
+                })
             }
         },
         Some(Req::ResetWorld(r)) => match reg.world(&r.world_name) {
@@ -286,16 +289,19 @@ fn join(reg: &Registry, session: &mut Session, r: JoinWorldRequest) -> Result<Re
         )));
     }
     let world = reg.join(&r.world_name)?;
-    match world.lock() {
-        Ok(mut w) => w.joined(),
+    let version = match world.lock() {
+        Ok(mut w) => {
+            w.joined();
+            w.version()
+        }
         Err(_) => {
             reg.leave(&r.world_name);
             return Err(RpcError::new(Code::Internal, "the world is broken"));
         }
-    }
+    };
     session.joined = Some((r.world_name, world));
     Ok(Resp::JoinWorld(JoinWorldResponse {
-        specs: Some(specs::specs()),
+        specs: Some(specs::specs(version)),
     }))
 }
 

@@ -3,7 +3,7 @@
 //! | uid | name | dtype, shape | bounds | what |
 //! |---|---|---|---|---|
 //! | action 1 | `action` | float32 `[18]` | [-1, 1] | `HexCPG-v0`'s action: the 18 CPG parameters, mapped affinely |
-//! | 1 | `observation` | float32 `[29]` | [-`OBS_BOUND`, `OBS_BOUND`] | `HexCPG-v0`'s observation (names: `OBS_NAMES`) |
+//! | 1 | `observation` | float32 `[29]` (`[30]` with the world setting `version` 1) | [-`OBS_BOUND`, `OBS_BOUND`] | `HexCPG-v0`'s observation (names: `OBS_NAMES`), or `HexCPG-v1`'s (the obstacle ahead `H` appended) |
 //! | 2 | `reward` | float64 `[]` | | the step's reward (0 on a sequence's first step) |
 //! | 3.. | `info/...` | see [`OBSERVATIONS`] | | the in-process env's `info` entries |
 //!
@@ -11,6 +11,7 @@
 //! otherwise (dm_env_rpc's `DmEnvAdaptor` derives it so). There is no `discount` observation:
 //! the adaptor would report it on a sequence's first step too, which dm_env forbids.
 
+use hexcpg_env::obs_layout::OBS_DIM_V1;
 use hexcpg_env::{OBS_BOUND, OBS_DIM};
 
 use crate::proto::tensor_spec::{value::Payload as Bound, Value as BoundValue};
@@ -51,8 +52,9 @@ fn float_bound(x: f32) -> Option<BoundValue> {
     })
 }
 
-/// The specs of every world (they depend on no setting).
-pub fn specs() -> ActionObservationSpecs {
+/// The specs of a world whose observation is `HexCPG-v<version>`'s (the only setting they
+/// depend on).
+pub fn specs(version: u32) -> ActionObservationSpecs {
     let mut s = ActionObservationSpecs::default();
     s.actions.insert(
         ACTION,
@@ -65,6 +67,11 @@ pub fn specs() -> ActionObservationSpecs {
         },
     );
     for (uid, name, dtype, shape) in OBSERVATIONS {
+        let shape: &[i32] = if uid == 1 && version == 1 {
+            &[OBS_DIM_V1 as i32]
+        } else {
+            shape
+        };
         let (min, max) = match name {
             "observation" => (float_bound(-OBS_BOUND), float_bound(OBS_BOUND)),
             _ => (None, None),

@@ -40,9 +40,10 @@ use crate::tensor;
 /// | `config_json` | string | none | a complete `EpisodeConfig` (JSON) used for every episode |
 /// | `max_episode_steps` | int | 200 | steps before a sequence is INTERRUPTED (the registration's) |
 /// | `seed` | int | from the clock | seeds the world's generator (episode seeds, random choices) |
+/// | `version` | int | 0 | the observation's: 0 `HexCPG-v0` (float32 `[29]`), 1 `HexCPG-v1` (`[30]`, the obstacle ahead `H` appended) |
 /// The world settings besides the per-episode options ([`EPISODE_OPTIONS`]), which a world
 /// also takes as its defaults.
-pub const WORLD_ONLY_SETTINGS: [&str; 7] = [
+pub const WORLD_ONLY_SETTINGS: [&str; 8] = [
     "task",
     "control_period",
     "joints",
@@ -50,6 +51,7 @@ pub const WORLD_ONLY_SETTINGS: [&str; 7] = [
     "config_json",
     "max_episode_steps",
     "seed",
+    "version",
 ];
 
 /// The Reset and ResetWorld settings besides the per-episode options ([`EPISODE_OPTIONS`], for
@@ -70,6 +72,7 @@ pub struct WorldSettings {
     exact: Option<EpisodeConfig>,
     max_episode_steps: u64,
     seed: Option<u64>,
+    version: u32,
 }
 
 /// The JSON values of a settings map; an unknown name is an error listing the allowed ones.
@@ -189,6 +192,10 @@ impl WorldSettings {
             .get("seed")
             .map(|x| integer(x, "seed", 0, u64::MAX))
             .transpose()?;
+        let version = match v.get("version") {
+            Some(x) => integer(x, "version", 0, 1)? as u32,
+            None => 0,
+        };
         let s = WorldSettings {
             task,
             base,
@@ -196,6 +203,7 @@ impl WorldSettings {
             exact,
             max_episode_steps,
             seed,
+            version,
         };
         // Validate now (as the env's constructor does), with the random choices drawn once.
         s.episode(&Map::new(), &mut ChaCha8Rng::seed_from_u64(0), None)?;
@@ -332,6 +340,11 @@ impl World {
         Ok(())
     }
 
+    /// The observation's version (the `version` setting): 0 `HexCPG-v0`, 1 `HexCPG-v1`.
+    pub fn version(&self) -> u32 {
+        self.settings.version
+    }
+
     /// JoinWorld: the joining stream's first Step begins a new sequence.
     pub fn joined(&mut self) {
         self.phase = Phase::Begin;
@@ -446,6 +459,9 @@ impl World {
                 .unwrap_or_default(),
         };
         match uid {
+            1 if self.settings.version == 1 => {
+                tensor::floats(o.to_vec_v1(), &[hexcpg_env::obs_layout::OBS_DIM_V1 as i32])
+            }
             1 => tensor::floats(o.to_vec(), &[hexcpg_env::OBS_DIM as i32]),
             2 => tensor::double(last.result.as_ref().map_or(0.0, |r| r.reward)),
             3 => tensor::doubles(last.params.to_vec(), &[18]),
