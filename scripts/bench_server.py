@@ -2,7 +2,8 @@
 
 Per-step latency (p50/p99) and env steps/s of ``HexCPG-v0`` on obstacles: in-process
 (``HexCPGEnv``, one process; alternating with one remote client, the median of ``--repeats``
-runs each), then ``RemoteEnv`` clients of one ``hexcpg serve --threads 2`` on
+runs each, and the one-client ratio as the median of the ``--repeats`` adjacent pairs' ratios,
+since this machine's speed drifts by tens of percent between runs a few seconds apart), then ``RemoteEnv`` clients of one ``hexcpg serve --threads 2`` on
 loopback, 1, 2, 8 and 32 at once (each client its own process, so the clients' Python does not
 share a GIL). Targets: 1 client >= 0.8x the in-process env; 8 clients >= 1.7x one client.
 Writes ``--out`` (default ``docs/data/bench_server.json``; results.md shows it)::
@@ -78,7 +79,7 @@ def main() -> int:
     ap.add_argument("--out", default=str(ROOT / "docs" / "data" / "bench_server.json"))
     ap.add_argument("--steps", type=int, default=400, help="steps per client (and in-process)")
     ap.add_argument("--clients", default="1,2,8,32")
-    ap.add_argument("--repeats", type=int, default=3, help="alternating in-process / one-client runs")
+    ap.add_argument("--repeats", type=int, default=9, help="alternating in-process / one-client runs")
     a = ap.parse_args()
     import hexcpg
     from hexcpg.remote import LocalServer
@@ -118,7 +119,9 @@ def main() -> int:
             print("== remote", row, flush=True)
     one = next(x for x in r["remote"] if x["clients"] == 1)
     eight = next((x for x in r["remote"] if x["clients"] == 8), None)
-    r["ratio_one_client_vs_in_process"] = round(one["steps_per_second"] / r["in_process"]["steps_per_second"], 3)
+    pair_ratios = sorted(b / a for a, b in r["repeats_steps_per_second"])
+    r["pair_ratios_one_client_vs_in_process"] = [round(x, 3) for x in pair_ratios]
+    r["ratio_one_client_vs_in_process"] = round(pair_ratios[len(pair_ratios) // 2], 3)
     if eight:
         r["ratio_eight_clients_vs_one"] = round(eight["steps_per_second"] / one["steps_per_second"], 3)
     r["targets"] = {"one_client_vs_in_process": 0.8, "eight_clients_vs_one": 1.7}

@@ -1015,7 +1015,11 @@ def server_section(load_r, bench) -> list[str]:
                          f"{r['steps_per_second'] / ip['steps_per_second']:.2f}"])
         out += [f"{bench['env']}; {bench['machine']['cpus']} cores, the server on 2 physics threads, each client "
                 f"its own process (in-process and one client: the median of {bench.get('repeats', 1)} alternating runs). One client runs at **{bench['ratio_one_client_vs_in_process']:.2f}x** the "
-                f"in-process env (target {bench['targets']['one_client_vs_in_process']}); 8 clients at "
+                f"in-process env (the median of the adjacent pairs' ratios"
+                + (f", which range {min(bench['pair_ratios_one_client_vs_in_process']):.2f}-"
+                   f"{max(bench['pair_ratios_one_client_vs_in_process']):.2f}"
+                   if bench.get("pair_ratios_one_client_vs_in_process") else "")
+                + f"; target {bench['targets']['one_client_vs_in_process']}); 8 clients at "
                 f"**{bench.get('ratio_eight_clients_vs_one', float('nan')):.2f}x** one client (target "
                 f"{bench['targets']['eight_clients_vs_one']}).", ""]
         out += table(["env", "clients", "env steps/s", "p50 step (ms)", "p99 step (ms)", "vs in-process"], rows)
