@@ -10,6 +10,7 @@
 #   bash scripts/lever_sweep.sh NAME [GA FLAGS...]
 #   VALIDATE_FLAGS="--add-tripod tuned" bash scripts/lever_sweep.sh NAME ...   # rung 4 on top
 #   TRAIN_FLAGS="--descriptor obstacle-ahead" bash scripts/lever_sweep.sh NAME ...   # rung 3
+#   EVAL_FLAGS="--pgm-records" bash scripts/lever_sweep.sh NAME ...   # the PGM controller's options
 #   DATASET=policy/data/ga_dataset.json bash scripts/lever_sweep.sh NAME   # no GA: this library
 #                                   # (already validated: validated again only with VALIDATE_FLAGS)
 #   bash scripts/lever_sweep.sh shipped --selection-only   # the shipped library's PGM and oracle
@@ -27,7 +28,8 @@ mkdir -p "$d"
 # pairing two runs), the 1 Hz trajectories left out.
 selection() {
   [ -f $d/outcomes.json ] && return 0
-  $bin evaluate --seeds 1-4 --runs 50 --terrains nonflat "$@" --threads "$threads" --json --out $d/eval > $d/selection.json
+  # shellcheck disable=SC2086
+  $bin evaluate --seeds 1-4 --runs 50 --terrains nonflat "$@" ${EVAL_FLAGS:-} --threads "$threads" --json --out $d/eval > $d/selection.json
   python3 scripts/outcomes.py $d/eval/results.json $d/outcomes.json
   rm -rf $d/eval
   mkdir -p docs/data/levers
@@ -51,6 +53,7 @@ else
 fi
 [ -z "${VALIDATE_FLAGS:-}" ] || echo "validate ${VALIDATE_FLAGS}" >> $d/command.txt
 [ -z "${TRAIN_FLAGS:-}" ] || echo "train ${TRAIN_FLAGS}" >> $d/command.txt
+[ -z "${EVAL_FLAGS:-}" ] || echo "evaluate ${EVAL_FLAGS}" >> $d/command.txt
 # shellcheck disable=SC2086
 [ -f $d/ga_v.json ] || $bin validate --dataset $d/ga.json ${VALIDATE_FLAGS:-} --out $d/ga_v.json --fields 4 --seconds 20 \
   --threads "$threads" --quiet --json > $d/validate.json

@@ -70,6 +70,9 @@ pub struct EvaluateArgs {
     /// evidence b = --stuck-b for --stuck-hold periods. Off: the paper's controller.
     #[arg(long)]
     pgm_stuck: bool,
+    /// The PGM controller decodes whole records (an extension beyond the paper): each period it plays the most probable of the distinct bin assignments of --dataset's records that the model's training kept, instead of beam search's most probable set (the same switch margin). The oracle's dataset is the library.
+    #[arg(long)]
+    pgm_records: bool,
     /// Periods averaged by the stuck rule, in [1, 100].
     #[arg(long, default_value_t = StuckEvidence::default().window)]
     stuck_window: usize,
@@ -236,14 +239,16 @@ fn parse_stuck_rule(a: &EvaluateArgs) -> Result<Option<StuckEvidence>, String> {
 }
 
 /// Reads the model, the dataset and the tuned tripod's file, each only when its controller
-/// is among `controllers` (the embedded defaults without the flag).
+/// is among `controllers` (the dataset also for `--pgm-records`; the embedded defaults
+/// without the flag).
 fn load_inputs(a: &EvaluateArgs, controllers: &[ControllerKind]) -> Result<Inputs, String> {
     let model = if controllers.contains(&ControllerKind::Pgm) {
         Some(load_model(&a.model)?)
     } else {
         None
     };
-    let dataset = if controllers.contains(&ControllerKind::Oracle) {
+    let pgm_library = a.pgm_records && controllers.contains(&ControllerKind::Pgm);
+    let dataset = if controllers.contains(&ControllerKind::Oracle) || pgm_library {
         Some(load_dataset(&a.dataset)?)
     } else {
         None
@@ -324,6 +329,7 @@ fn eval_settings(
         tuned_tripod: inputs.tuned.as_ref().map(|f| f.winner),
         pgm_stuck: flags.pgm_stuck,
         tilt_only_falls,
+        pgm_records: a.pgm_records,
     }
 }
 

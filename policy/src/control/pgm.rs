@@ -15,6 +15,10 @@ pub struct PgmController<'a> {
     pub switch_margin: f64,
     /// The stuck rule (`None`: off, the paper's controller).
     pub stuck: Option<StuckEvidence>,
+    /// Record decoding (`None`: beam search, the paper's): the distinct bin assignments of a
+    /// library's records, of which the controller plays the most probable
+    /// ([`PgmController::decide_in_library`]).
+    pub library: Option<&'a [[usize; NUM_PGM_PARAMS]]>,
     current: Option<PgmParams>,
     /// Periods whose phase pattern changed (since the last reset).
     pub switches: usize,
@@ -34,6 +38,7 @@ impl<'a> PgmController<'a> {
             beam_width: beam_width.max(1),
             switch_margin: switch_margin.max(0.0),
             stuck: None,
+            library: None,
             current: None,
             switches: 0,
             stuck_events: 0,
@@ -46,6 +51,68 @@ impl<'a> PgmController<'a> {
     pub fn with_stuck(mut self, stuck: Option<StuckEvidence>) -> Self {
         self.stuck = stuck;
         self
+    }
+
+    /// The same controller decoding whole records of `library` (`None`: beam search).
+    pub fn with_library(mut self, library: Option<&'a [[usize; NUM_PGM_PARAMS]]>) -> Self {
+        self.library = library;
+        self
+    }
+
+    /// The distinct bin assignments (first occurrence order) of the records of `dataset` that
+    /// `model`'s training kept (fell fraction at most its `max_fell_fraction`): the library
+    /// that record decoding chooses from.
+    pub fn library_of(model: &PgmModel, dataset: &Dataset) -> Vec<[usize; NUM_PGM_PARAMS]> {
+        let mut out: Vec<[usize; NUM_PGM_PARAMS]> = Vec::new();
+        let limit = model.report.config.max_fell_fraction;
+        for r in dataset.records.iter().filter(|r| r.robust_fell_fraction() <= limit) {
+            let b = model.bins_of(&r.pgm);
+            if !out.contains(&b) {
+                out.push(b);
+            }
+        }
+        out
+    }
+
+    /// One decision by record decoding: the assignment of `library` (not empty) with the
+    /// highest joint log-probability for `ctx`; with a positive switch margin and parameters
+    /// in force, the best assignment with their phase bins unless the best of all beats it by
+    /// more than the margin (the same hysteresis as [`PgmController::decide`]). A pure
+    /// function of its inputs; ties go to the first assignment.
+    pub fn decide_in_library(
+        model: &PgmModel,
+        ctx: &Context,
+        library: &[[usize; NUM_PGM_PARAMS]],
+        current: Option<&PgmParams>,
+        switch_margin: f64,
+    ) -> Decision {
+        let lp = model.log_probs_of(ctx, library);
+        let argmax = |keep: &dyn Fn(&[usize; NUM_PGM_PARAMS]) -> bool| {
+            (0..library.len())
+                .filter(|&i| keep(&library[i]))
+                .fold(None, |best: Option<usize>, i| match best {
+                    Some(b) if lp[b] >= lp[i] => Some(b),
+                    _ => Some(i),
+                })
+        };
+        let best = argmax(&|_| true).expect("a library with at least one assignment");
+        let decision = |i: usize, switched: bool| Decision {
+            params: model.params_of(&library[i]),
+            log_prob: lp[i],
+            switched,
+        };
+        let Some(cur) = current else {
+            return decision(best, false);
+        };
+        let cur_bins = model.bins_of(cur);
+        let same = library[best][var::K1..] == cur_bins[var::K1..];
+        if same || switch_margin <= 0.0 {
+            return decision(best, !same);
+        }
+        match argmax(&|b| b[var::K1..] == cur_bins[var::K1..]) {
+            Some(kept) if lp[best] <= lp[kept] + switch_margin => decision(kept, false),
+            _ => decision(best, true),
+        }
     }
 
     /// Whether this period runs with the stuck evidence, given the body's forward speed now
@@ -154,13 +221,23 @@ impl Controller for PgmController<'_> {
             self.current = Some(best.params);
             return best.params;
         }
-        let d = PgmController::decide(
-            self.model,
-            &self.model.context_of(obs),
-            self.current.as_ref(),
-            self.beam_width,
-            self.switch_margin,
-        );
+        let ctx = self.model.context_of(obs);
+        let d = match self.library {
+            Some(lib) if !lib.is_empty() => PgmController::decide_in_library(
+                self.model,
+                &ctx,
+                lib,
+                self.current.as_ref(),
+                self.switch_margin,
+            ),
+            _ => PgmController::decide(
+                self.model,
+                &ctx,
+                self.current.as_ref(),
+                self.beam_width,
+                self.switch_margin,
+            ),
+        };
         if d.switched {
             self.switches += 1;
         }

@@ -776,6 +776,7 @@ mod tests {
                 tuned_tripod: None,
                 pgm_stuck: None,
                 tilt_only_falls: false,
+                pgm_records: false,
             },
             time_limits_s: vec![],
             results: vec![],

@@ -255,6 +255,11 @@ pub struct EvalSettings {
     /// does not end the episode (absent: false, the main rule).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub tilt_only_falls: bool,
+    /// The PGM controller decodes whole records of the dataset's library (the most probable
+    /// of the records its training kept, [`PgmController::decide_in_library`]) instead of
+    /// beam search (absent: false, the paper's controller).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub pgm_records: bool,
 }
 
 /// One row of the report: a controller on a (terrain, path).
@@ -378,6 +383,8 @@ pub struct ControllerFactory<'a> {
     settings: &'a EvalSettings,
     model: Option<&'a PgmModel>,
     oracle: Option<OracleController<'a>>,
+    /// The library of record decoding (with `settings.pgm_records`).
+    library: Option<Vec<[usize; hexcpg_env::params::NUM_PGM_PARAMS]>>,
 }
 
 impl<'a> ControllerFactory<'a> {
@@ -393,16 +400,37 @@ impl<'a> ControllerFactory<'a> {
             Some(d) => Some(OracleController::with_descriptor(d, descriptor)?),
             None => None,
         };
+        let library = match (settings.pgm_records, model, dataset) {
+            (false, _, _) | (true, None, _) => None,
+            (true, Some(m), Some(d)) => {
+                let lib = PgmController::library_of(m, d);
+                if lib.is_empty() {
+                    return Err("--pgm-records: no record of the dataset passes the model's max_fell_fraction".into());
+                }
+                Some(lib)
+            }
+            (true, Some(_), None) => {
+                return Err("--pgm-records needs the GA dataset of the model's library (--dataset)".into())
+            }
+        };
         Ok(ControllerFactory {
             settings,
             model,
             oracle,
+            library,
         })
     }
 
     /// A fresh controller of `kind`.
-    pub fn make(&self, kind: ControllerKind) -> Result<Box<dyn Controller + 'a>, String> {
+    pub fn make(&self, kind: ControllerKind) -> Result<Box<dyn Controller + '_>, String> {
         let s = self.settings;
+        if let (ControllerKind::Pgm, Some(model), Some(lib)) = (kind, self.model, &self.library) {
+            return Ok(Box::new(
+                PgmController::new(model, s.beam_width, s.switch_margin)
+                    .with_stuck(s.pgm_stuck)
+                    .with_library(Some(lib)),
+            ));
+        }
         kind.controller(
             self.model,
             self.oracle.as_ref(),
@@ -550,6 +578,7 @@ mod tests {
             tuned_tripod: None,
             pgm_stuck: None,
             tilt_only_falls: false,
+            pgm_records: false,
         };
         let a = evaluate(&specs, &settings, None, None, 1, &Silent).unwrap();
         let b = evaluate(&specs, &settings, None, None, 2, &Silent).unwrap();

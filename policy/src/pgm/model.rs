@@ -195,6 +195,29 @@ impl PgmModel {
             .sum()
     }
 
+    /// Joint log-probability of each full assignment of `assignments` (each as
+    /// [`PgmModel::log_prob`] would give it, bit for bit), evaluating each factor once per
+    /// distinct set of its parents' bins: what decoding a library of records costs.
+    pub fn log_probs_of(&self, ctx: &Context, assignments: &[[usize; NUM_PGM_PARAMS]]) -> Vec<f64> {
+        let c = self.normalisation.apply(ctx);
+        let mut cache: std::collections::HashMap<(usize, Vec<usize>), Vec<f64>> =
+            std::collections::HashMap::new();
+        assignments
+            .iter()
+            .map(|bins| {
+                (0..NUM_PGM_PARAMS)
+                    .map(|v| {
+                        let f = &self.factors[v];
+                        let key = (v, f.parents.iter().map(|&p| bins[p]).collect());
+                        cache
+                            .entry(key)
+                            .or_insert_with(|| f.log_probs(&c, bins, &self.binnings))[bins[v]]
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+
     /// Beam search with beam width `k` (at least 1): the `k` most probable parameter sets
     /// found, sorted by decreasing probability, probabilities normalised over them.
     pub fn beam_search(&self, ctx: &Context, k: usize) -> Vec<Candidate> {
