@@ -47,7 +47,7 @@ INPUTS = {
     "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
     "fuzz": ("docs/data/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/data/fuzz.json"),
     "soak": ("docs/data/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/data/soak.json"),
-    "levers": ("docs/data/levers.json", f"{PY} scripts/levers_table.py long warm warm-tripod survival pooled h3 h3-tripod h3-s h3-best"),
+    "levers": ("docs/data/levers.json", f"{PY} scripts/levers_table.py long warm warm-tripod survival pooled h3 h3-tripod h3-s h3-best h3-rec h3-s-rec"),
     "load_server": ("docs/data/load_server.json", f"{PY} scripts/load_server.py"),
     "bench_server": ("docs/data/bench_server.json", f"{PY} scripts/bench_server.py"),
     "benchmark": ("docs/data/benchmark.json", None),  # the file records its own command
@@ -962,7 +962,9 @@ def levers_section(lv) -> list[str]:
             f"validated and trained as shipped (`scripts/lever_sweep.sh`); the `h3` rows keep the shipped "
             f"library (no GA) and train on the obstacle ahead `H` (rung 3, `--descriptor obstacle-ahead`), "
             f"with the tuned tripod's records (rung 4) and, for `h3-s` and `h3-best`, the library cut by "
-            f"rung 1's survival score (`scripts/select_library.py`); then {lv['episodes']}. Successes / "
+            f"rung 1's survival score (`scripts/select_library.py`); the `-rec` rows decode whole records "
+            f"instead of bins (`hexcpg evaluate --pgm-records`, design.md section 8) with the same models; "
+            f"then {lv['episodes']}. Successes / "
             f"falls / time-outs; McNemar's exact p, paired on the same episodes (b: only the first succeeded, "
             f"c: only the second). The shipped library: PGM {sp['successes']} / {sp['falls']} / {sp['timeouts']}, "
             f"oracle {so['successes']} / {so['falls']} / {so['timeouts']}.", ""]
