@@ -16,6 +16,7 @@ mod stats;
 
 use hexcpg_env::batch::BatchEpisodes;
 use hexcpg_env::obs_layout::{OBS_CURVATURE, OBS_MODEL, OBS_ROUGHNESS};
+use hexcpg_env::obs_layout::{OBS_DIM_V1, OBS_OBSTACLE_AHEAD, OBS_OBSTACLE_AHEAD_NAME};
 use hexcpg_env::params::{
     action_to_cpg, cpg_bounds, cpg_to_action, CpgParams, Gait, CPG_PARAM_NAMES, NUM_CPG_PARAMS,
     PGM_PARAM_NAMES,
@@ -23,7 +24,6 @@ use hexcpg_env::params::{
 use hexcpg_env::path::{evaluation_path, random_path, NUM_EVALUATION_PATHS};
 use hexcpg_env::robot::{RobotModel, ROBOT_PRESETS};
 use hexcpg_env::terrain::paper_obstacle_heights;
-use hexcpg_env::obs_layout::{OBS_DIM_V1, OBS_OBSTACLE_AHEAD, OBS_OBSTACLE_AHEAD_NAME};
 use hexcpg_env::{Episode, EpisodeConfig, Observation, StepResult, OBS_DIM, OBS_NAMES};
 use hexcpg_policy::ga::sweep::PAPER_CURVATURES;
 use numpy::{

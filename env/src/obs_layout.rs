@@ -190,7 +190,10 @@ mod tests {
     #[test]
     fn bad_vectors_name_the_problem() {
         let e = Observation::from_slice(&[0.0; 3]).unwrap_err().to_string();
-        assert!(e.contains("expected 29 (HexCPG-v0) or 30 (HexCPG-v1) values, got 3"), "{e}");
+        assert!(
+            e.contains("expected 29 (HexCPG-v0) or 30 (HexCPG-v1) values, got 3"),
+            "{e}"
+        );
         let mut v = vec![0.0; OBS_DIM];
         v[OBS_ROUGHNESS] = f64::NAN;
         let e = Observation::from_slice(&v).unwrap_err().to_string();

@@ -54,7 +54,12 @@ impl HeightMapConfig {
         )?;
         ConfigError::check_range("heightmap.ray_height", self.ray_height, 0.2, 10.0)?;
         ConfigError::check_range("heightmap.ahead_length", self.ahead_length, 0.0, 5.0)?;
-        ConfigError::check_range("heightmap.ahead_half_width", self.ahead_half_width, 0.0, 5.0)
+        ConfigError::check_range(
+            "heightmap.ahead_half_width",
+            self.ahead_half_width,
+            0.0,
+            5.0,
+        )
     }
 }
 

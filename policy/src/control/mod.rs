@@ -255,8 +255,16 @@ mod tests {
         let lib = PgmController::library_of(&m, &ds);
         assert!(lib.len() > 10 && lib.len() <= ds.records.len());
         for ctx in [
-            Context { roughness: 0.0, curvature: 0.0, model: [1.0, 0.0, 1.0, 0.0] },
-            Context { roughness: 0.0095, curvature: 0.4, model: [1.0, 0.0, 1.0, 0.0] },
+            Context {
+                roughness: 0.0,
+                curvature: 0.0,
+                model: [1.0, 0.0, 1.0, 0.0],
+            },
+            Context {
+                roughness: 0.0095,
+                curvature: 0.4,
+                model: [1.0, 0.0, 1.0, 0.0],
+            },
         ] {
             // The cached scores are log_prob's, bit for bit.
             let lp = m.log_probs_of(&ctx, &lib);
@@ -266,18 +274,31 @@ mod tests {
             let d = PgmController::decide_in_library(&m, &ctx, &lib, None, 3.0);
             let best = lp.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             assert_eq!(d.log_prob, best);
-            assert!(lib.contains(&m.bins_of(&d.params)), "a record of the library");
+            assert!(
+                lib.contains(&m.bins_of(&d.params)),
+                "a record of the library"
+            );
             // Beam search may find a set no record has; it is never less probable.
             assert!(m.beam_search(&ctx, 10)[0].log_prob >= best - 1e-9);
         }
         // The hysteresis: a huge margin keeps the current phase bins, margin 0 follows the best.
-        let smooth = Context { roughness: 0.0, curvature: 0.0, model: [1.0, 0.0, 1.0, 0.0] };
-        let rough = Context { roughness: 0.0095, ..smooth };
+        let smooth = Context {
+            roughness: 0.0,
+            curvature: 0.0,
+            model: [1.0, 0.0, 1.0, 0.0],
+        };
+        let rough = Context {
+            roughness: 0.0095,
+            ..smooth
+        };
         let first = PgmController::decide_in_library(&m, &smooth, &lib, None, 3.0);
         let free = PgmController::decide_in_library(&m, &rough, &lib, Some(&first.params), 0.0);
         let kept = PgmController::decide_in_library(&m, &rough, &lib, Some(&first.params), 1e9);
         assert!(!kept.switched);
-        assert_eq!(m.bins_of(&kept.params)[var::K1..], m.bins_of(&first.params)[var::K1..]);
+        assert_eq!(
+            m.bins_of(&kept.params)[var::K1..],
+            m.bins_of(&first.params)[var::K1..]
+        );
         assert!(kept.log_prob <= free.log_prob);
         // The controller with a library acts by it.
         let mut c = PgmController::new(&m, 10, 3.0).with_library(Some(&lib));
@@ -367,7 +388,8 @@ mod tests {
             // E says the opposite of the height, so the two lookups disagree.
             r.roughness = [0.01, 0.005, 0.0][i % 3];
         }
-        let mut o = OracleController::with_descriptor(&ds, TerrainDescriptor::ObstacleAhead).unwrap();
+        let mut o =
+            OracleController::with_descriptor(&ds, TerrainDescriptor::ObstacleAhead).unwrap();
         let mut e = OracleController::new(&ds).unwrap();
         let mut x = obs(0.0, 0.4);
         x.obstacle_ahead = 0.1;

@@ -65,7 +65,11 @@ impl<'a> PgmController<'a> {
     pub fn library_of(model: &PgmModel, dataset: &Dataset) -> Vec<[usize; NUM_PGM_PARAMS]> {
         let mut out: Vec<[usize; NUM_PGM_PARAMS]> = Vec::new();
         let limit = model.report.config.max_fell_fraction;
-        for r in dataset.records.iter().filter(|r| r.robust_fell_fraction() <= limit) {
+        for r in dataset
+            .records
+            .iter()
+            .filter(|r| r.robust_fell_fraction() <= limit)
+        {
             let b = model.bins_of(&r.pgm);
             if !out.contains(&b) {
                 out.push(b);
@@ -88,12 +92,13 @@ impl<'a> PgmController<'a> {
     ) -> Decision {
         let lp = model.log_probs_of(ctx, library);
         let argmax = |keep: &dyn Fn(&[usize; NUM_PGM_PARAMS]) -> bool| {
-            (0..library.len())
-                .filter(|&i| keep(&library[i]))
-                .fold(None, |best: Option<usize>, i| match best {
+            (0..library.len()).filter(|&i| keep(&library[i])).fold(
+                None,
+                |best: Option<usize>, i| match best {
                     Some(b) if lp[b] >= lp[i] => Some(b),
                     _ => Some(i),
-                })
+                },
+            )
         };
         let best = argmax(&|_| true).expect("a library with at least one assignment");
         let decision = |i: usize, switched: bool| Decision {

@@ -410,7 +410,9 @@ impl<'a> ControllerFactory<'a> {
                 Some(lib)
             }
             (true, Some(_), None) => {
-                return Err("--pgm-records needs the GA dataset of the model's library (--dataset)".into())
+                return Err(
+                    "--pgm-records needs the GA dataset of the model's library (--dataset)".into(),
+                )
             }
         };
         Ok(ControllerFactory {

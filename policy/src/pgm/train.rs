@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 use super::candle::{candle_err, candle_forward, candle_layers, evaluate_split, snapshot};
 use super::{
     default_binnings, parents, Behaviour, Binning, Context, Dense, Factor, Normalisation, PgmModel,
-    RoughnessLabel, TerrainDescriptor, TrainConfig, CONTEXT_DIM, HIDDEN_LAYERS, HIDDEN_UNITS, MODEL_FORMAT,
-    MODEL_VERSION,
+    RoughnessLabel, TerrainDescriptor, TrainConfig, CONTEXT_DIM, HIDDEN_LAYERS, HIDDEN_UNITS,
+    MODEL_FORMAT, MODEL_VERSION,
 };
 use crate::ga::dataset::{Dataset, Record};
 
@@ -567,7 +567,15 @@ mod tests {
         obs.roughness = 0.003;
         obs.obstacle_ahead = 0.07;
         assert_eq!(ma.context_of(&obs).roughness, 0.07);
-        let e_model = train(&a, &TrainConfig { epochs: 30, ..Default::default() }, |_| {}).unwrap();
+        let e_model = train(
+            &a,
+            &TrainConfig {
+                epochs: 30,
+                ..Default::default()
+            },
+            |_| {},
+        )
+        .unwrap();
         assert_eq!(e_model.context_of(&obs).roughness, 0.003);
     }
 
