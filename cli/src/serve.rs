@@ -22,7 +22,7 @@ pub struct ServeArgs {
     /// Most worlds at once, 1 to 100000; CreateWorld past it answers RESOURCE_EXHAUSTED.
     #[arg(long, default_value_t = 64)]
     max_worlds: usize,
-    /// Physics threads; the async runtime never runs a physics step.
+    /// Physics threads (lanes; each world runs on one); the async runtime never runs a physics step.
     #[command(flatten)]
     threads: ThreadsFlag,
     /// Largest request or response (bytes), 1024 to 2^30; a larger one ends its stream with

@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod pool;
 pub mod service;
 pub mod specs;
 pub mod tensor;
@@ -73,11 +74,7 @@ impl Default for ServeConfig {
 /// Serves until Ctrl-C or SIGTERM (open streams get [`SHUTDOWN_GRACE`]); `on_bound` gets the bound address once the port is open
 /// (`hexcpg serve` prints it).
 pub fn run(cfg: ServeConfig, on_bound: impl FnOnce(SocketAddr)) -> Result<(), String> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .thread_name(|i| format!("hexcpg-physics-{i}"))
-        .build()
-        .map_err(|e| format!("physics threads: {e}"))?;
+    let pool = pool::PhysicsPool::new(cfg.threads).map_err(|e| format!("physics threads: {e}"))?;
     let registry = Arc::new(service::Registry::new(cfg.max_worlds, pool));
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(1)

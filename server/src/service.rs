@@ -1,9 +1,9 @@
 //! The dm_env_rpc `Environment` service: the registry of worlds and one task per stream.
 //!
 //! Each stream is served by a tokio task that answers its requests one by one, in order. Work
-//! that simulates (a Step, and a Reset's first episode) runs on the physics thread pool
-//! (`--threads`), never on the async runtime, so a slow world never holds up another stream's
-//! requests. A panic inside a world is caught on the pool: that request gets INTERNAL, the world
+//! that simulates (a Step, and a Reset's first episode) runs on the world's physics lane
+//! (`--threads` lanes, [`PhysicsPool`]), never on the async runtime, so a slow world never holds
+//! up another stream's requests. A panic inside a world is caught on the pool: that request gets INTERNAL, the world
 //! is dropped, and the server goes on.
 
 use std::collections::HashMap;
@@ -19,6 +19,7 @@ use tokio_stream::{Stream, StreamExt};
 use tonic::{Code, Request, Response, Status, Streaming};
 
 use crate::error::RpcError;
+use crate::pool::PhysicsPool;
 use crate::proto::environment_request::Payload as Req;
 use crate::proto::environment_response::Payload as Resp;
 use crate::proto::environment_server::Environment;
@@ -28,11 +29,18 @@ use crate::world::{World, WorldSettings};
 
 /// One world in the registry.
 struct Slot {
-    world: Arc<Mutex<World>>,
+    world: WorldHandle,
     /// Whether a stream has joined it.
     joined: bool,
     /// Since when no stream has joined it (for `--idle-timeout`).
     idle_since: Instant,
+}
+
+/// A world and the physics lane it runs on (see [`PhysicsPool`]).
+#[derive(Clone)]
+struct WorldHandle {
+    world: Arc<Mutex<World>>,
+    lane: usize,
 }
 
 /// The worlds of a server and its limits.
@@ -40,13 +48,13 @@ pub struct Registry {
     worlds: Mutex<HashMap<String, Slot>>,
     max_worlds: usize,
     next_id: AtomicU64,
-    pool: rayon::ThreadPool,
+    pool: PhysicsPool,
     clock_seed: u64,
 }
 
 impl Registry {
     /// An empty registry allowing `max_worlds` worlds, simulating on `pool`.
-    pub fn new(max_worlds: usize, pool: rayon::ThreadPool) -> Registry {
+    pub fn new(max_worlds: usize, pool: PhysicsPool) -> Registry {
         let clock_seed = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_nanos() as u64)
@@ -87,6 +95,12 @@ impl Registry {
             ));
         }
         let name = format!("world-{id}");
+        // The lane with the fewest worlds (the lowest of equals).
+        let mut load = vec![0usize; self.pool.lanes()];
+        for s in w.values() {
+            load[s.world.lane] += 1;
+        }
+        let lane = (0..load.len()).min_by_key(|&i| load[i]).unwrap_or(0);
         let world = World::new(
             parsed,
             self.clock_seed ^ id.wrapping_mul(0x9e37_79b9_7f4a_7c15),
@@ -94,7 +108,10 @@ impl Registry {
         w.insert(
             name.clone(),
             Slot {
-                world: Arc::new(Mutex::new(world)),
+                world: WorldHandle {
+                    world: Arc::new(Mutex::new(world)),
+                    lane,
+                },
                 joined: false,
                 idle_since: Instant::now(),
             },
@@ -106,14 +123,14 @@ impl Registry {
         RpcError::new(Code::NotFound, format!("no world named {name:?}"))
     }
 
-    fn world(&self, name: &str) -> Result<Arc<Mutex<World>>, RpcError> {
+    fn world(&self, name: &str) -> Result<WorldHandle, RpcError> {
         let w = self.worlds.lock().expect("registry lock");
         w.get(name)
             .map(|s| s.world.clone())
             .ok_or_else(|| Self::not_found(name))
     }
 
-    fn join(&self, name: &str) -> Result<Arc<Mutex<World>>, RpcError> {
+    fn join(&self, name: &str) -> Result<WorldHandle, RpcError> {
         let mut w = self.worlds.lock().expect("registry lock");
         let slot = w.get_mut(name).ok_or_else(|| Self::not_found(name))?;
         if slot.joined {
@@ -150,14 +167,15 @@ impl Registry {
         self.worlds.lock().expect("registry lock").remove(name);
     }
 
-    /// Runs `f` on the physics pool and waits for it without blocking the runtime; a panic in
-    /// it becomes INTERNAL.
+    /// Runs `f` on physics lane `lane` and waits for it without blocking the runtime; a panic
+    /// in it becomes INTERNAL.
     async fn simulate<T: Send + 'static>(
         &self,
+        lane: usize,
         f: impl FnOnce() -> Result<T, RpcError> + Send + 'static,
     ) -> Result<T, RpcError> {
         let (tx, rx) = oneshot::channel();
-        self.pool.spawn(move || {
+        self.pool.spawn(lane, move || {
             let r = catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
                 let msg = p
                     .downcast_ref::<&str>()
@@ -185,7 +203,7 @@ impl Registry {
 /// A stream's state: the world it has joined.
 #[derive(Default)]
 struct Session {
-    joined: Option<(String, Arc<Mutex<World>>)>,
+    joined: Option<(String, WorldHandle)>,
 }
 
 /// The gRPC service over a [`Registry`].
@@ -221,10 +239,10 @@ async fn handle(reg: &Arc<Registry>, session: &mut Session, req: EnvironmentRequ
             None => Err(RpcError::precondition(
                 "step before JoinWorld: join a world first",
             )),
-            Some((name, world)) => {
-                let (name, world) = (name.clone(), world.clone());
+            Some((name, h)) => {
+                let (name, world) = (name.clone(), h.world.clone());
                 let out = reg
-                    .simulate(move || {
+                    .simulate(h.lane, move || {
                         lock_world(&world)?.step(&r.actions, &r.requested_observations)
                     })
                     .await;
@@ -239,9 +257,9 @@ async fn handle(reg: &Arc<Registry>, session: &mut Session, req: EnvironmentRequ
             None => Err(RpcError::precondition(
                 "reset before JoinWorld: join a world first",
             )),
-            Some((_, world)) => {
-                let world = world.clone();
-                reg.simulate(move || {
+            Some((_, h)) => {
+                let world = h.world.clone();
+                reg.simulate(h.lane, move || {
                     let mut w = lock_world(&world)?;
                     w.reset(&r.settings).map(|()| w.version())
                 })
@@ -255,8 +273,8 @@ async fn handle(reg: &Arc<Registry>, session: &mut Session, req: EnvironmentRequ
         },
         Some(Req::ResetWorld(r)) => match reg.world(&r.world_name) {
             Err(e) => Err(e),
-            Ok(world) => reg
-                .simulate(move || lock_world(&world)?.reset(&r.settings))
+            Ok(h) => reg
+                .simulate(h.lane, move || lock_world(&h.world)?.reset(&r.settings))
                 .await
                 .map(|()| Resp::ResetWorld(ResetWorldResponse {})),
         },
@@ -289,7 +307,7 @@ fn join(reg: &Registry, session: &mut Session, r: JoinWorldRequest) -> Result<Re
         )));
     }
     let world = reg.join(&r.world_name)?;
-    let version = match world.lock() {
+    let version = match world.world.lock() {
         Ok(mut w) => {
             w.joined();
             w.version()
@@ -358,11 +376,7 @@ mod tests {
     use super::*;
 
     fn registry(max: usize) -> Arc<Registry> {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        Arc::new(Registry::new(max, pool))
+        Arc::new(Registry::new(max, PhysicsPool::new(1).unwrap()))
     }
 
     #[test]
@@ -372,11 +386,11 @@ mod tests {
             .build()
             .unwrap();
         let e = rt
-            .block_on(reg.simulate(|| -> Result<(), RpcError> { panic!("boom") }))
+            .block_on(reg.simulate(0, || -> Result<(), RpcError> { panic!("boom") }))
             .unwrap_err();
         assert_eq!(e.code, Code::Internal);
         assert!(e.message.contains("boom"), "{}", e.message);
-        assert_eq!(rt.block_on(reg.simulate(|| Ok(7))).unwrap(), 7);
+        assert_eq!(rt.block_on(reg.simulate(0, || Ok(7))).unwrap(), 7);
     }
 
     #[test]
