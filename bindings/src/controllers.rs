@@ -245,6 +245,7 @@ impl EvalController {
                 self.beam_width,
                 self.switch_margin,
                 None,
+                None,
             )
             .map_err(verr)?;
         Ok(f(c.as_mut()))

@@ -47,32 +47,15 @@ __all__ = [
 #: Default time limit of ``HexCPG-v0``: 200 control periods (100 s of simulated time).
 MAX_EPISODE_STEPS = 200
 
-if "HexCPG-v0" not in gymnasium.registry:
-    gymnasium.register(
-        id="HexCPG-v0",
-        entry_point="hexcpg.env:HexCPGEnv",
-        vector_entry_point="hexcpg.vector:HexCPGVectorEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
-
-if "HexCPG-v1" not in gymnasium.registry:
-    gymnasium.register(
-        id="HexCPG-v1",
-        entry_point="hexcpg.env:HexCPGEnvV1",
-        vector_entry_point="hexcpg.vector:HexCPGVectorEnvV1",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
-
-if "HexCPGRemote-v0" not in gymnasium.registry:
-    gymnasium.register(
-        id="HexCPGRemote-v0",
-        entry_point="hexcpg.remote:RemoteEnv",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
-
-if "HexCPGRemote-v1" not in gymnasium.registry:
-    gymnasium.register(
-        id="HexCPGRemote-v1",
-        entry_point="hexcpg.remote:RemoteEnvV1",
-        max_episode_steps=MAX_EPISODE_STEPS,
-    )
+# The ids, their classes and (for the in-process envs) their vector classes.
+_REGISTRATIONS = (
+    ("HexCPG-v0", "hexcpg.env:HexCPGEnv", "hexcpg.vector:HexCPGVectorEnv"),
+    ("HexCPG-v1", "hexcpg.env:HexCPGEnvV1", "hexcpg.vector:HexCPGVectorEnvV1"),
+    ("HexCPGRemote-v0", "hexcpg.remote:RemoteEnv", None),
+    ("HexCPGRemote-v1", "hexcpg.remote:RemoteEnvV1", None),
+)
+for _id, _entry, _vector in _REGISTRATIONS:
+    if _id not in gymnasium.registry:
+        gymnasium.register(id=_id, entry_point=_entry, vector_entry_point=_vector,
+                           max_episode_steps=MAX_EPISODE_STEPS)
+del _id, _entry, _vector

@@ -145,6 +145,15 @@ mod tests {
         o
     }
 
+    /// The standard robot's context with terrain `e` and curvature `c`.
+    fn ctx(e: f64, c: f64) -> Context {
+        Context {
+            roughness: e,
+            curvature: c,
+            model: [1.0, 0.0, 1.0, 0.0],
+        }
+    }
+
     #[test]
     fn tripod_law_turns_the_right_way_and_clamps() {
         let t = TripodController::default();
@@ -216,15 +225,7 @@ mod tests {
     #[test]
     fn pgm_controller_hysteresis_keeps_the_pattern_unless_beaten_by_the_margin() {
         let m = synthetic::model(300);
-        let smooth = Context {
-            roughness: 0.0,
-            curvature: 0.0,
-            model: [1.0, 0.0, 1.0, 0.0],
-        };
-        let rough = Context {
-            roughness: 0.0095,
-            ..smooth
-        };
+        let (smooth, rough) = (ctx(0.0, 0.0), ctx(0.0095, 0.0));
         let tripod = PgmController::decide(&m, &smooth, None, 5, 3.0);
         assert_eq!(tripod.params.k, Gait::Tripod.k());
         let plain = PgmController::decide(&m, &rough, Some(&tripod.params), 5, 0.0);
@@ -254,18 +255,7 @@ mod tests {
         let ds = synthetic::dataset(300, 7);
         let lib = PgmController::library_of(&m, &ds);
         assert!(lib.len() > 10 && lib.len() <= ds.records.len());
-        for ctx in [
-            Context {
-                roughness: 0.0,
-                curvature: 0.0,
-                model: [1.0, 0.0, 1.0, 0.0],
-            },
-            Context {
-                roughness: 0.0095,
-                curvature: 0.4,
-                model: [1.0, 0.0, 1.0, 0.0],
-            },
-        ] {
+        for ctx in [ctx(0.0, 0.0), ctx(0.0095, 0.4)] {
             // The cached scores are log_prob's, bit for bit.
             let lp = m.log_probs_of(&ctx, &lib);
             for (a, l) in lib.iter().zip(&lp) {
@@ -282,15 +272,7 @@ mod tests {
             assert!(m.beam_search(&ctx, 10)[0].log_prob >= best - 1e-9);
         }
         // The hysteresis: a huge margin keeps the current phase bins, margin 0 follows the best.
-        let smooth = Context {
-            roughness: 0.0,
-            curvature: 0.0,
-            model: [1.0, 0.0, 1.0, 0.0],
-        };
-        let rough = Context {
-            roughness: 0.0095,
-            ..smooth
-        };
+        let (smooth, rough) = (ctx(0.0, 0.0), ctx(0.0095, 0.0));
         let first = PgmController::decide_in_library(&m, &smooth, &lib, None, 3.0);
         let free = PgmController::decide_in_library(&m, &rough, &lib, Some(&first.params), 0.0);
         let kept = PgmController::decide_in_library(&m, &rough, &lib, Some(&first.params), 1e9);

@@ -42,23 +42,11 @@ impl<'a> OracleController<'a> {
                 1.0
             }
         };
-        let terrain = move |x: &Record| match descriptor {
-            TerrainDescriptor::Roughness => x.roughness,
-            TerrainDescriptor::ObstacleAhead => x.obstacle_height,
-        };
         Ok(OracleController {
             records: r,
-            scale: (sd(&terrain), sd(&|x| x.curvature)),
+            scale: (sd(&|x| descriptor.of_record(x)), sd(&|x| x.curvature)),
             descriptor,
         })
-    }
-
-    /// A record's terrain descriptor: its roughness `E`, or its obstacle height as `H`.
-    fn terrain(&self, r: &Record) -> f64 {
-        match self.descriptor {
-            TerrainDescriptor::Roughness => r.roughness,
-            TerrainDescriptor::ObstacleAhead => r.obstacle_height,
-        }
     }
 
     /// The record chosen for a context.
@@ -66,7 +54,7 @@ impl<'a> OracleController<'a> {
         let any_match = self.records.iter().any(|r| r.model == ctx.model);
         let usable = |r: &&Record| !any_match || r.model == ctx.model;
         let dist = |r: &Record| {
-            ((self.terrain(r) - ctx.roughness) / self.scale.0).powi(2)
+            ((self.descriptor.of_record(r) - ctx.roughness) / self.scale.0).powi(2)
                 + ((r.curvature - ctx.curvature) / self.scale.1).powi(2)
         };
         let nearest = self

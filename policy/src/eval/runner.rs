@@ -189,8 +189,10 @@ impl ControllerKind {
     }
 
     /// The controller the evaluation runs for this kind: the PGM controller of `model` (beam
-    /// width `beam_width`, switch margin `switch_margin`, stuck rule `stuck`), the tripod, the tripod with the
-    /// base gait `tuned_tripod`, or a copy of `oracle`.
+    /// width `beam_width`, switch margin `switch_margin`, stuck rule `stuck`, decoding the
+    /// records of `library` when given), the tripod, the tripod with the base gait
+    /// `tuned_tripod`, or a copy of `oracle`.
+    #[allow(clippy::too_many_arguments)]
     pub fn controller<'a>(
         self,
         model: Option<&'a PgmModel>,
@@ -199,6 +201,7 @@ impl ControllerKind {
         beam_width: usize,
         switch_margin: f64,
         stuck: Option<StuckEvidence>,
+        library: Option<&'a [[usize; hexcpg_env::params::NUM_PGM_PARAMS]]>,
     ) -> Result<Box<dyn Controller + 'a>, String> {
         Ok(match self {
             ControllerKind::Pgm => Box::new(
@@ -207,7 +210,8 @@ impl ControllerKind {
                     beam_width,
                     switch_margin,
                 )
-                .with_stuck(stuck),
+                .with_stuck(stuck)
+                .with_library(library),
             ),
             ControllerKind::Tripod => Box::new(TripodController::default()),
             ControllerKind::TunedTripod => Box::new(TripodController::tuned(
@@ -426,13 +430,6 @@ impl<'a> ControllerFactory<'a> {
     /// A fresh controller of `kind`.
     pub fn make(&self, kind: ControllerKind) -> Result<Box<dyn Controller + '_>, String> {
         let s = self.settings;
-        if let (ControllerKind::Pgm, Some(model), Some(lib)) = (kind, self.model, &self.library) {
-            return Ok(Box::new(
-                PgmController::new(model, s.beam_width, s.switch_margin)
-                    .with_stuck(s.pgm_stuck)
-                    .with_library(Some(lib)),
-            ));
-        }
         kind.controller(
             self.model,
             self.oracle.as_ref(),
@@ -440,6 +437,7 @@ impl<'a> ControllerFactory<'a> {
             s.beam_width,
             s.switch_margin,
             s.pgm_stuck,
+            self.library.as_deref(),
         )
     }
 }

@@ -108,6 +108,14 @@ impl TerrainDescriptor {
         }
     }
 
+    /// A GA record's descriptor: its roughness `E`, or its run's obstacle height as `H`.
+    pub fn of_record(self, r: &crate::ga::dataset::Record) -> f64 {
+        match self {
+            TerrainDescriptor::Roughness => r.roughness,
+            TerrainDescriptor::ObstacleAhead => r.obstacle_height,
+        }
+    }
+
     /// The descriptor's value in an observation.
     pub fn of(self, obs: &hexcpg_env::Observation) -> f64 {
         match self {

@@ -217,7 +217,7 @@ fn select_records(dataset: &Dataset, config: &TrainConfig) -> Result<Vec<Record>
     match config.descriptor {
         TerrainDescriptor::ObstacleAhead => {
             for r in &mut records {
-                r.roughness = r.obstacle_height;
+                r.roughness = config.descriptor.of_record(r);
             }
         }
         TerrainDescriptor::Roughness if config.roughness_label == RoughnessLabel::HeightMean => {
