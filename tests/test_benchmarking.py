@@ -159,6 +159,11 @@ def test_bad_observations_and_actions_are_value_errors():
     bad[0, _core.OBS_ROUGHNESS] = np.nan
     with pytest.raises(ValueError, match=r"observations\[0\]: observation\[1\] \(roughness_E\)"):
         _core.tripod_actions(bad)
+    # The env's own float32 observations are taken as they are (converted once in Rust).
+    env = gymnasium.make("HexCPG-v0")
+    obs, _ = env.reset(seed=0)
+    assert obs.dtype == np.float32
+    np.testing.assert_array_equal(_core.tripod_actions(obs[None]), _core.tripod_actions(obs[None].astype(np.float64)))
     with pytest.raises(ValueError, match="unknown controller"):
         _core.EvalController("dqn")
     with pytest.raises(ValueError, match="beam_width"):

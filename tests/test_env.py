@@ -179,7 +179,7 @@ def test_bad_input_is_a_clear_error_and_the_env_stays_usable():
         env.reset(options={"speed": 1})
     with pytest.raises(ValueError, match="terrain.density"):
         env.reset(options={"terrain": "obstacles", "density": 100.0})
-    with pytest.raises(ValueError, match="task.c"):
+    with pytest.raises(ValueError, match="curvature = 7 is out of range"):
         env.reset(options={"curvature": 7.0})
     with pytest.raises(TypeError):
         gymnasium.make("HexCPG-v0", colour="red")

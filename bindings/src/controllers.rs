@@ -19,6 +19,8 @@ use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::pgm::PgmModel;
 use hexcpg_policy::studies::tune::TuneFile;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+
+use crate::Observations;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -32,7 +34,7 @@ use crate::{
 #[pyfunction]
 pub fn tripod_actions<'py>(
     py: Python<'py>,
-    observations: PyReadonlyArray2<'py, f64>,
+    observations: Observations<'py>,
 ) -> PyResult<Bound<'py, PyArray2<f32>>> {
     tripod_batch(py, TripodController::default(), &observations)
 }
@@ -103,7 +105,7 @@ impl TripodCore {
     fn act<'py>(
         &self,
         py: Python<'py>,
-        observations: PyReadonlyArray2<'py, f64>,
+        observations: Observations<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         tripod_batch(py, self.tripod, &observations)
     }
@@ -142,7 +144,7 @@ impl OracleCore {
     fn act<'py>(
         &self,
         py: Python<'py>,
-        observations: PyReadonlyArray2<'py, f64>,
+        observations: Observations<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let obs = observations_of(&observations, "observations")?;
         let params = detach(py, || {
@@ -315,7 +317,7 @@ impl EvalController {
     fn decisions<'py>(
         &self,
         py: Python<'py>,
-        observations: PyReadonlyArray2<'py, f64>,
+        observations: Observations<'py>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let obs = observations_of(&observations, "observations")?;
         let decisions: Vec<PgmParams> =

@@ -91,6 +91,10 @@ fn parse_configs(jsons: &[String]) -> PyResult<Vec<EpisodeConfig>> {
     jsons.iter().map(|c| parse_config(c)).collect()
 }
 
+/// A batch of observations from Python: any 2-D array-like of numbers, the env's own float32
+/// observations included, converted to float64 once, here (numpy's `AllowTypeChange`).
+pub(crate) type Observations<'py> = numpy::PyArrayLike2<'py, f64, numpy::AllowTypeChange>;
+
 /// The observations of an `(n, OBS_DIM)` (`HexCPG-v0`) or `(n, OBS_DIM_V1)` (`HexCPG-v1`)
 /// array named `name`; `ValueError` names a bad row.
 fn observations_of(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResult<Vec<Observation>> {

@@ -10,6 +10,8 @@ use hexcpg_policy::control::{Decision, PgmController};
 use hexcpg_policy::eval::{self, EvalTerrain, PathSpec};
 use hexcpg_policy::pgm::{PgmModel, TerrainDescriptor};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+
+use crate::Observations;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -61,7 +63,7 @@ impl PgmCore {
     fn act<'py>(
         &self,
         py: Python<'py>,
-        obs: PyReadonlyArray2<'py, f64>,
+        obs: Observations<'py>,
         state: PyReadonlyArray2<'py, f64>,
         beam_width: usize,
         switch_margin: f64,
@@ -125,7 +127,7 @@ impl PgmCore {
     fn distribution(
         &self,
         py: Python<'_>,
-        obs: PyReadonlyArray2<'_, f64>,
+        obs: Observations<'_>,
         k: usize,
     ) -> PyResult<Vec<Vec<Candidate>>> {
         if !(1..=1000).contains(&k) {

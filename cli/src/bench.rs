@@ -69,9 +69,9 @@ fn run_physics(a: &BenchArgs) -> Result<(), String> {
     emit(a.json.json, &r, || {
         format!(
             "one thread: {:.0} physics steps/s ({:.0}x real time, {} joints at {} Hz), worst joint error {:.2} mm\n\
-             {} envs on {} threads: {:.0} steps/s, {:.2}x the single figure\n",
+             {} envs on {}: {:.0} steps/s, {:.2}x the single figure\n",
             r.physics_steps_per_s, r.real_time_factor, r.joints, r.rate_hz, r.max_joint_error_mm,
-            r.batched.envs, r.batched.threads, r.batched.physics_steps_per_s, r.batched.scaling
+            r.batched.envs, crate::output::count(r.batched.threads as u64, "thread"), r.batched.physics_steps_per_s, r.batched.scaling
         )
     })
 }

@@ -93,8 +93,8 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
     }
     emit(a.pool.json.json, &report, || {
         let mut t = format!(
-            "{} conditions, {} fields x {} s each ({} rollouts, {:.0} s on {} threads); hazard = falls per 100 s walked [95 %], stuck = stalls per 100 s, v = line integral per s\n",
-            report.conditions.len(), a.fields, a.seconds, report.rollouts, report.wall_seconds, report.threads
+            "{} conditions, {} fields x {} s each ({} rollouts, {:.0} s on {}); hazard = falls per 100 s walked [95 %], stuck = stalls per 100 s, v = line integral per s\n",
+            report.conditions.len(), a.fields, a.seconds, report.rollouts, report.wall_seconds, crate::output::count(report.threads as u64, "thread")
         );
         for c in &report.conditions {
             let _ = writeln!(

@@ -102,6 +102,9 @@ pub struct EvaluateArgs {
     threads: ThreadsFlag,
     #[command(flatten)]
     json: JsonFlag,
+    /// No progress bar (none is drawn under --json either).
+    #[arg(long)]
+    quiet: bool,
     /// Write results.json (per-episode 1 Hz trajectories) and the plots here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -137,7 +140,7 @@ pub fn run(a: &EvaluateArgs) -> Result<(), String> {
         inputs.model.as_ref(),
         inputs.dataset.as_ref(),
         a.threads.threads,
-        &Bar::new(true),
+        &Bar::new(!a.quiet && !a.json.json),
     )?;
     print_report(a, &flags, &inputs, &report)?;
     if let Some(out) = &a.out {
@@ -382,10 +385,10 @@ fn report_header(a: &EvaluateArgs, flags: &Flags, inputs: &Inputs) -> String {
         None => String::new(),
     };
     format!(
-        "hexcpg evaluate: {} paths x {} terrains x {} runs, controllers {}, {seed}, beam width {}, switch margin {} nats, parameter ramp {} s\n{tuned}",
-        flags.paths.len(),
-        flags.terrains.len(),
-        a.runs,
+        "hexcpg evaluate: {} x {} x {}, controllers {}, {seed}, beam width {}, switch margin {} nats, parameter ramp {} s\n{tuned}",
+        crate::output::count(flags.paths.len() as u64, "path"),
+        crate::output::count(flags.terrains.len() as u64, "terrain"),
+        crate::output::count(a.runs as u64, "run"),
         a.controllers,
         a.beam_width,
         a.switch_margin,
@@ -411,7 +414,7 @@ fn write_videos(
         video.dir,
         &video.settings,
         a.threads.threads,
-        &Bar::new(true),
+        &Bar::new(!a.quiet && !a.json.json),
     )?;
     let index = json!({"camera": a.look.camera, "width": a.look.width, "height": a.look.height,
                        "fps": a.look.fps, "videos": videos});
@@ -419,9 +422,14 @@ fn write_videos(
         &video.dir.join("videos.json"),
         &serde_json::to_string_pretty(&index).map_err(|e| e.to_string())?,
     )?;
+    let why = if videos.is_empty() && video.choice == VideoChoice::Failures {
+        " (no episode failed; --video-episodes failures, the default, films falls and time-outs only: --video-episodes all films every episode)"
+    } else {
+        ""
+    };
     eprintln!(
-        "wrote {} videos and videos.json in {}",
-        videos.len(),
+        "wrote {} and videos.json in {}{why}",
+        crate::output::count(videos.len() as u64, "video"),
         video.dir.display()
     );
     Ok(())

@@ -52,9 +52,10 @@ pub struct GaArgs {
     /// when smaller).
     #[arg(long)]
     keep: Option<usize>,
-    /// Elite individuals copied unchanged, below the population.
-    #[arg(long, default_value_t = 2)]
-    elite: usize,
+    /// Elite individuals copied unchanged, below the population (default: 2, or population - 1
+    /// when smaller, so `--population 2` runs with one elite).
+    #[arg(long)]
+    elite: Option<usize>,
     /// Obstacle density (obstacles per m^2), in [0, 20].
     #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     density: f64,
@@ -124,7 +125,7 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
         ga: GaConfig {
             population: a.population,
             generations: a.generations,
-            elite: a.elite,
+            elite: a.elite.unwrap_or(GaConfig::default().elite.min(a.population.saturating_sub(1))),
             ..GaConfig::default()
         },
         fields: a.fields,
@@ -162,9 +163,9 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
     let r = driver::run(config, &opts, &Bar::new(a.pool.progress()))?;
     emit(a.pool.json.json, &r, || {
         format!(
-            "{} GA runs, {} records -> {}; {} rollouts ({:.1}/s, {:.0} physics steps/s) on {} threads in {:.1} s\n",
+            "{} GA runs, {} records -> {}; {} rollouts ({:.1}/s, {:.0} physics steps/s) on {} in {:.1} s\n",
             r.runs, r.records, r.out, r.rollouts, r.rollouts_per_s, r.physics_steps_per_s,
-            r.threads, r.wall_seconds
+            crate::output::count(r.threads as u64, "thread"), r.wall_seconds
         )
     })
 }
@@ -194,7 +195,8 @@ mod tests {
         assert_eq!(parse_names("--robots", &a.robots).unwrap(), d.robots);
         assert_eq!(a.population, d.ga.population);
         assert_eq!(a.generations, d.ga.generations);
-        assert_eq!(a.elite, d.ga.elite);
+        assert_eq!(a.elite, None);
+        assert_eq!(d.ga.elite, 2);
         assert_eq!(
             (a.fields, a.seconds, a.density),
             (d.fields, d.seconds, d.density)

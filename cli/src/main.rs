@@ -11,7 +11,8 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::error::ErrorKind;
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 mod bar;
 mod bench;
@@ -80,8 +81,55 @@ enum Command {
     Serve(serve::ServeArgs),
 }
 
+/// The command line parsed, with every subcommand taking negative numbers as values (so that
+/// `--population -5` is an error about `--population`, not an unexpected argument `-5`). A
+/// parse error prints one `error:` line (clap's message with its context lines joined) and
+/// gives exit status 2; `--help` and `--version` print as clap prints them.
+fn parse_cli() -> Result<Cli, ExitCode> {
+    let cmd = Cli::command().mut_subcommands(|s| s.allow_negative_numbers(true));
+    let parsed = cmd
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m));
+    parsed.map_err(|e| match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => e.exit(),
+        _ => {
+            eprintln!("error: {}", one_line(&e.to_string()));
+            ExitCode::from(2)
+        }
+    })
+}
+
+/// clap's error text as one line: its lines before `Usage:` or `For more information`, trimmed
+/// and joined (`the following required arguments were not provided: --out <OUT>`).
+fn one_line(text: &str) -> String {
+    let mut parts = Vec::new();
+    for line in text.lines() {
+        let line = line.trim();
+        if line.starts_with("Usage:") || line.starts_with("For more information") {
+            break;
+        }
+        if !line.is_empty() {
+            parts.push(line.strip_prefix("error: ").unwrap_or(line));
+        }
+    }
+    let mut out = String::new();
+    for (i, p) in parts.iter().enumerate() {
+        if i > 0 {
+            out.push_str(if parts[i - 1].ends_with(':') { " " } else { "; " });
+        }
+        out.push_str(p);
+    }
+    out
+}
+
 fn main() -> ExitCode {
-    let result = match Cli::parse().command {
+    let cli = match parse_cli() {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let result = match cli.command {
         Command::Train(a) => train::run(&a),
         Command::Evaluate(a) => evaluate::run(&a),
         Command::Rollout(a) => rollout::run(&a),

@@ -32,3 +32,23 @@ pub fn to_value<T: Serialize + ?Sized>(value: &T) -> Result<serde_json::Value, S
 pub fn flag_error(e: impl Display) -> String {
     format!("--{}", e.to_string().replacen('_', "-", 1))
 }
+
+/// `n` with `noun` in the singular for 1 and the plural (`noun` + `s`) otherwise: `1 thread`,
+/// `2 threads`, `0 videos`.
+pub fn count(n: u64, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
+#[cfg(test)]
+mod count_tests {
+    #[test]
+    fn one_is_singular_the_rest_plural() {
+        assert_eq!(super::count(1, "thread"), "1 thread");
+        assert_eq!(super::count(0, "video"), "0 videos");
+        assert_eq!(super::count(3, "path"), "3 paths");
+    }
+}

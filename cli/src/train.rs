@@ -9,7 +9,7 @@ use hexcpg_policy::pgm::{train, Behaviour, RoughnessLabel, TerrainDescriptor, Tr
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use crate::flags::{load_dataset, JsonFlag};
+use crate::flags::{load_dataset, JsonFlag, ThreadsFlag};
 use crate::output::{emit, flag_error, to_value};
 
 /// `hexcpg train`'s flags.
@@ -42,8 +42,32 @@ pub struct TrainArgs {
     /// Leave out records that fell on more than this fraction of their fields (the validation's when the record has one, else the GA's), in [0, 1].
     #[arg(long, default_value_t = TrainConfig::default().max_fell_fraction, allow_hyphen_values = true)]
     max_fell_fraction: f64,
+    // Threads of the networks' matrix products; the model is the same for any count.
+    #[command(flatten)]
+    threads: ThreadsFlag,
     #[command(flatten)]
     json: JsonFlag,
+    /// No progress bar (none is drawn under --json either).
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Fixes the thread count candle's matrix products use, once, before any thread starts.
+///
+/// candle reads `RAYON_NUM_THREADS` at every matrix product, and where it is unset it works
+/// the count out from the machine's CPU topology each time (reading `/proc/cpuinfo` and the
+/// affinity mask: about 13 file opens per factor per epoch), so an unset variable made training
+/// spend most of its time in the kernel. Setting it once makes every product read the count
+/// from the environment instead.
+fn fix_matmul_threads(threads: usize) {
+    let n = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    // Sound here: `hexcpg train` has started no other thread yet (the progress bar draws on
+    // this one), so nothing reads the environment concurrently.
+    std::env::set_var("RAYON_NUM_THREADS", n.to_string());
 }
 
 /// `hexcpg train`.
@@ -61,9 +85,15 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
         ..Default::default()
     };
     cfg.validate().map_err(flag_error)?;
+    a.threads.check()?;
+    fix_matmul_threads(a.threads.threads);
     let ds = load_dataset(&a.dataset)?;
     probe_writable(&a.out)?;
-    let pb = ProgressBar::new(9);
+    let pb = if a.quiet || a.json.json {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(9)
+    };
     pb.set_style(
         ProgressStyle::with_template("train [{elapsed_precise}] {bar:30} {pos}/{len} factors")
             .expect("valid template"),

@@ -79,9 +79,9 @@ pub fn run(a: &ValidateArgs) -> Result<(), String> {
     r.tripod_records_added = added;
     emit(a.pool.json.json, &r, || {
         let mut text = format!(
-            "{}{} records validated on {} unseen fields x {} s ({} rollouts, {:.1} s on {} threads) -> {}; {} fell on at most a quarter of the fields\n",
+            "{}{} records validated on {} unseen fields x {} s ({} rollouts, {:.1} s on {}) -> {}; {} fell on at most a quarter of the fields\n",
             if added > 0 { format!("{added} tripod records added; ") } else { String::new() },
-            r.records, a.fields, a.seconds, r.rollouts, r.wall_seconds, r.threads, r.out,
+            r.records, a.fields, a.seconds, r.rollouts, r.wall_seconds, crate::output::count(r.threads as u64, "thread"), r.out,
             r.records_fell_at_most_a_quarter
         );
         for [h, f] in &r.fell_fraction_by_height {

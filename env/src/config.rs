@@ -186,13 +186,9 @@ impl EpisodeConfig {
                 ConfigError::check_range("task.c", *c, -2.0, 2.0)?;
                 Polyline::arc(*c, 60.0, 0.05)
             }
-            TaskConfig::Path { waypoints } => Polyline::new(waypoints).map_err(|e| match e {
-                ConfigError::Invalid { field, message } => ConfigError::Invalid {
-                    field: format!("task.{field}"),
-                    message,
-                },
-                other => other,
-            })?,
+            TaskConfig::Path { waypoints } => {
+                Polyline::new(waypoints).map_err(|e| e.within("task"))?
+            }
         };
         self.terrain.validate_for_path(&path)?;
         ConfigError::check_range("k_e", self.k_e, 0.0, 100.0)?;

@@ -137,7 +137,8 @@ pub struct StepInfo {
     /// Why it fell (`None` while it has not).
     #[serde(default)]
     pub fall_cause: Option<FallCause>,
-    /// The robot reached the path's end.
+    /// The robot reached the path's end at a period's end without falling in that period (one
+    /// outcome per episode: `fell` and `reached_goal` are never both true).
     pub reached_goal: bool,
     /// Arc length of the closest path point (m).
     pub progress: f64,
@@ -182,7 +183,8 @@ pub struct EpisodeSummary {
     /// Why it fell (`None` while it has not).
     #[serde(default)]
     pub fall_cause: Option<FallCause>,
-    /// The robot reached the path's end.
+    /// The robot reached the path's end at a period's end without falling in that period (one
+    /// outcome per episode: `fell` and `reached_goal` are never both true).
     pub reached_goal: bool,
     /// Simulated time of the stepped periods (settling excluded, s).
     pub sim_seconds: f64,
@@ -674,7 +676,10 @@ impl Episode {
             .push([self.sim_time(), pose.x, pose.y, pose.yaw]);
         let proj = self.tracker.update(&self.path, xy);
         self.cross_track_sum += proj.signed_distance.abs();
-        if self.field.is_none() {
+        // One outcome per episode (design.md section 5): the goal is checked at the period's
+        // end, and a period in which the robot fell ends as a fall, even where its body came
+        // down within the goal radius.
+        if self.field.is_none() && !self.fell {
             let end_near = (xy - self.path.end()).norm() <= self.config.goal_radius;
             if end_near && self.tracker.s >= self.path.length() - 1.0 {
                 self.reached_goal = true;

@@ -55,6 +55,30 @@ impl ConfigError {
         Ok(())
     }
 
+    /// The same error with its field inside `prefix` (`waypoints` becomes `task.waypoints`).
+    pub fn within(self, prefix: &str) -> ConfigError {
+        let at = |f: String| format!("{prefix}.{f}");
+        match self {
+            ConfigError::OutOfRange {
+                field,
+                value,
+                allowed,
+            } => ConfigError::OutOfRange {
+                field: at(field),
+                value,
+                allowed,
+            },
+            ConfigError::NotFinite { field, value } => ConfigError::NotFinite {
+                field: at(field),
+                value,
+            },
+            ConfigError::Invalid { field, message } => ConfigError::Invalid {
+                field: at(field),
+                message,
+            },
+        }
+    }
+
     /// Builds an [`ConfigError::Invalid`] error.
     pub fn invalid(field: &str, message: impl Into<String>) -> ConfigError {
         ConfigError::Invalid {

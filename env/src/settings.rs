@@ -14,7 +14,10 @@
 //! 2. [`episode_config`]: once per episode, the per-episode options (`curvature`, `path`,
 //!    `terrain`, `obstacle_height`, `density`, `robot`) applied to the base, with the random
 //!    choices already drawn by the caller (the Python env draws them from Gymnasium's
-//!    `np_random`, the server from its world's generator), then validated.
+//!    `np_random`, the server from its world's generator), then validated. Every option
+//!    given is checked, also one the task does not read (`path` on a curvature task,
+//!    `curvature` on a path): such an option is checked as if the task read it and, when
+//!    valid, ignored (`check_ignored`), so a mistyped value is never silently dropped.
 //!
 //! Values arrive as JSON ([`serde_json::Value`]) because both front ends hold loosely typed
 //! values (Python objects, dm_env_rpc tensors); a value of the wrong kind is an error, never a
@@ -24,7 +27,7 @@ use serde_json::{Map, Value};
 
 use crate::config::EpisodeConfig;
 use crate::error::ConfigError;
-use crate::path::{evaluation_path, random_path, NUM_EVALUATION_PATHS};
+use crate::path::{evaluation_path, random_path, Polyline, NUM_EVALUATION_PATHS};
 use crate::robot::{RobotModel, ROBOT_PRESETS};
 
 /// The env's tasks (`task=`): hold a commanded curvature, or follow a path.
@@ -143,9 +146,10 @@ pub fn episode_config(
     cfg["terrain"]["obstacle_height"] = real(get("obstacle_height")?, "obstacle_height")?;
     cfg["terrain"]["density"] = real(get("density")?, "density")?;
     cfg["robot"] = robot(get("robot")?)?;
+    check_ignored(task, options)?;
     cfg["task"] = match task {
         "curvature" => {
-            serde_json::json!({"kind": "curvature", "c": real(get("curvature")?, "curvature")?})
+            serde_json::json!({"kind": "curvature", "c": curvature(get("curvature")?)?})
         }
         "path" => serde_json::json!({"kind": "path", "waypoints": path(get("path")?, seed)?}),
         _ => {
@@ -159,6 +163,44 @@ pub fn episode_config(
         serde_json::from_value(cfg).map_err(|e| ConfigError::invalid("config", e.to_string()))?;
     cfg.validate()?;
     Ok(cfg)
+}
+
+/// The largest commanded curvature's magnitude (1/m), as [`TaskConfig::Curvature`]'s `c`.
+///
+/// [`TaskConfig::Curvature`]: crate::config::TaskConfig::Curvature
+pub const MAX_CURVATURE: f64 = 2.0;
+
+/// A `curvature` option's value: a number in `[-MAX_CURVATURE, MAX_CURVATURE]` 1/m.
+fn curvature(v: &Value) -> Result<Value, ConfigError> {
+    let c = real(v, "curvature")?;
+    let x = c.as_f64().expect("a number");
+    ConfigError::check_range("curvature", x, -MAX_CURVATURE, MAX_CURVATURE)?;
+    Ok(c)
+}
+
+/// The rule for the options a task does not read (`curvature` on a path, `path` on a
+/// curvature task): each one given is type- and range-checked as if the task read it (an
+/// ignored `curvature` may also be `"random"`, which is then never drawn), and, when valid,
+/// accepted and ignored. So a value the other task would reject is rejected here too, with
+/// the same message, and a valid one never changes the episode.
+fn check_ignored(task: &str, options: &Map<String, Value>) -> Result<(), ConfigError> {
+    if task != "curvature" {
+        if let Some(c) = options.get("curvature") {
+            if c.as_str() != Some("random") {
+                curvature(c)?;
+            }
+        }
+    }
+    if task != "path" {
+        if let Some(p) = options.get("path") {
+            if p.as_str() != Some("random") {
+                let wp: Vec<[f64; 2]> = serde_json::from_value(path(p, 0)?)
+                    .map_err(|e| ConfigError::invalid("path", e.to_string()))?;
+                Polyline::new(&wp).map_err(|e| e.within("path"))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The robot model of a preset name or of an object of fields over the standard robot.
@@ -195,7 +237,17 @@ fn path(v: &Value, seed: u64) -> Result<Value, ConfigError> {
         Value::String(s) if !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) => {
             s.parse::<u64>().ok()
         }
-        Value::Number(x) if x.is_u64() || x.is_i64() => x.as_u64().or(Some(0)),
+        Value::Number(x) if x.is_u64() || x.is_i64() => {
+            // A negative number is out of range as given (its value in the message).
+            if let Some(i) = x.as_i64().filter(|i| *i < 0) {
+                return Err(ConfigError::OutOfRange {
+                    field: "path".into(),
+                    value: i as f64,
+                    allowed: format!("[1, {NUM_EVALUATION_PATHS}]"),
+                });
+            }
+            x.as_u64()
+        }
         Value::Array(rows) => return waypoints(rows),
         _ => {
             return Err(ConfigError::invalid(
@@ -330,6 +382,24 @@ mod tests {
     }
 
     #[test]
+    fn a_valid_ignored_option_changes_nothing() {
+        let base = base_config(0.5, "impulse", None).unwrap();
+        let mut o = defaults();
+        o.insert("path".into(), json!(2));
+        let path = episode_config(&base, "path", &o, 3).unwrap();
+        for c in [json!(1.5), json!("random"), json!(-2.0)] {
+            o.insert("curvature".into(), c);
+            assert_eq!(episode_config(&base, "path", &o, 3).unwrap(), path);
+        }
+        let curv = episode_config(&base, "curvature", &defaults(), 3).unwrap();
+        for p in [json!(3), json!("1"), json!([[0.0, 0.0], [4.0, 1.0]])] {
+            let mut o = defaults();
+            o.insert("path".into(), p);
+            assert_eq!(episode_config(&base, "curvature", &o, 3).unwrap(), curv);
+        }
+    }
+
+    #[test]
     fn bad_values_name_the_setting() {
         let base = base_config(0.5, "impulse", None).unwrap();
         let cases = [
@@ -354,6 +424,23 @@ mod tests {
             "{e}"
         );
         assert!(base_config(0.5, "soft", None).is_err());
+        // An option the task ignores is checked as if it read it, and then ignored.
+        let ignored = [
+            ("curvature", "path", json!(99), "path = 99 is out of range"),
+            ("curvature", "path", json!(-3), "path = -3 is out of range"),
+            ("curvature", "path", json!([[0.0, 0.0]]), "path.waypoints"),
+            ("curvature", "path", json!("nine"), "path: must be 1..3"),
+            ("path", "curvature", json!(1e9), "curvature = 1000000000 is out of range"),
+            ("path", "curvature", json!("left"), "curvature: must be a number"),
+            ("curvature", "curvature", json!(7.0), "curvature = 7 is out of range"),
+        ];
+        for (task, k, v, want) in ignored {
+            let mut o = defaults();
+            o.insert("path".into(), json!(2));
+            o.insert(k.into(), v);
+            let e = episode_config(&base, task, &o, 0).unwrap_err().to_string();
+            assert!(e.contains(want), "{task}/{k}: {e:?} lacks {want:?}");
+        }
         let mut o = defaults();
         o.insert("gravity".into(), json!(1.0));
         assert!(episode_config(&base, "curvature", &o, 0)

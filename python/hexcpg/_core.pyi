@@ -101,8 +101,8 @@ class PgmCore:
 
 # --- the evaluation's controllers and measures (hexcpg_policy::controller, ::evaluate, ::metrics) ---
 
-def tripod_actions(observations: npt.NDArray[np.float64]) -> npt.NDArray[np.float32]:
-    """The tripod baseline's actions ``(n, 18)`` for observations ``(n, OBS_DIM)``."""
+def tripod_actions(observations: npt.ArrayLike) -> npt.NDArray[np.float32]:
+    """The tripod baseline's actions ``(n, 18)`` for observations ``(n, OBS_DIM)`` (float32 or float64)."""
     ...
 
 def tuned_tripod(tuned_tripod_json: str | None = None) -> dict:

@@ -171,26 +171,28 @@ def draw_episode(task: str, opts: dict, rng: np.random.Generator) -> tuple[int, 
         raise TypeError(f"robot must be a preset name {sorted(ROBOTS)} or a dict, got {type(robot).__name__}")
     out = dict(terrain=terrain, obstacle_height=_real("obstacle_height", height),
                density=_real("density", opts["density"]), robot=robot)
-    if task == "curvature":
-        c = opts["curvature"]
-        if isinstance(c, str):
-            if c != "random":
-                raise ValueError(f"curvature must be a number or 'random', got {c!r}")
+    # Both task options go to Rust, the one the task ignores too: it is checked there as if the
+    # task read it (hexcpg_env::settings), and a valid one changes nothing. Only the task's own
+    # "random" curvature is drawn, so the draws are those of the task alone.
+    c = opts["curvature"]
+    if isinstance(c, str):
+        if c != "random":
+            raise ValueError(f"curvature must be a number or 'random', got {c!r}")
+        if task == "curvature":
             c = float(rng.choice(GA_CURVATURES)) * (1.0 if rng.random() < 0.5 else -1.0)
-        out["curvature"] = _real("curvature", c)
-    else:
-        p = opts["path"]
-        if isinstance(p, (list, tuple, np.ndarray)):
-            try:
-                p = np.asarray(p, dtype=np.float64).tolist()
-            except (TypeError, ValueError) as e:
-                raise ValueError(f"path waypoints must be numbers of shape (n, 2): {e}") from None
-        elif isinstance(p, np.integer):
-            p = int(p)
-        elif isinstance(p, bool) or not isinstance(p, (str, int)):
-            raise ValueError(f"path must be 1..{_core.NUM_EVALUATION_PATHS}, 'random' or a list of [x, y] "
-                             f"waypoints, got {p!r}")
-        out["path"] = p
+    out["curvature"] = c if isinstance(c, str) else _real("curvature", c)
+    p = opts["path"]
+    if isinstance(p, (list, tuple, np.ndarray)):
+        try:
+            p = np.asarray(p, dtype=np.float64).tolist()
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"path waypoints must be numbers of shape (n, 2): {e}") from None
+    elif isinstance(p, np.integer):
+        p = int(p)
+    elif isinstance(p, bool) or not isinstance(p, (str, int)):
+        raise ValueError(f"path must be 1..{_core.NUM_EVALUATION_PATHS}, 'random' or a list of [x, y] "
+                         f"waypoints, got {p!r}")
+    out["path"] = p
     return seed, None, out
 
 
@@ -249,14 +251,17 @@ class HexCPGEnv(gym.Env):
     it has not fallen), when the simulation blows up (the body's state non-finite or out of the
     sane region, or a joint torn apart: ``"physics"``, the body put back at its last sane pose so
     that the observation stays finite) or, on a path, reaches its end (within 0.3 m). The time limit comes from
-    ``max_episode_steps`` in the registration (200 steps = 100 s), as ``truncated``.
+    ``max_episode_steps`` in the registration (200 steps = 100 s), as ``truncated``. An episode has
+    one outcome: the goal is checked at the step's end, and a step in which the robot fell ends
+    as a fall even where the fallen body lies within the goal radius, so ``info["fell"]`` and
+    ``info["reached_goal"]`` are never both true.
 
     ## Arguments
     | argument | default | meaning |
     |---|---|---|
     | ``task`` | ``"curvature"`` | ``"curvature"`` (hold a commanded curvature, the GA's setting) or ``"path"`` |
-    | ``curvature`` | ``0.0`` | commanded curvature in [-2, 2] 1/m, or ``"random"`` (a GA curvature with a random sign each reset) |
-    | ``path`` | ``"random"`` | for ``task="path"``: ``1``, ``2``, ``3`` (evaluation paths), ``"random"`` (a new seeded path each reset) or a list of 2 to 10,000 ``[x, y]`` waypoints (m, each coordinate in [-200, 200], at most 1,000 m long) |
+    | ``curvature`` | ``0.0`` | for ``task="curvature"``: commanded curvature in [-2, 2] 1/m, or ``"random"`` (a GA curvature with a random sign each reset); checked, then ignored, with ``task="path"`` |
+    | ``path`` | ``"random"`` | for ``task="path"``: ``1``, ``2``, ``3`` (evaluation paths), ``"random"`` (a new seeded path each reset) or a list of 2 to 10,000 ``[x, y]`` waypoints (m, each coordinate in [-200, 200], at most 1,000 m long); checked, then ignored, with ``task="curvature"`` |
     | ``terrain`` | ``"flat"`` | ``"flat"``, ``"obstacles"`` (Poisson boxes), ``"course"`` (heights rising along the path to 0.10 m) or ``"random"`` (each reset draws one of the three uniformly from ``np_random``, and for ``"obstacles"`` a height from ``RANDOM_OBSTACLE_HEIGHTS``, the GA's obstacle heights, instead of ``obstacle_height``) |
     | ``obstacle_height`` | ``0.05`` | box height for ``"obstacles"``, in [0, 0.15] m |
     | ``density`` | ``2.0`` | obstacles per m^2, in [0, 20] |
@@ -269,6 +274,10 @@ class HexCPGEnv(gym.Env):
     | ``camera`` | ``"chase"`` | ``"chase"`` (behind and above, turning with the robot), ``"side"`` (from its left at body height) or ``"top"`` (the map, straight down, 5 m across) |
     | ``render_fps`` | ``30`` | frames per simulated second of ``"rgb_array_list"``, in (0, 1000] |
 
+    Every argument and option is checked whether or not the task reads it: ``path`` with
+    ``task="curvature"`` and ``curvature`` with ``task="path"`` are ignored, but a value outside
+    what the other task accepts is rejected all the same (``path=99`` fails with either task), so
+    a mistyped setting never runs a silently different experiment.
     A bad argument or option raises ``ValueError`` or ``TypeError`` naming it and its allowed
     range, before any work is done (docs/python.md, "Input bounds"); ``step`` before ``reset``
     raises ``gymnasium.error.ResetNeeded``. One env may be shared between threads: its steps are

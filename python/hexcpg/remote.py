@@ -4,6 +4,9 @@
 from __future__ import annotations
 
 import json
+import os
+import pathlib
+import shutil
 from typing import Any
 
 import gymnasium as gym
@@ -257,20 +260,43 @@ class RemoteEnvV1(RemoteEnv):
     _OBS_VERSION = 1
 
 
+def find_binary() -> str:
+    """The ``hexcpg`` program: ``$HEXCPG_BIN`` when set, else the repository's
+    ``target/release/hexcpg`` beside this package (an editable install from a checkout), else
+    ``hexcpg`` on ``PATH``. Absolute, so it works from any working directory; ``ValueError``
+    when none exists."""
+    env = os.environ.get("HEXCPG_BIN")
+    if env:
+        return env
+    built = pathlib.Path(__file__).resolve().parents[2] / "target" / "release" / "hexcpg"
+    if built.is_file():
+        return str(built)
+    found = shutil.which("hexcpg")
+    if found:
+        return found
+    raise ValueError(f"binary: no hexcpg program: set HEXCPG_BIN, build {built} with `cargo build --release`, "
+                     f"or put hexcpg on PATH")
+
+
 class LocalServer:
     """A ``hexcpg serve`` process on a free loopback port, for the life of a ``with`` block
     (tests, scripts, notebooks)::
 
-        with LocalServer("target/release/hexcpg", "--threads", "2") as server:
+        with LocalServer(None, "--threads", "2") as server:
             env = RemoteEnv(server.address, terrain="obstacles")
 
-    ``binary`` is the ``hexcpg`` program (default: ``hexcpg`` on ``PATH``); further arguments
-    go to ``hexcpg serve``. Leaving the block stops the server (SIGTERM, then SIGKILL after
-    ``stop_timeout`` seconds).
+    ``binary`` is the ``hexcpg`` program; ``None`` (the default) finds it as
+    :func:`find_binary` does, from any working directory. Further arguments go to
+    ``hexcpg serve``. Leaving the block stops the server (SIGTERM, then SIGKILL after
+    ``stop_timeout`` seconds). A binary that does not exist is a ``ValueError`` naming it.
     """
 
-    def __init__(self, binary: str = "hexcpg", *args: str, start_timeout: float = 30.0, stop_timeout: float = 10.0):
-        self.binary = str(binary)
+    def __init__(self, binary: str | os.PathLike | None = None, *args: str, start_timeout: float = 30.0,
+                 stop_timeout: float = 10.0):
+        self.binary = find_binary() if binary is None else os.fspath(binary)
+        if shutil.which(self.binary) is None:
+            raise ValueError(f"binary: no hexcpg program at {self.binary!r} (build it with "
+                             f"`cargo build --release`, or pass its path)")
         self.args = [str(a) for a in args]
         self.start_timeout = start_timeout
         self.stop_timeout = stop_timeout

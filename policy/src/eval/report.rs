@@ -468,7 +468,7 @@ impl EvalReport {
             let r = &c.cross_track_ratio;
             let _ = writeln!(
                 out,
-                "  {:<8} {} vs {}: successes {} vs {} of {} ({:+}), b {} c {}, p {:.4} (mid-p {:.4}); cross-track {:.3} vs {:.3} m, {:+.3} m [{:+.3}, {:+.3}], ratio {:.2} [{:.2}, {:.2}]",
+                "  {:<8} {} vs {}: successes {} vs {} of {} ({:+}), b {} c {}, p {:.4} (mid-p {:.4}); cross-track {:.3} vs {:.3} m, {:+.3} m {}, ratio {:.2} {}",
                 terrain_name(c.terrain),
                 c.first,
                 c.second,
@@ -483,14 +483,22 @@ impl EvalReport {
                 c.mean_cross_track_m[0],
                 c.mean_cross_track_m[1],
                 d.value,
-                d.ci95[0],
-                d.ci95[1],
+                interval_text(d.ci95, |x| format!("{x:+.3}")),
                 r.value,
-                r.ci95[0],
-                r.ci95[1]
+                interval_text(r.ci95, |x| format!("{x:.2}"))
             );
         }
         out
+    }
+}
+
+/// A 95 % interval as `[lo, hi]`; one that cannot be computed (a single episode: the JSON's
+/// `null`) as `[no interval: too few episodes]`, never `[NaN, NaN]`.
+fn interval_text(ci: [f64; 2], f: impl Fn(f64) -> String) -> String {
+    if ci[0].is_finite() && ci[1].is_finite() {
+        format!("[{}, {}]", f(ci[0]), f(ci[1]))
+    } else {
+        "[no interval: too few episodes]".to_string()
     }
 }
 
