@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import pathlib
+import textwrap
 
 import matplotlib
 
@@ -63,16 +64,19 @@ def main():
                 elif ep["success"]:
                     ax.plot(end[1], end[2], "o", color=col, ms=4)
             rows = [r for r in data["results"] if r["terrain"] == terrain and r["path"] == s["path"]]
-            summary = ", ".join(f"{r['controller']} {r['mean_cross_track_m']:.2f} m {r['successes']}/{r['runs']}"
-                                for r in rows)
-            ax.set_title(f"path {s['path_name']}: {summary}", fontsize=9)
+            # One controller a line, so a single panel's title fits its width.
+            summary = "\n".join(f"{r['controller']}: {r['mean_cross_track_m']:.2f} m, {r['successes']}/{r['runs']}"
+                                 for r in rows)
+            ax.set_title(f"path {s['path_name']}\n{summary}", fontsize=9)
             ax.set_aspect("equal")
             ax.set_xlabel("x (m)")
             ax.set_ylabel("y (m)")
             ax.grid(alpha=0.3)
             ax.legend(loc="best", fontsize=8)
         name, title = NAMES[terrain]
-        fig.suptitle(title + ": desired (dashed) vs executed paths; x = fall, dot = goal")
+        # Wrapped to the figure's width (about 9 characters an inch at this size).
+        fig.suptitle(textwrap.fill(title + ": desired (dashed) vs executed paths; x = fall, dot = goal",
+                                   width=int(9 * fig.get_figwidth())))
         fig.tight_layout()
         fig.savefig(a.out / name, dpi=110)
         plt.close(fig)

@@ -590,6 +590,21 @@ def heldout_verdict(terrain: str, comp: dict, names: list[str], cost: dict) -> l
     return [" ".join(words), ""]
 
 
+def ga_cost_note(b) -> list[str]:
+    """A sentence when the PGM's offline CPU seconds were measured on another GA run than the
+    shipped dataset's (the GA report's rollouts differ from the cost's): what the figure is."""
+    report, cost = load("ga_report"), ((b or {}).get("cost") or {}).get("pgm") or {}
+    work = str(cost.get("offline_work") or "")
+    shipped = int(work.split()[0]) if work[:1].isdigit() else None
+    if report is None or shipped is None or report.get("rollouts") == shipped:
+        return []
+    return [f"_The PGM's offline CPU s (the budget each RL run was given) is the GA's CPU time measured on the "
+            f"GA run of `docs/data/ga_report.json` ({thousands(report['rollouts'])} rollouts, "
+            f"{thousands(report['cpu_seconds'])} CPU s) plus the validation and the training; the shipped dataset "
+            f"came from a sweep of {thousands(shipped)} rollouts, whose own CPU time was not measured, so the "
+            f"shipped PGM cost somewhat less than the figure (the RL runs' budgets are as stated)._", ""]
+
+
 def heldout_headline(b) -> list[str]:
     """The README's lines on the held-out comparison at equal compute (none before it is run)."""
     if b is None:
@@ -609,7 +624,7 @@ def heldout_headline(b) -> list[str]:
             cells.append(cell)
         rows.append([bench_label(name), thousands(b["cost"][name].get("offline_cpu_s")), *cells])
     out += table(["controller", "offline CPU s", *[TERRAIN.get(t, t) for t in b["comparison"]]], rows)
-    return out + ["_From `docs/data/benchmark_heldout.json`; the full tables: docs/results.md._"]
+    return out + ["_From `docs/data/benchmark_heldout.json`; the full tables: docs/results.md._", ""] + ga_cost_note(b)[:-1]
 
 
 def ga_bench_section(g) -> list[str]:

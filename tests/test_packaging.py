@@ -5,8 +5,8 @@ the wheel ``maturin build --release`` makes installs alone, with no Rust on ``PA
 from __future__ import annotations
 
 import ast
-import pathlib
 import os
+import pathlib
 import re
 import shutil
 import subprocess

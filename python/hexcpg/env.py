@@ -312,6 +312,11 @@ class HexCPGEnv(gym.Env):
     |---|---|
     | ``v0`` | the environment as documented here; rendering options (cameras, sizes, ``"rgb_array_list"``) are additions that change no observation, reward or dynamics |
     | ``v1`` | the observation gains entry 29, the obstacle ahead ``H`` (the terrain descriptor of PGM models trained with ``hexcpg train --descriptor obstacle-ahead``); dynamics, rewards, episode ends and entries 0-28 are v0's |
+
+    Both versions, without a new version number since no observation, reward, dynamics or
+    episode end changed: a step that both falls and reaches the goal reports ``fell`` only
+    (before, both flags were true), and a setting the task ignores is now checked (before,
+    ``path=99`` with ``task="curvature"`` was silently accepted; a valid value behaves as before).
     """
 
     #: The observation vector's version (``HexCPG-v0``).
