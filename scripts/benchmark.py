@@ -620,7 +620,7 @@ def rescore(path: Path, args, ap) -> None:
                  f"({type(e).__name__}: {e})")
     old.validate_report = args.validate_report or old.validate_report
     old.rl_models = {n: None for n in names if n.partition("-seed")[0] in ("ppo", "sac")}
-    for name in names:
+    for name in names if not args.keep_costs else []:
         online = {k: v for k, v in result["cost"][name].items() if k.startswith("online") or k == "control_period_s"}
         result["cost"][name] = {**offline_cost(name, old, rl_meta), **online}
     result["tables"] = render_tables(result)
@@ -673,6 +673,9 @@ def parser() -> argparse.ArgumentParser:
                     help="run nothing: recompute the comparison and the tables of a benchmark.json from its "
                          "stored per-episode rows (after a change to the statistics) and write it back; with "
                          "--docs, the docs' copy too")
+    ap.add_argument("--keep-costs", action="store_true",
+                    help="with --rescore: keep the stored offline costs instead of recomputing them from the "
+                         "reports the result's command named (for a result whose reports are not kept)")
     ap.add_argument("--merge", default=None, metavar="BASE.json",
                     help="after the run, merge its controllers into BASE.json (a result on the same episodes; "
                          "rewritten in place): identical rows are reported as reproduced, differing rows (a "

@@ -63,6 +63,25 @@ def test_bad_flags_are_clear_errors(args, needle):
     assert "panicked" not in p.stderr
 
 
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["rollout", "--gait", "ripple", "--params", "p.json"], "--gait"),
+        (["evaluate", "--paths", "2", "--path", "p.json"], "--paths"),
+        (["ga", "--population", "-5", "--out", "ds.json"], "--population"),
+        (["rollout", "--terrain", "flat", "--obstacle-height", "-1"], "--obstacle-height"),
+    ],
+)
+def test_a_flag_that_would_be_ignored_or_a_negative_count_is_one_error_line(args, needle, tmp_path):
+    """A flag the others would silently override is rejected, not ignored; a negative number is
+    read as the flag's value and named; the error is one ``error:`` line, exit status 2."""
+    (tmp_path / "p.json").write_text('{"waypoints": [[0, 0], [2, 0]]}')
+    p = subprocess.run([str(BIN), *args], capture_output=True, text=True, cwd=tmp_path)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and needle in lines[0], p.stderr
+
+
 def test_bad_params_file_names_the_field(tmp_path):
     f = tmp_path / "bad.json"
     f.write_text(json.dumps({"a1": 0.5, "a2": 0.05, "b": 0.06, "h": 0.2, "k": [1, 1, 1, 1, 1]}))

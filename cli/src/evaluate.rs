@@ -37,7 +37,7 @@ pub struct EvaluateArgs {
     #[arg(long, default_value = "1,2,3")]
     paths: String,
     /// A path file {"waypoints": [[x, y], ...]} (at least 2 finite points) instead of --paths.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "paths")]
     path: Option<PathBuf>,
     /// Terrains, comma-separated: flat, nonflat.
     #[arg(long, default_value = "flat,nonflat")]

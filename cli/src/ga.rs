@@ -125,7 +125,11 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
         ga: GaConfig {
             population: a.population,
             generations: a.generations,
-            elite: a.elite.unwrap_or(GaConfig::default().elite.min(a.population.saturating_sub(1))),
+            elite: a.elite.unwrap_or(
+                GaConfig::default()
+                    .elite
+                    .min(a.population.saturating_sub(1)),
+            ),
             ..GaConfig::default()
         },
         fields: a.fields,
@@ -163,9 +167,15 @@ pub fn run(a: &GaArgs) -> Result<(), String> {
     let r = driver::run(config, &opts, &Bar::new(a.pool.progress()))?;
     emit(a.pool.json.json, &r, || {
         format!(
-            "{} GA runs, {} records -> {}; {} rollouts ({:.1}/s, {:.0} physics steps/s) on {} in {:.1} s\n",
-            r.runs, r.records, r.out, r.rollouts, r.rollouts_per_s, r.physics_steps_per_s,
-            crate::output::count(r.threads as u64, "thread"), r.wall_seconds
+            "{}, {} -> {}; {} ({:.1}/s, {:.0} physics steps/s) on {} in {:.1} s\n",
+            crate::output::count(r.runs as u64, "GA run"),
+            crate::output::count(r.records as u64, "record"),
+            r.out,
+            crate::output::count(r.rollouts as u64, "rollout"),
+            r.rollouts_per_s,
+            r.physics_steps_per_s,
+            crate::output::count(r.threads as u64, "thread"),
+            r.wall_seconds
         )
     })
 }

@@ -117,7 +117,11 @@ fn one_line(text: &str) -> String {
     let mut out = String::new();
     for (i, p) in parts.iter().enumerate() {
         if i > 0 {
-            out.push_str(if parts[i - 1].ends_with(':') { " " } else { "; " });
+            out.push_str(if parts[i - 1].ends_with(':') {
+                " "
+            } else {
+                "; "
+            });
         }
         out.push_str(p);
     }

@@ -44,11 +44,11 @@ pub fn run(a: &MergeArgs) -> Result<(), String> {
     });
     emit(a.json.json, &summary, || {
         format!(
-            "{} datasets -> {}: {} GA runs, {} records\n",
-            a.datasets.len(),
+            "{} -> {}: {}, {}\n",
+            crate::output::count(a.datasets.len() as u64, "dataset"),
             a.out.display(),
-            merged.runs.len(),
-            merged.records.len()
+            crate::output::count(merged.runs.len() as u64, "GA run"),
+            crate::output::count(merged.records.len() as u64, "record")
         )
     })
 }

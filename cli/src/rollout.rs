@@ -19,8 +19,8 @@ pub struct RolloutArgs {
     /// Named gait when no --params file is given: tripod, ripple or wave.
     #[arg(long, default_value = "tripod")]
     gait: String,
-    /// JSON file with {"a1","a2","b","h","k":[5]} or {"cpg":[18 values]}.
-    #[arg(long)]
+    /// JSON file with {"a1","a2","b","h","k":[5]} or {"cpg":[18 values]} (instead of --gait).
+    #[arg(long, conflicts_with = "gait")]
     params: Option<PathBuf>,
     #[command(flatten)]
     sim: SimArgs,

@@ -109,11 +109,11 @@ pub fn run(a: &TrainArgs) -> Result<(), String> {
     v["wall_seconds"] = json!(wall);
     emit(a.json.json, &v, || {
         let mut text = format!(
-            "trained on {} records ({} train, {} held out), {} epochs, seed {}, {:.1} s -> {}\n",
-            r.records,
+            "trained on {} ({} train, {} held out), {}, seed {}, {:.1} s -> {}\n",
+            crate::output::count(r.records as u64, "record"),
             r.train_records,
             r.heldout_records,
-            cfg.epochs,
+            crate::output::count(cfg.epochs as u64, "epoch"),
             cfg.seed,
             wall,
             a.out.display()

@@ -79,9 +79,12 @@ pub fn run(a: &ValidateArgs) -> Result<(), String> {
     r.tripod_records_added = added;
     emit(a.pool.json.json, &r, || {
         let mut text = format!(
-            "{}{} records validated on {} unseen fields x {} s ({} rollouts, {:.1} s on {}) -> {}; {} fell on at most a quarter of the fields\n",
+            "{}{} validated on {} x {} s ({}, {:.1} s on {}) -> {}; {} fell on at most a quarter of the fields\n",
             if added > 0 { format!("{added} tripod records added; ") } else { String::new() },
-            r.records, a.fields, a.seconds, r.rollouts, r.wall_seconds, crate::output::count(r.threads as u64, "thread"), r.out,
+            crate::output::count(r.records as u64, "record"),
+            crate::output::count(a.fields as u64, "unseen field"),
+            a.seconds,
+            crate::output::count(r.rollouts as u64, "rollout"), r.wall_seconds, crate::output::count(r.threads as u64, "thread"), r.out,
             r.records_fell_at_most_a_quarter
         );
         for [h, f] in &r.fell_fraction_by_height {

@@ -362,6 +362,10 @@ fn a_fall_at_the_goal_is_a_fall_and_only_a_fall() {
     assert_eq!(e["mean_cross_track_m"], 0.11666130782971892);
     for t in r["results"].as_array().unwrap() {
         let n = |k: &str| t[k].as_u64().unwrap_or_else(|| panic!("{k} in {t}"));
-        assert_eq!(n("successes") + n("falls") + n("timeouts"), n("runs"), "{t}");
+        assert_eq!(
+            n("successes") + n("falls") + n("timeouts"),
+            n("runs"),
+            "{t}"
+        );
     }
 }

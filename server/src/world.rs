@@ -494,12 +494,61 @@ impl World {
 mod tests {
     use super::*;
     use crate::tensor::{floats, string, uint64};
+    use tonic::Code;
 
     fn settings(pairs: &[(&str, Tensor)]) -> HashMap<String, Tensor> {
         pairs
             .iter()
             .map(|(k, t)| (k.to_string(), t.clone()))
             .collect()
+    }
+
+    /// A setting the world's task ignores is checked as if the task read it (design.md section
+    /// 13): at CreateWorld and in a Reset, in-band INVALID_ARGUMENT naming it.
+    #[test]
+    fn a_setting_the_task_ignores_is_still_checked() {
+        let cases = [
+            (
+                "curvature",
+                "path",
+                string("99"),
+                "path = 99 is out of range",
+            ),
+            (
+                "path",
+                "curvature",
+                tensor::double(1e9),
+                "curvature = 1000000000 is out of range",
+            ),
+        ];
+        for (task, key, bad, want) in cases {
+            let e = WorldSettings::parse(&settings(&[
+                ("task", string(task)),
+                ("path", string("1")),
+                (key, bad.clone()),
+            ]))
+            .unwrap_err();
+            assert_eq!(e.code, Code::InvalidArgument);
+            assert!(e.message.contains(want), "{task}/{key}: {}", e.message);
+            let s =
+                WorldSettings::parse(&settings(&[("task", string(task)), ("path", string("1"))]))
+                    .unwrap();
+            let mut w = World::new(s, 0);
+            let e = w.reset(&settings(&[(key, bad)])).unwrap_err();
+            assert_eq!(e.code, Code::InvalidArgument);
+            assert!(
+                e.message.contains(want),
+                "reset {task}/{key}: {}",
+                e.message
+            );
+            // A valid ignored value is accepted.
+            let ok = if key == "path" {
+                string("3")
+            } else {
+                tensor::double(1.5)
+            };
+            w.reset(&settings(&[(key, ok)])).unwrap();
+        }
     }
 
     #[test]
