@@ -184,9 +184,13 @@ def draw_episode(task: str, opts: dict, rng: np.random.Generator) -> tuple[int, 
     p = opts["path"]
     if isinstance(p, (list, tuple, np.ndarray)):
         try:
-            p = np.asarray(p, dtype=np.float64).tolist()
+            arr = np.asarray(p, dtype=np.float64)
         except (TypeError, ValueError) as e:
             raise ValueError(f"path waypoints must be numbers of shape (n, 2): {e}") from None
+        if not np.all(np.isfinite(arr)):
+            # JSON has no NaN or infinity: named here, before the values go to Rust.
+            raise ValueError(f"path waypoints must be finite, got {arr.tolist()!r}")
+        p = arr.tolist()
     elif isinstance(p, np.integer):
         p = int(p)
     elif isinstance(p, bool) or not isinstance(p, (str, int)):
