@@ -15,6 +15,9 @@
 //!   ([`TripodController::tuned`], `policy/data/tuned_tripod.json`).
 //! - [`OracleController`]: the GA dataset's record nearest to `(E, B)` for the robot's `M`
 //!   (a lookup instead of inference; on `(H, B)` beside a model trained on the obstacle ahead).
+//!   Over a table dataset (`hexcpg fit-table`) it plays the table.
+//! - [`TableController`]: the fitted table of issue 35, one parameter set per bin of
+//!   `(H, |B|)` ([`Bins`]), through the tripod's steering law ([`steer`]).
 
 use hexcpg_env::params::{CpgParams, Gait, PgmParams, A_RANGE, B_RANGE, H_RANGE, NUM_PGM_PARAMS};
 use hexcpg_env::{ConfigError, Observation};
@@ -125,10 +128,15 @@ impl StuckEvidence {
 
 mod oracle;
 mod pgm;
+mod table;
 mod tripod;
 
 pub use oracle::OracleController;
 pub use pgm::PgmController;
+pub use table::{
+    steer, tripod_entry, Bins, TableBin, TableCell, TableController, B_EDGES, H_EDGES, MAX_CELLS,
+    MIN_TIME_FRACTION,
+};
 pub use tripod::{TripodController, TripodGait, SHIPPED_TRIPOD_A0};
 
 #[cfg(test)]

@@ -10,11 +10,16 @@ use super::*;
 /// records of the nearest record's GA run (same obstacle height, curvature, robot and mirror
 /// flag: the individuals the GA kept for that situation) the fittest is returned. Only records
 /// whose model features equal the observation's `M` are used (all records when none match).
+///
+/// Over a table dataset (every record carries a [`TableBin`], `hexcpg fit-table`) it plays
+/// the table: the record whose bin holds the observation's `(H, |B|)`, through the table's
+/// steering law ([`TableController`], the same code).
 #[derive(Debug, Clone)]
 pub struct OracleController<'a> {
     records: &'a [Record],
     scale: (f64, f64),
     descriptor: TerrainDescriptor,
+    table: Option<TableController>,
 }
 
 impl<'a> OracleController<'a> {
@@ -32,6 +37,16 @@ impl<'a> OracleController<'a> {
         if r.is_empty() {
             return Err("the oracle needs a dataset with at least one record".into());
         }
+        let table = match r.iter().filter(|x| x.table_bin.is_some()).count() {
+            0 => None,
+            n if n == r.len() => Some(TableController::of_records(r)?),
+            n => {
+                return Err(format!(
+                    "the dataset mixes {n} table records with {} GA records",
+                    r.len() - n
+                ))
+            }
+        };
         let n = r.len() as f64;
         let sd = |f: &dyn Fn(&Record) -> f64| {
             let m = r.iter().map(f).sum::<f64>() / n;
@@ -46,6 +61,7 @@ impl<'a> OracleController<'a> {
             records: r,
             scale: (sd(&|x| descriptor.of_record(x)), sd(&|x| x.curvature)),
             descriptor,
+            table,
         })
     }
 
@@ -86,6 +102,9 @@ impl Controller for OracleController<'_> {
     fn reset(&mut self) {}
 
     fn act_pgm(&mut self, obs: &Observation) -> PgmParams {
+        if let Some(t) = &mut self.table {
+            return t.decide(obs);
+        }
         let ctx = Context {
             roughness: self.descriptor.of(obs),
             ..observation_context(obs)

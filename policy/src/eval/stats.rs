@@ -27,9 +27,17 @@ pub fn mcnemar(b: u64, c: u64) -> McNemar {
         // Both exactly 1 by symmetry (also when b + c = 0).
         return McNemar { p: 1.0, mid_p: 1.0 };
     }
-    let k = b.min(c);
-    // log P(X = i) for i = 0..=k, built up by the ratio C(n, i) / C(n, i - 1); the sums in
-    // log space, so that no term underflows for thousands of episodes.
+    let (cdf, at_k) = half_binomial_cdf(n, b.min(c));
+    McNemar {
+        p: (2.0 * cdf).min(1.0),
+        mid_p: (2.0 * cdf - at_k).min(1.0),
+    }
+}
+
+/// `(P(X <= k), P(X = k))` for `X ~ Binomial(n, 1/2)`, `k <= n`. The log of each term is
+/// built up by the ratio `C(n, i) / C(n, i - 1)` and the sum taken in log space, so that no
+/// term underflows for thousands of episodes.
+fn half_binomial_cdf(n: u64, k: u64) -> (f64, f64) {
     let mut log_pmf = Vec::with_capacity(k as usize + 1);
     let mut lp = -(n as f64) * std::f64::consts::LN_2;
     log_pmf.push(lp);
@@ -39,11 +47,17 @@ pub fn mcnemar(b: u64, c: u64) -> McNemar {
     }
     let top = log_pmf.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
     let cdf = top.exp() * log_pmf.iter().map(|l| (l - top).exp()).sum::<f64>();
-    let at_k = log_pmf[k as usize].exp();
-    McNemar {
-        p: (2.0 * cdf).min(1.0),
-        mid_p: (2.0 * cdf - at_k).min(1.0),
+    (cdf.min(1.0), log_pmf[k as usize].exp())
+}
+
+/// The exact one-sided McNemar p that the second controller is better: `P(X >= c)`,
+/// `X ~ Binomial(b + c, 1/2)`, with `b` the episodes only the first succeeded in and `c`
+/// those only the second did (= `P(X <= b)` by symmetry); 1 when `b + c = 0`.
+pub fn mcnemar_one_sided(b: u64, c: u64) -> f64 {
+    if b + c == 0 {
+        return 1.0;
     }
+    half_binomial_cdf(b + c, b).0
 }
 
 /// The Wilson score interval `[lo, hi]` of `successes` of `n` for the normal quantile `z`
@@ -273,6 +287,18 @@ mod tests {
     }
 
     /// Reference values: exact sums in rational arithmetic (Python's `fractions`).
+    #[test]
+    fn one_sided_mcnemar_is_the_upper_binomial_tail() {
+        // P(X >= c), X ~ Bin(b + c, 1/2): (b, c) = (0, 4): 1/16; (1, 5): 7/64; (2, 2): 11/16.
+        close(mcnemar_one_sided(0, 4), 1.0 / 16.0, 1e-15);
+        close(mcnemar_one_sided(1, 5), 7.0 / 64.0, 1e-15);
+        close(mcnemar_one_sided(2, 2), 11.0 / 16.0, 1e-15);
+        close(mcnemar_one_sided(5, 1), 63.0 / 64.0, 1e-15);
+        assert_eq!(mcnemar_one_sided(0, 0), 1.0);
+        // Half the two-sided p when c > b.
+        close(mcnemar_one_sided(2, 10), mcnemar(2, 10).p / 2.0, 1e-15);
+    }
+
     #[test]
     fn mcnemar_matches_the_exact_binomial_sums() {
         for (b, c, p, mid) in [

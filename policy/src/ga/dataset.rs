@@ -73,6 +73,11 @@ pub struct Record {
     /// (`hexcpg validate --add-tripod`); absent for the GA's records.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tripod: Option<crate::control::TripodGait>,
+    /// The bin of a fitted table this record plays (`hexcpg fit-table`): the oracle of a
+    /// dataset whose records carry one plays the table ([`crate::control::TableController`]);
+    /// absent for the GA's records.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table_bin: Option<crate::control::TableBin>,
 }
 
 /// A record re-scored on obstacle fields the GA never saw ([`crate::ga::validate`]).

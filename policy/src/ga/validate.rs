@@ -154,6 +154,7 @@ pub fn add_tripod_records(
                         },
                         validation: None,
                         tripod: Some(gait),
+                        table_bin: None,
                     },
                     job,
                 ));

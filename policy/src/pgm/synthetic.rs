@@ -51,6 +51,7 @@ pub fn dataset(n: usize, seed: u64) -> Dataset {
             },
             validation: None,
             tripod: None,
+            table_bin: None,
         });
     }
     Dataset {

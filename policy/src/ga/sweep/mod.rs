@@ -355,6 +355,7 @@ impl Sweep {
                     },
                     validation: None,
                     tripod: None,
+                    table_bin: None,
                 };
                 if symmetric && run.spec.curvature > 0.0 {
                     let m: PgmParams = pgm.mirror();
