@@ -55,14 +55,19 @@ pub struct DriverReport {
 
 /// The checkpoint path for these options.
 pub fn checkpoint_path(opts: &DriverOptions) -> PathBuf {
-    let dir = opts.checkpoint_dir.clone().unwrap_or_else(|| {
-        opts.out
-            .parent()
+    checkpoint_in(opts.checkpoint_dir.as_deref(), &opts.out, CHECKPOINT_FILE)
+}
+
+/// The checkpoint file `file` of a long run writing `out`: in `dir`, else in `out`'s folder
+/// (`.` when it has none).
+pub fn checkpoint_in(dir: Option<&Path>, out: &Path, file: &str) -> PathBuf {
+    let dir = dir.map(Path::to_path_buf).unwrap_or_else(|| {
+        out.parent()
             .filter(|p| !p.as_os_str().is_empty())
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from("."))
     });
-    dir.join(CHECKPOINT_FILE)
+    dir.join(file)
 }
 
 /// Evaluates jobs on a pool, in parallel; the outcomes come back in job order.
