@@ -9,9 +9,13 @@ use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
 use hexcpg_policy::control::TripodGait;
 use hexcpg_policy::defaults;
-use hexcpg_policy::eval::{EvalTerrain, PathSpec};
+use hexcpg_policy::eval::{
+    evaluation_episodes, EpisodeSpec, EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP,
+    DEFAULT_ROUGHNESS_RADIUS,
+};
 use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::pgm::PgmModel;
+use hexcpg_policy::studies::tune::Selection;
 use hexcpg_policy::studies::tune::TuneFile;
 
 /// `--json`.
@@ -304,4 +308,38 @@ pub fn load_model(path: &Option<PathBuf>) -> Result<PgmModel, String> {
         Some(p) => PgmModel::load(p),
         None => defaults::model(),
     }
+}
+
+/// The course episodes of `seeds` x `paths` x `runs` for the robot preset `robot`, as
+/// `hexcpg evaluate` builds them (its default ramp and roughness radius), and the
+/// [`Selection`] that describes them.
+pub fn course_episodes(
+    seeds: &[u64],
+    runs: usize,
+    paths: &[PathSpec],
+    robot: &str,
+) -> Result<(Vec<EpisodeSpec>, Selection), String> {
+    let model = RobotModel::preset(robot).map_err(|e| format!("--robot: {e}"))?;
+    let specs = evaluation_episodes(
+        seeds,
+        paths,
+        &[EvalTerrain::Nonflat],
+        runs,
+        &model,
+        DEFAULT_PARAM_RAMP,
+        DEFAULT_ROUGHNESS_RADIUS,
+    )
+    .map_err(|e| e.to_string())?;
+    let selection = Selection {
+        seeds: seeds.to_vec(),
+        runs,
+        terrains: vec![EvalTerrain::Nonflat],
+        paths: paths.iter().map(|p| p.id).collect(),
+        robot: robot.to_string(),
+        param_ramp: DEFAULT_PARAM_RAMP,
+        roughness_radius: DEFAULT_ROUGHNESS_RADIUS,
+        episodes: specs.len(),
+        course_episodes: specs.len(),
+    };
+    Ok((specs, selection))
 }

@@ -2,7 +2,7 @@
 //!
 //! Subcommands: `rollout` (one episode with fixed CPG parameters), `bench` (physics
 //! throughput), the GA pipeline (`ga`, `validate`, `merge`), the PGM's (`train`,
-//! `evaluate`) the tuned tripod's grid search (`tune-tripod`), the headroom study (`headroom`), the library diagnosis (`diagnose`) and
+//! `evaluate`) the tuned tripod's grid search (`tune-tripod`), the headroom study (`headroom`), the library diagnosis (`diagnose`), the fitted table's condition table and fit (`conditions`, `fit-table`) and
 //! the environment server (`serve`, dm_env_rpc over gRPC; the cargo feature `serve`, on by default). Errors print one line
 //! naming the bad field and exit with status 2.
 //!
@@ -16,8 +16,10 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 mod bar;
 mod bench;
+mod conditions;
 mod diagnose;
 mod evaluate;
+mod fit_table;
 mod flags;
 mod ga;
 mod headroom;
@@ -75,6 +77,14 @@ enum Command {
     /// long rollouts per (robot, obstacle height, curvature): fall hazard, stuck rate and
     /// progress rate, and whether any record beats the tuned tripod.
     Diagnose(diagnose::DiagnoseArgs),
+    /// The condition table of the fitted table (issue 35, step 1): the tuned tripod on the
+    /// selection episodes, per bin of (obstacle ahead H, |B|) its time, the falls and
+    /// time-outs that start there, and the 5 % merge; the file fit-table reads.
+    Conditions(conditions::ConditionsArgs),
+    /// The fit of the table (issue 35, step 2): per bin CMA-ES on the fitting split, a McNemar
+    /// race on the confirming split, checkpoints and --resume; the table as a dataset that
+    /// `evaluate --controllers oracle --dataset` plays.
+    FitTable(fit_table::FitTableArgs),
     /// Serve HexCPG-v0 worlds over DeepMind's dm_env_rpc v1 protocol (gRPC): any dm_env_rpc
     /// client in any language (Python: hexcpg.remote.RemoteEnv) creates, joins and steps them.
     #[cfg(feature = "serve")]
@@ -117,7 +127,11 @@ fn one_line(text: &str) -> String {
     let mut out = String::new();
     for (i, p) in parts.iter().enumerate() {
         if i > 0 {
-            out.push_str(if parts[i - 1].ends_with(':') { " " } else { "; " });
+            out.push_str(if parts[i - 1].ends_with(':') {
+                " "
+            } else {
+                "; "
+            });
         }
         out.push_str(p);
     }
@@ -140,6 +154,8 @@ fn main() -> ExitCode {
         Command::TuneTripod(a) => tune_tripod::run(&a),
         Command::Headroom(a) => headroom::run(&a),
         Command::Diagnose(a) => diagnose::run(&a),
+        Command::Conditions(a) => conditions::run(&a),
+        Command::FitTable(a) => fit_table::run(&a),
         #[cfg(feature = "serve")]
         Command::Serve(a) => serve::run_serve(&a),
     };

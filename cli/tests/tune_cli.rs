@@ -1,5 +1,6 @@
-//! `hexcpg tune-tripod` and the protocol's additions to `hexcpg evaluate` (`--seeds`,
-//! `--tuned-tripod`, `totals`, `comparisons`) through the built binary, on a few episodes.
+//! `hexcpg tune-tripod`, the protocol's additions to `hexcpg evaluate` (`--seeds`,
+//! `--tuned-tripod`, `totals`, `comparisons`) and the fitted table's `hexcpg conditions` and
+//! `hexcpg fit-table` through the built binary, on a few episodes.
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -266,4 +267,110 @@ fn headroom_replays_the_base_gaits_failures() {
     assert_exit2(&run(&["headroom", "--hold", "0"]), "--hold");
     assert_exit2(&run(&["headroom", "--seeds", "100"]), "--seeds");
     assert_exit2(&run(&["headroom", "--b", "0.5"]), "b");
+}
+
+/// `hexcpg conditions` feeds a tiny `hexcpg fit-table`, whose table dataset `hexcpg evaluate
+/// --controllers oracle` plays on the fitting episode with the fit's outcome; bad flags give one
+/// `error:` line and exit 2.
+#[test]
+fn conditions_then_a_tiny_fit_then_evaluate_plays_the_table() {
+    let d = dir().join("table");
+    std::fs::create_dir_all(&d).unwrap();
+    let cond = d.join("conditions.json");
+    let c = cond.to_str().unwrap();
+    let sel = ["--runs", "1", "--paths", "2"];
+    let mut args = vec![
+        "conditions",
+        "--seeds",
+        "1,2",
+        "--threads",
+        "2",
+        "--out",
+        c,
+        "--json",
+    ];
+    args.extend(sel);
+    let v = json(&run(&args));
+    assert_eq!(v["format"], "hexcpg-conditions");
+    assert_eq!(v["episodes"], 2);
+    assert_eq!(v["cells"].as_array().unwrap().len(), 9);
+    let order = v["fit_order"].as_array().unwrap().len();
+    assert!(order >= 1);
+    let table = d.join("table.json");
+    let t = table.to_str().unwrap();
+    let fit = |extra: &[&str]| {
+        let mut a = vec![
+            "fit-table",
+            "--conditions",
+            c,
+            "--fit-seeds",
+            "1",
+            "--confirm-seeds",
+            "2",
+            "--out",
+            t,
+        ];
+        a.extend(sel);
+        a.extend_from_slice(extra);
+        run(&a)
+    };
+    // Bad flags: one line, exit 2, before any episode.
+    for (extra, needle) in [
+        (
+            &["--population", "1"][..],
+            "--population = 1 is out of range",
+        ),
+        (&["--alpha", "2"], "--alpha = 2 is out of range"),
+        (&["--sigma", "-0.1"], "--sigma = -0.1 is out of range"),
+        (&["--sweeps", "0"], "--sweeps = 0 is out of range"),
+        (&["--generations", "x"], "--generations"),
+        (&["--bogus"], "--bogus"),
+    ] {
+        assert_exit2(&fit(extra), needle);
+    }
+    assert_exit2(&run(&["conditions", "--out", c, "--runs", "-3"]), "--runs");
+    let tiny = [
+        "--population",
+        "2",
+        "--generations",
+        "1",
+        "--sweeps",
+        "1",
+        "--threads",
+        "2",
+        "--json",
+    ];
+    let v = json(&fit(&tiny));
+    assert_eq!(v["finished"], true);
+    assert_eq!(v["log"].as_array().unwrap().len(), order);
+    let ds: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&table).unwrap()).unwrap();
+    assert_eq!(ds["format"], "hexcpg-ga-dataset");
+    assert_eq!(ds["records"].as_array().unwrap().len(), order);
+    assert!(ds["records"][0]["table_bin"]["cells"].is_array());
+    assert_eq!(ds["config"]["fit_table"]["log"], v["log"]);
+    // The checkpoint is gone once the table is written; the evaluation plays the table
+    // through the oracle.
+    assert!(!d.join("fit-table-checkpoint.json").exists());
+    let e = json(&run(&[
+        "evaluate",
+        "--controllers",
+        "oracle",
+        "--dataset",
+        t,
+        "--terrains",
+        "nonflat",
+        "--paths",
+        "2",
+        "--runs",
+        "1",
+        "--seed",
+        "1",
+        "--json",
+    ]));
+    assert_eq!(e["results"][0]["controller"], "oracle");
+    assert_eq!(e["results"][0]["runs"], 1);
+    // That episode is the fitting split's one: the evaluation measures what the fit did.
+    assert_eq!(e["results"][0]["successes"], v["final_successes"][0]);
+    std::fs::remove_dir_all(&d).unwrap();
 }
