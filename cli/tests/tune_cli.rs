@@ -352,6 +352,9 @@ fn conditions_then_a_tiny_fit_then_evaluate_plays_the_table() {
     // The checkpoint is gone once the table is written; the evaluation plays the table
     // through the oracle.
     assert!(!d.join("fit-table-checkpoint.json").exists());
+    let mut again = tiny.to_vec();
+    again.push("--resume");
+    assert_exit2(&fit(&again), "--resume: cannot read the checkpoint");
     let e = json(&run(&[
         "evaluate",
         "--controllers",
