@@ -430,9 +430,24 @@ mod tests {
             ("curvature", "path", json!(-3), "path = -3 is out of range"),
             ("curvature", "path", json!([[0.0, 0.0]]), "path.waypoints"),
             ("curvature", "path", json!("nine"), "path: must be 1..3"),
-            ("path", "curvature", json!(1e9), "curvature = 1000000000 is out of range"),
-            ("path", "curvature", json!("left"), "curvature: must be a number"),
-            ("curvature", "curvature", json!(7.0), "curvature = 7 is out of range"),
+            (
+                "path",
+                "curvature",
+                json!(1e9),
+                "curvature = 1000000000 is out of range",
+            ),
+            (
+                "path",
+                "curvature",
+                json!("left"),
+                "curvature: must be a number",
+            ),
+            (
+                "curvature",
+                "curvature",
+                json!(7.0),
+                "curvature = 7 is out of range",
+            ),
         ];
         for (task, k, v, want) in ignored {
             let mut o = defaults();
