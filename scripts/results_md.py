@@ -62,6 +62,9 @@ INPUTS = {
     "diagnosis": ("docs/data/diagnosis.json",
                   f"{HEXCPG} diagnose --out docs/data/diagnosis.json"),
     "pgm_train_report": ("docs/data/pgm_train_report.json", None),
+    "tuned_tripod": ("policy/data/tuned_tripod.json", None),  # the file records its own command
+    "retune_confirm": ("docs/data/retune_confirm.json", None),  # the file records its commands
+    "conditions": ("docs/data/conditions.json", None),  # the file records its own command
 }
 
 TERRAIN = {"flat": "flat", "nonflat": "non-flat"}
@@ -967,6 +970,61 @@ def robustness_section(fz, soak) -> list[str]:
     return out
 
 
+def retune_section(tt, confirm) -> list[str]:
+    """Issue 35, step 0: the tuned tripod's grid search and, for information, the re-tuned
+    tripod against the one it replaced on unseen confirmation episodes."""
+    out = ["## The tuned tripod's grid and its confirmation (issue 35, step 0)", ""]
+    if tt is None:
+        return out + missing("tuned_tripod")
+    w, wo, g = tt["winner"], tt["winner_outcome"], tt["grid"]
+    out += [f"`hexcpg tune-tripod` over a0 {', '.join(map(num, g['a0']))} x b {', '.join(map(num, g['b']))} x "
+            f"h {', '.join(map(num, g['h']))} m ({len(tt['points'])} points; the best {tt['schedule']['keep']} of "
+            f"the screening on all {wo['episodes']} selection episodes, {thousands(tt['schedule']['episodes_run'])} "
+            f"episodes run). Winner: **a0 {num(w['a0'])}, b {num(w['b'])}, h {num(w['h'])} m**, "
+            f"{wo['successes']} / {wo['falls']} / {wo['timeouts']} (successes / falls / time-outs), mean "
+            f"cross-track {f3(wo['mean_cross_track_m'])} m. The finalists:", ""]
+    rows = [[p["rank"], num(p["gait"]["a0"]), num(p["gait"]["b"]), num(p["gait"]["h"]),
+             f"{p['full']['successes']} / {p['full']['falls']} / {p['full']['timeouts']}",
+             f3(p["full"]["mean_cross_track_m"])] for p in tt["points"] if p["full"] is not None]
+    out += table(["rank", "a0 (m)", "b (m)", "h (m)", "all selection episodes", "cross-track (m)"], rows)
+    out += [f"_From `policy/data/tuned_tripod.json`, written by `{tt['command']}`._", ""]
+    if confirm is not None:
+        a, b, q = confirm["first"], confirm["second"], confirm["paired"]
+        out += [f"For information (it chooses nothing): {a['label']} against {b['label']} on {confirm['episodes']}: "
+                f"{a['successes']} / {a['falls']} / {a['timeouts']} against {b['successes']} / {b['falls']} / "
+                f"{b['timeouts']}, b {q['first_only']}, c {q['second_only']}, McNemar exact p {q['mcnemar_p']:.2g}; "
+                f"cross-track {f3(a['mean_cross_track_m'])} against {f3(b['mean_cross_track_m'])} m.", "",
+                f"_From `docs/data/retune_confirm.json`, written by `{confirm['command']}`._", ""]
+    return out
+
+
+def conditions_section(c) -> list[str]:
+    """Issue 35, step 1: the tuned tripod's selection time and failures per (H, |B|) cell."""
+    out = ["## The conditions: the tuned tripod's time and failures per cell (issue 35, step 1)", ""]
+    if c is None:
+        return out + missing("conditions")
+
+    def span(lo, hi, unit):
+        return f"[{num(lo)}, {num(hi)})" if hi is not None else f">= {num(lo)}"
+
+    g = c["gait"]
+    out += [f"The tuned tripod (a0 {num(g['a0'])}, b {num(g['b'])}, h {num(g['h'])} m) on the {c['episodes']} "
+            f"selection episodes ({c['successes']} / {c['falls']} / {c['timeouts']} successes / falls / time-outs, "
+            f"{thousands(c['seconds'])} s walked), read once per control period as the fitted table reads them: "
+            f"the obstacle ahead `H` and the commanded curvature's magnitude `|B|`. A failure starts in the cell "
+            f"the controller was in 3 s before it; a cell with less than {100 * c['min_fraction']:.0f} % of the "
+            f"time is played by the bin it merges into (docs/protocol.md, 2026-12-23).", ""]
+    rows = [[r["cell"], span(r["range"]["h_min"], r["range"]["h_max"], "m"),
+             span(r["range"]["b_min"], r["range"]["b_max"], "1/m"), thousands(r["seconds"]),
+             f"{100 * r['fraction']:.1f} %", r["falls"], r["timeouts"],
+             r["bin"] if r["bin"] != r["cell"] else "itself"] for r in c["cells"]]
+    out += table(["cell", "H (m)", "|B| (1/m)", "seconds", "time", "falls start", "time-outs start", "played by"],
+                 rows)
+    out += [f"The fit's order (bins, most time first): {', '.join(map(str, c['fit_order']))}.", "",
+            f"_From `docs/data/conditions.json`, written by `{c['command']}`._", ""]
+    return out
+
+
 def levers_section(lv) -> list[str]:
     """Issue 28 rungs 2 and 5: each lever's library on the 600 selection episodes."""
     out = ["## The GA levers, the descriptor and the library's cut on the selection episodes (rungs 2-5)", ""]
@@ -1072,6 +1130,8 @@ def results_md() -> str:
     out += diagnosis_section(load("diagnosis"))
     out += screening_section()
     out += levers_section(load("levers"))
+    out += retune_section(load("tuned_tripod"), load("retune_confirm"))
+    out += conditions_section(load("conditions"))
     out += robustness_section(load("fuzz"), load("soak"))
     out += server_section(load("load_server"), load("bench_server"))
     out += heldout_section(load("benchmark_heldout"))

@@ -121,6 +121,63 @@ proptest! {
     }
 }
 
+/// An out-of-range or wrong-kind value of a per-episode setting (`settings::EPISODE_OPTIONS`).
+fn bad_setting() -> impl Strategy<Value = (&'static str, serde_json::Value)> {
+    use serde_json::json;
+    let outside = |lo: f64, hi: f64| {
+        prop_oneof![
+            (-1e6..lo).prop_filter("below", move |x| *x < lo),
+            (hi..1e6).prop_filter("above", move |x| *x > hi),
+        ]
+    };
+    let word = "[a-z_]{1,8}".prop_filter("not a name a setting accepts", |s| {
+        !["random", "flat", "obstacles", "course", "standard"].contains(&s.as_str())
+    });
+    prop_oneof![
+        outside(-2.0, 2.0).prop_map(|x| ("curvature", json!(x))),
+        word.clone().prop_map(|w| ("curvature", json!(w))),
+        prop_oneof![(-1000i64..1), (4i64..1000)].prop_map(|i| ("path", json!(i))),
+        word.clone().prop_map(|w| ("path", json!(w))),
+        (-5.0..5.0f64, -5.0..5.0f64).prop_map(|(x, y)| ("path", json!([[x, y]]))),
+        word.clone().prop_map(|w| ("terrain", json!(w))),
+        outside(0.0, 0.15).prop_map(|x| ("obstacle_height", json!(x))),
+        outside(0.0, 20.0).prop_map(|x| ("density", json!(x))),
+        word.prop_map(|w| ("robot", json!(w))),
+    ]
+}
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    /// Every per-episode setting out of range is rejected for every task, naming the setting,
+    /// whether or not the task reads it (design.md section 13, "Settings").
+    #[test]
+    fn a_bad_setting_is_rejected_for_every_task(
+        task in prop::sample::select(hexcpg_env::settings::TASKS.to_vec()),
+        (key, value) in bad_setting(),
+    ) {
+        use hexcpg_env::settings::{base_config, episode_config};
+        let base = base_config(0.5, "impulse", None).unwrap();
+        let mut o = serde_json::Map::new();
+        for (k, v) in [
+            ("curvature", serde_json::json!(0.0)),
+            ("path", serde_json::json!(1)),
+            ("terrain", serde_json::json!("flat")),
+            ("obstacle_height", serde_json::json!(0.05)),
+            ("density", serde_json::json!(2.0)),
+            ("robot", serde_json::json!("standard")),
+        ] {
+            o.insert(k.into(), v);
+        }
+        prop_assert!(episode_config(&base, task, &o, 0).is_ok());
+        o.insert(key.into(), value.clone());
+        match episode_config(&base, task, &o, 0) {
+            Ok(_) => prop_assert!(false, "{task}: {key} = {value} was accepted"),
+            Err(e) => prop_assert!(e.to_string().contains(key), "{task}/{key} = {value}: {e}"),
+        }
+    }
+}
+
 /// A valid action and seed for the episode property.
 fn episode_case() -> impl Strategy<Value = (Vec<f64>, u64, u8)> {
     (
