@@ -11,7 +11,7 @@ use hexcpg_policy::eval::{
     evaluation_episodes, EvalTerrain, DEFAULT_PARAM_RAMP, DEFAULT_ROUGHNESS_RADIUS,
 };
 use hexcpg_policy::ga::dataset::{probe_writable, write_atomic};
-use hexcpg_policy::studies::tune::{self, Grid, Selection, DEFAULT_KEEP};
+use hexcpg_policy::studies::tune::{self, Grid, Selection, TuneFile, DEFAULT_KEEP};
 use serde_json::json;
 
 use crate::bar::Bar;
@@ -67,6 +67,11 @@ pub struct TuneTripodArgs {
     /// The tuned-tripod file to write (JSON).
     #[arg(long)]
     out: PathBuf,
+    /// An earlier tune-tripod file of the same selection and --keep: its points are taken from it
+    /// instead of run again (the grid may add points; the result is the same file but for the
+    /// count of episodes run).
+    #[arg(long)]
+    prior: Option<PathBuf>,
     #[command(flatten)]
     pool: PoolFlags,
 }
@@ -88,6 +93,11 @@ pub fn run(a: &TuneTripodArgs) -> Result<(), String> {
     a.pool.threads.check()?;
     let robot = RobotModel::preset(&a.robot.robot).map_err(|e| format!("--robot: {e}"))?;
     probe_writable(&a.out).map_err(|e| format!("--out: {e}"))?;
+    let prior = a
+        .prior
+        .as_ref()
+        .map(|p| TuneFile::load(p).map_err(|e| format!("--prior: {e}")))
+        .transpose()?;
     let specs = evaluation_episodes(
         &seeds,
         &paths,
@@ -104,7 +114,7 @@ pub fn run(a: &TuneTripodArgs) -> Result<(), String> {
             .collect::<Vec<_>>()
             .join(",")
     };
-    let command = format!(
+    let mut command = format!(
         "hexcpg tune-tripod --a0 {} --b {} --h {} --seeds {} --runs {} --terrains {} --paths {} --keep {} --robot {} --out {}",
         list(&grid.a0),
         list(&grid.b),
@@ -117,6 +127,9 @@ pub fn run(a: &TuneTripodArgs) -> Result<(), String> {
         a.robot.robot,
         a.out.display()
     );
+    if let Some(p) = &a.prior {
+        command.push_str(&format!(" --prior {}", p.display()));
+    }
     let selection = Selection {
         seeds,
         runs: a.runs,
@@ -132,7 +145,7 @@ pub fn run(a: &TuneTripodArgs) -> Result<(), String> {
             .count(),
     };
     let t0 = std::time::Instant::now();
-    let file = tune::tune(
+    let file = tune::tune_with_prior(
         &grid,
         &specs,
         selection,
@@ -140,6 +153,7 @@ pub fn run(a: &TuneTripodArgs) -> Result<(), String> {
         command,
         a.pool.threads.threads,
         &Bar::new(a.pool.progress()),
+        prior.as_ref(),
     )?;
     let wall = t0.elapsed().as_secs_f64();
     write_atomic(&a.out, &file.to_json())?;

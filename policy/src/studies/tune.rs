@@ -307,6 +307,29 @@ pub fn tune(
     threads: usize,
     progress: &dyn Progress,
 ) -> Result<TuneFile, String> {
+    tune_with_prior(
+        grid, specs, selection, keep, command, threads, progress, None,
+    )
+}
+
+/// [`tune`], taking every point that `prior` (an earlier file of the same selection, keep and
+/// steering gain) ran from it instead of running it again: its screening outcome, and its
+/// outcome on all the episodes where it was a finalist there. Every episode is deterministic,
+/// so the file is the one [`tune`] would write for `grid`, except `schedule.episodes_run`
+/// (the episodes this call ran). A point that becomes a finalist here but was screened out in
+/// `prior` (possible only where the grids order tied points differently) is run on all the
+/// episodes, and its screening outcome must equal the prior's.
+#[allow(clippy::too_many_arguments)]
+pub fn tune_with_prior(
+    grid: &Grid,
+    specs: &[EpisodeSpec],
+    selection: Selection,
+    keep: usize,
+    command: String,
+    threads: usize,
+    progress: &dyn Progress,
+    prior: Option<&TuneFile>,
+) -> Result<TuneFile, String> {
     grid.validate().map_err(|e| e.to_string())?;
     if specs.is_empty() || keep == 0 {
         return Err("tune-tripod needs at least one episode and keep >= 1".into());
@@ -316,11 +339,41 @@ pub fn tune(
     let (screen, rest): (Vec<usize>, Vec<usize>) =
         (0..specs.len()).partition(|i| !halving || i % SCREEN_EVERY == 0);
     let keep = keep.min(points.len());
-    progress.start(
-        "tune-tripod",
-        (points.len() * screen.len() + keep * rest.len()) as u64,
-        "episodes",
-    );
+    // The prior's outcomes by gait, once it is known to be of the same episodes and schedule.
+    let known: Vec<Option<(Outcome, Option<Outcome>)>> = match prior {
+        None => vec![None; points.len()],
+        Some(f) => {
+            if f.selection != selection {
+                return Err("--prior: the file's selection episodes differ from these".into());
+            }
+            if f.gain != TRIPOD_STEERING_GAIN {
+                return Err(format!(
+                    "--prior: the file's steering gain {} is not {TRIPOD_STEERING_GAIN}",
+                    f.gain
+                ));
+            }
+            if f.schedule.halving != halving
+                || f.schedule.keep != keep
+                || f.schedule.screen_episodes != screen.len()
+            {
+                return Err(format!(
+                    "--prior: the file's schedule (keep {}, halving {}) differs from this run's (keep {keep}, halving {halving})",
+                    f.schedule.keep, f.schedule.halving
+                ));
+            }
+            points
+                .iter()
+                .map(|g| {
+                    f.points
+                        .iter()
+                        .find(|p| p.gait == *g)
+                        .map(|p| (p.screen, p.full))
+                })
+                .collect()
+        }
+    };
+    let new: Vec<usize> = (0..points.len()).filter(|&p| known[p].is_none()).collect();
+    progress.start("tune-tripod", (new.len() * screen.len()) as u64, "episodes");
     let pool = thread_pool(threads)?;
     let run = |episodes: &[usize], pts: &[usize]| -> Result<Vec<Vec<EpisodeResult>>, String> {
         let jobs: Vec<(usize, usize)> = pts
@@ -339,25 +392,74 @@ pub fn tune(
             .map(|c| c.to_vec())
             .collect())
     };
-    let all: Vec<usize> = (0..points.len()).collect();
-    let screened = run(&screen, &all)?;
-    let screen_outcomes: Vec<Outcome> = screened
-        .iter()
-        .map(|r| Outcome::of(&r.iter().collect::<Vec<_>>()))
+    let mut episodes_run = new.len() * screen.len();
+    let mut screened: Vec<Option<Vec<EpisodeResult>>> = vec![None; points.len()];
+    for (k, r) in run(&screen, &new)?.into_iter().enumerate() {
+        screened[new[k]] = Some(r);
+    }
+    let screen_outcomes: Vec<Outcome> = (0..points.len())
+        .map(|p| match (&screened[p], &known[p]) {
+            (Some(r), _) => Outcome::of(&r.iter().collect::<Vec<_>>()),
+            (None, Some((o, _))) => *o,
+            (None, None) => unreachable!("every point is run or known"),
+        })
         .collect();
+    let all: Vec<usize> = (0..points.len()).collect();
     let mut order = all.clone();
     order.sort_by(|&a, &b| screen_outcomes[a].rank_cmp(&screen_outcomes[b]));
     let finalists: Vec<usize> = order[..keep].to_vec();
-    let more = if rest.is_empty() {
-        vec![Vec::new(); finalists.len()]
-    } else {
-        run(&rest, &finalists)?
-    };
     let mut full: Vec<Option<Outcome>> = vec![None; points.len()];
-    for (k, &p) in finalists.iter().enumerate() {
-        let both: Vec<&EpisodeResult> = screened[p].iter().chain(&more[k]).collect();
+    // Finalists with a full outcome in the prior keep it; the others run the rest of the
+    // episodes (and, for a prior point screened out there, the screening again).
+    let reuse = |p: usize| known[p].and_then(|(_, f)| f);
+    let (done, todo): (Vec<usize>, Vec<usize>) =
+        finalists.iter().partition(|&&p| reuse(p).is_some());
+    for &p in &done {
+        full[p] = reuse(p);
+    }
+    let (fresh, rerun): (Vec<usize>, Vec<usize>) =
+        todo.iter().partition(|&&p| screened[p].is_some());
+    let more_eps = if rest.is_empty() {
+        0
+    } else {
+        fresh.len() * rest.len()
+    };
+    let again_eps = rerun.len() * specs.len();
+    progress.finish();
+    progress.start(
+        "tune-tripod (finalists)",
+        (more_eps + again_eps) as u64,
+        "episodes",
+    );
+    let more = if rest.is_empty() || fresh.is_empty() {
+        vec![Vec::new(); fresh.len()]
+    } else {
+        run(&rest, &fresh)?
+    };
+    for (k, &p) in fresh.iter().enumerate() {
+        let both: Vec<&EpisodeResult> = screened[p]
+            .as_ref()
+            .expect("run")
+            .iter()
+            .chain(&more[k])
+            .collect();
         full[p] = Some(Outcome::of(&both));
     }
+    if !rerun.is_empty() {
+        let every: Vec<usize> = (0..specs.len()).collect();
+        for (k, r) in run(&every, &rerun)?.into_iter().enumerate() {
+            let p = rerun[k];
+            let s: Vec<&EpisodeResult> = screen.iter().map(|&i| &r[i]).collect();
+            if Outcome::of(&s) != screen_outcomes[p] {
+                return Err(format!(
+                    "--prior: point {:?} screens differently here than in the file: not the same episodes",
+                    points[p]
+                ));
+            }
+            full[p] = Some(Outcome::of(&r.iter().collect::<Vec<_>>()));
+        }
+    }
+    episodes_run += more_eps + again_eps;
     progress.finish();
     let mut ranked = finalists.clone();
     ranked.sort_by(|&a, &b| full[a].unwrap().rank_cmp(&full[b].unwrap()));
@@ -384,7 +486,7 @@ pub fn tune(
             keep,
             screen_episodes: screen.len(),
             halving,
-            episodes_run: points.len() * screen.len() + keep * rest.len(),
+            episodes_run,
         },
         points: ranked
             .iter()
@@ -455,6 +557,67 @@ mod tests {
             .starts_with("h: 0.2 is listed twice"));
         let empty = Grid { a0: vec![], ..g };
         assert!(empty.validate().unwrap_err().to_string().starts_with("a0:"));
+    }
+
+    /// A grid extended from an earlier file (`--prior`) gives the file the whole grid's run
+    /// gives, but for the count of episodes run; a prior of other episodes is refused.
+    #[test]
+    fn a_prior_file_gives_the_whole_grids_result() {
+        let path =
+            PathSpec::from_json(r#"{"waypoints": [[0,0],[1.2,0],[2.0,0.4]]}"#, "short").unwrap();
+        let specs = evaluation_episodes(
+            &[1],
+            &[path],
+            &[EvalTerrain::Nonflat],
+            8,
+            &RobotModel::standard(),
+            DEFAULT_PARAM_RAMP,
+            1.0,
+        )
+        .unwrap();
+        let whole = Grid {
+            a0: vec![0.08, 0.10],
+            b: vec![0.02, 0.06],
+            h: vec![0.18, 0.20],
+        };
+        let part = Grid {
+            h: vec![0.20],
+            ..whole.clone()
+        };
+        let go = |g: &Grid, prior: Option<&TuneFile>| {
+            tune_with_prior(
+                g,
+                &specs,
+                selection(&specs),
+                2,
+                "cmd".into(),
+                2,
+                &Silent,
+                prior,
+            )
+            .unwrap()
+        };
+        let full = go(&whole, None);
+        let earlier = go(&part, None);
+        let extended = go(&whole, Some(&earlier));
+        assert_eq!(extended.points, full.points);
+        assert_eq!(extended.winner, full.winner);
+        assert_eq!(extended.winner_outcome, full.winner_outcome);
+        assert!(extended.schedule.episodes_run < full.schedule.episodes_run);
+        let mut other = earlier.clone();
+        other.selection.runs = 9;
+        let e = tune_with_prior(
+            &whole,
+            &specs,
+            selection(&specs),
+            2,
+            "cmd".into(),
+            1,
+            &Silent,
+            Some(&other),
+        )
+        .unwrap_err();
+        assert!(e.contains("--prior") && e.contains("selection"), "{e}");
     }
 
     /// A tiny search on a short path: halving screens on every fourth episode, the finalists run
