@@ -4,9 +4,9 @@
     python scripts/cli_synopsis.py            # rewrite README.md's block (between the cli markers)
     python scripts/cli_synopsis.py --check    # exit 1 if the block is stale, or docs/cli.md lacks a flag
 
-One line group per subcommand: its required flags, then every optional flag in brackets (a value's
-name shortened to its initial: `--seeds S`), wrapped at 100 columns; docs/cli.md has each flag's
-meaning, range and default. Standard library only; needs the built program.
+One line group per subcommand: its required flags (a value's name shortened to its initial:
+`--out O`), then the names of its optional flags in one bracket, wrapped at 100 columns;
+docs/cli.md has each flag's meaning, range and default. Standard library only; needs the built program.
 """
 
 from __future__ import annotations
@@ -54,11 +54,14 @@ def synopsis() -> str:
     lines = []
     for c in commands():
         head = f"hexcpg {c}"
-        parts = []
         fl = flags(c)
-        for flag, value, req in sorted(fl, key=lambda f: not f[2]):
-            item = f"{flag} {value[0]}" if value else flag
-            parts.append(item if req else f"[{item}]")
+        # The required flags with their value's initial, then the optional flags' names in one
+        # bracket (docs/cli.md has their values, ranges and defaults).
+        parts = [f"{flag} {value[0]}" if value else flag for flag, value, req in fl if req]
+        optional = [flag for flag, _, req in fl if not req]
+        if optional:
+            optional[0], optional[-1] = "[" + optional[0], optional[-1] + "]"
+        parts += optional
         line, indent = head, " " * (len(head) + 1)
         for p in parts:
             if len(line) + 1 + len(p) > WIDTH:

@@ -514,6 +514,7 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
             + "; ".join(f"{t} {min(v)}-{max(v)}" for t, v in seeds.items()) + f", robot {b['protocol']['robot']}). "
             "b = episodes only the PGM succeeded in, c = only the other controller; McNemar's exact p; the "
             "cross-track difference is the other's minus the PGM's, with its paired 95 % interval.", ""]
+    out += ga_cost_note(b)
     trained = sorted({(m.get("env_kwargs") or {}).get("robot", "standard") for m in (b.get("rl_training") or {}).values()})
     if trained and trained != [b["protocol"]["robot"]]:
         out += [f"The RL models were trained on the {', '.join(trained)} robot only (their `model.json`), so on "
@@ -627,7 +628,8 @@ def heldout_headline(b) -> list[str]:
             cells.append(cell)
         rows.append([bench_label(name), thousands(b["cost"][name].get("offline_cpu_s")), *cells])
     out += table(["controller", "offline CPU s", *[TERRAIN.get(t, t) for t in b["comparison"]]], rows)
-    return out + ["_From `docs/data/benchmark_heldout.json`; the full tables: docs/results.md._", ""] + ga_cost_note(b)[:-1]
+    return out + ["_From `docs/data/benchmark_heldout.json`; the full tables and what the offline CPU s are: "
+                  "docs/results.md._"]
 
 
 def ga_bench_section(g) -> list[str]:
