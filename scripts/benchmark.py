@@ -606,13 +606,19 @@ def run(args) -> dict:
 
 
 def rescore(path: Path, args, ap) -> None:
-    """`--rescore`: the comparison and tables of `path` recomputed from its per-episode rows, and
+    """`--rescore`: the aggregates, comparison and tables of `path` recomputed from its per-episode rows, and
     its offline costs from the reports its own command named (plus this call's
     ``--validate-report``); the measured online latencies are kept."""
     try:
         result = json.loads(path.read_text())
         rows_of, names, terrains = result["episodes"], result["controllers"], result["protocol"]["terrains"]
         result["comparison"] = compare(rows_of, names, terrains)
+        cells = [tuple(c) for c in result["cells"]]
+        for name in names:
+            rows = rows_of[name]
+            agg = {f"{t}/{p}": aggregate([r for r in rows if (r["terrain"], r["path"]) == (t, p)]) for t, p in cells}
+            agg["all"] = aggregate(rows)
+            result["aggregates"][name] = agg
         old = ap.parse_args(shlex.split(result["command"])[1:])
         rl_meta = result.get("rl_training") or {}
     except (OSError, ValueError, KeyError, TypeError) as e:
