@@ -559,13 +559,11 @@ mod tests {
         assert!(empty.validate().unwrap_err().to_string().starts_with("a0:"));
     }
 
-    /// A grid extended from an earlier file (`--prior`) gives the file the whole grid's run
-    /// gives, but for the count of episodes run; a prior of other episodes is refused.
-    #[test]
-    fn a_prior_file_gives_the_whole_grids_result() {
+    /// 8 course episodes on a short path (seed 1).
+    fn short_episodes() -> Vec<EpisodeSpec> {
         let path =
             PathSpec::from_json(r#"{"waypoints": [[0,0],[1.2,0],[2.0,0.4]]}"#, "short").unwrap();
-        let specs = evaluation_episodes(
+        evaluation_episodes(
             &[1],
             &[path],
             &[EvalTerrain::Nonflat],
@@ -574,7 +572,14 @@ mod tests {
             DEFAULT_PARAM_RAMP,
             1.0,
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    /// A grid extended from an earlier file (`--prior`) gives the file the whole grid's run
+    /// gives, but for the count of episodes run; a prior of other episodes is refused.
+    #[test]
+    fn a_prior_file_gives_the_whole_grids_result() {
+        let specs = short_episodes();
         let whole = Grid {
             a0: vec![0.08, 0.10],
             b: vec![0.02, 0.06],
@@ -624,18 +629,7 @@ mod tests {
     /// all of them, the ranking holds, the file round-trips and does not depend on threads.
     #[test]
     fn a_tiny_search_ranks_screens_and_round_trips() {
-        let path =
-            PathSpec::from_json(r#"{"waypoints": [[0,0],[1.2,0],[2.0,0.4]]}"#, "short").unwrap();
-        let specs = evaluation_episodes(
-            &[1],
-            &[path],
-            &[EvalTerrain::Nonflat],
-            8,
-            &RobotModel::standard(),
-            DEFAULT_PARAM_RAMP,
-            1.0,
-        )
-        .unwrap();
+        let specs = short_episodes();
         let grid = Grid {
             a0: vec![0.08],
             b: vec![0.02, 0.06],
