@@ -9,6 +9,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{Mutex, MutexGuard};
 
 mod controllers;
+mod fit;
 mod ga;
 mod pgm;
 mod render;
@@ -638,6 +639,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     controllers::register(m)?;
     m.add_class::<ga::GeneticAlgorithm>()?;
     m.add_class::<ga::GaSweep>()?;
+    m.add_class::<fit::FitTable>()?;
+    m.add_class::<fit::FitWorker>()?;
+    m.add_function(wrap_pyfunction!(fit::fit_table_setup, m)?)?;
+    m.add_function(wrap_pyfunction!(fit::parse_seeds, m)?)?;
     m.add_function(wrap_pyfunction!(ga::score_genomes, m)?)?;
     m.add_function(wrap_pyfunction!(ga::evaluate_jobs, m)?)?;
     m.add_function(wrap_pyfunction!(ga::sweep_config, m)?)?;

@@ -5,17 +5,12 @@
 use std::fmt::Write;
 use std::path::PathBuf;
 
-use hexcpg_policy::eval::protocol::check_selection_seeds;
-use hexcpg_policy::studies::conditions::ConditionsFile;
-use hexcpg_policy::studies::fit_table::{self, FitConfig, FitOptions};
+use hexcpg_policy::studies::fit_table::{self, FitOptions, FitSettings, FitSetup};
 use serde_json::json;
 
 use crate::bar::Bar;
-use crate::flags::{
-    check_flag, course_episodes, load_tuned_tripod, parse_paths, parse_seeds, seeds_text,
-    PoolFlags, RobotFlag,
-};
-use crate::output::{emit, flag_error, to_value};
+use crate::flags::{parse_paths, parse_seeds, PoolFlags, RobotFlag};
+use crate::output::{emit, to_value};
 
 /// `hexcpg fit-table`'s flags; the defaults are the registered fit.
 #[derive(clap::Args)]
@@ -69,75 +64,44 @@ pub struct FitTableArgs {
     /// Continue the fit from the checkpoint.
     #[arg(long)]
     resume: bool,
+    /// Stop after this many batches, leaving the checkpoint (for tests of --resume).
+    #[arg(long, hide = true)]
+    stop_after: Option<usize>,
     #[command(flatten)]
     pool: PoolFlags,
 }
 
 /// `hexcpg fit-table`.
 pub fn run(a: &FitTableArgs) -> Result<(), String> {
-    let fit_seeds = parse_seeds("--fit-seeds", &a.fit_seeds)?;
-    check_selection_seeds("--fit-seeds", &fit_seeds)?;
-    let confirm_seeds = parse_seeds("--confirm-seeds", &a.confirm_seeds)?;
-    check_selection_seeds("--confirm-seeds", &confirm_seeds)?;
-    if let Some(s) = confirm_seeds.iter().find(|s| fit_seeds.contains(s)) {
-        return Err(format!(
-            "--confirm-seeds: seed {s} is also a fitting seed; the splits must not share one"
-        ));
-    }
-    check_flag("--runs", a.runs as f64, 1.0, 1000.0)?;
-    let paths = parse_paths(&a.paths)?;
-    a.pool.threads.check()?;
-    let conditions =
-        ConditionsFile::load(&a.conditions).map_err(|e| format!("--conditions {e}"))?;
-    let tuned = load_tuned_tripod(&a.tuned_tripod)?;
-    if tuned.winner != conditions.gait {
-        return Err(format!(
-            "--tuned-tripod: its gait {:?} is not the one the conditions file ran ({:?})",
-            tuned.winner, conditions.gait
-        ));
-    }
-    let (fitting, fit_sel) = course_episodes(&fit_seeds, a.runs, &paths, &a.robot.robot)?;
-    let (confirming, conf_sel) = course_episodes(&confirm_seeds, a.runs, &paths, &a.robot.robot)?;
-    let config = FitConfig {
-        bins: conditions.bins.clone(),
-        order: conditions.fit_order.clone(),
-        start: tuned.winner,
+    let settings = FitSettings {
+        conditions: a.conditions.clone(),
+        tuned_tripod: a.tuned_tripod.clone(),
+        fit_seeds: parse_seeds("--fit-seeds", &a.fit_seeds)?,
+        confirm_seeds: parse_seeds("--confirm-seeds", &a.confirm_seeds)?,
+        runs: a.runs,
+        paths: parse_paths(&a.paths)?.iter().map(|p| p.id).collect(),
+        robot: a.robot.robot.clone(),
         population: a.population,
         generations: a.generations,
         sigma: a.sigma,
         sweeps: a.sweeps,
         alpha: a.alpha,
         seed: a.seed,
-        fitting: fit_sel,
-        confirming: conf_sel,
+        out: a.out.clone(),
     };
-    config.validate().map_err(flag_error)?;
-    let command = format!(
-        "hexcpg fit-table --conditions {}{} --fit-seeds {} --confirm-seeds {} --runs {} --paths {} --robot {} --population {} --generations {} --sigma {} --sweeps {} --alpha {} --seed {} --out {}",
-        a.conditions.display(),
-        a.tuned_tripod
-            .as_ref()
-            .map(|p| format!(" --tuned-tripod {}", p.display()))
-            .unwrap_or_default(),
-        seeds_text(&fit_seeds),
-        seeds_text(&confirm_seeds),
-        a.runs,
-        paths.iter().map(|p| p.name.clone()).collect::<Vec<_>>().join(","),
-        a.robot.robot,
-        a.population,
-        a.generations,
-        a.sigma,
-        a.sweeps,
-        a.alpha,
-        a.seed,
-        a.out.display()
-    );
+    a.pool.threads.check()?;
+    let FitSetup {
+        config,
+        fitting,
+        confirming,
+        command,
+    } = settings.setup()?;
     let opts = FitOptions {
         out: a.out.clone(),
         checkpoint_dir: a.checkpoint_dir.clone(),
         resume: a.resume,
         threads: a.pool.threads.threads,
-        stop_after: None,
+        stop_after: a.stop_after,
     };
     let r = fit_table::run(
         config,

@@ -9,10 +9,8 @@ use hexcpg_env::terrain::{TerrainConfig, TerrainKind};
 use hexcpg_env::{ConfigError, EpisodeConfig, TaskConfig};
 use hexcpg_policy::control::TripodGait;
 use hexcpg_policy::defaults;
-use hexcpg_policy::eval::{
-    evaluation_episodes, EpisodeSpec, EvalTerrain, PathSpec, DEFAULT_PARAM_RAMP,
-    DEFAULT_ROUGHNESS_RADIUS,
-};
+pub use hexcpg_policy::eval::protocol::{list_items, parse_list, parse_seeds, seeds_text};
+use hexcpg_policy::eval::{EpisodeSpec, EvalTerrain, PathSpec};
 use hexcpg_policy::ga::dataset::Dataset;
 use hexcpg_policy::pgm::PgmModel;
 use hexcpg_policy::studies::tune::Selection;
@@ -140,23 +138,6 @@ impl SimArgs {
     }
 }
 
-/// Parses a comma-separated list (items trimmed, empty items dropped) item by item; an empty
-/// list or a bad item names the flag.
-pub fn parse_list<T>(
-    flag: &str,
-    text: &str,
-    parse: impl Fn(&str) -> Result<T, String>,
-) -> Result<Vec<T>, String> {
-    let items = list_items(text);
-    if items.is_empty() {
-        return Err(format!("{flag}: the list is empty"));
-    }
-    items
-        .into_iter()
-        .map(|s| parse(s).map_err(|e| format!("{flag}: {e}")))
-        .collect()
-}
-
 /// Parses a comma-separated list of finite numbers.
 pub fn parse_numbers(flag: &str, text: &str) -> Result<Vec<f64>, String> {
     if list_items(text).is_empty() {
@@ -169,62 +150,6 @@ pub fn parse_numbers(flag: &str, text: &str) -> Result<Vec<f64>, String> {
         Ok(_) => Err(format!("{t:?} is not a finite number")),
         Err(_) => Err(format!("{t:?} is not a number")),
     })
-}
-
-/// Parses a comma-separated list of seeds, each a number or an inclusive range `A-B`
-/// (`1-4,7` = 1, 2, 3, 4, 7); no seed twice, at most 10,000.
-pub fn parse_seeds(flag: &str, text: &str) -> Result<Vec<u64>, String> {
-    let ranges = parse_list(flag, text, |t| {
-        let num = |x: &str| {
-            x.trim()
-                .parse::<u64>()
-                .map_err(|_| format!("{t:?} is not a seed (a number >= 0, or a range A-B)"))
-        };
-        match t.split_once('-') {
-            Some((a, b)) => {
-                let (a, b) = (num(a)?, num(b)?);
-                if a > b {
-                    return Err(format!("{t:?}: the range's start is above its end"));
-                }
-                Ok(a..=b)
-            }
-            None => num(t).map(|a| a..=a),
-        }
-    })?;
-    let mut seeds: Vec<u64> = Vec::new();
-    for r in ranges {
-        if seeds.len() as u64 + (r.end() - r.start()) >= 10_000 {
-            return Err(format!("{flag}: more than 10000 seeds"));
-        }
-        for s in r {
-            if seeds.contains(&s) {
-                return Err(format!("{flag}: seed {s} is listed twice"));
-            }
-            seeds.push(s);
-        }
-    }
-    Ok(seeds)
-}
-
-/// Seeds as the shortest text `parse_seeds` reads back (`100-107`, `1,3`).
-pub fn seeds_text(seeds: &[u64]) -> String {
-    let mut parts: Vec<String> = Vec::new();
-    let mut i = 0;
-    while i < seeds.len() {
-        let mut j = i;
-        while j + 1 < seeds.len() && seeds[j + 1] == seeds[j] + 1 {
-            j += 1;
-        }
-        parts.push(if j > i + 1 {
-            format!("{}-{}", seeds[i], seeds[j])
-        } else if j == i + 1 {
-            format!("{},{}", seeds[i], seeds[j])
-        } else {
-            seeds[i].to_string()
-        });
-        i = j + 1;
-    }
-    parts.join(",")
 }
 
 /// Parses `--paths`: evaluation path numbers 1..=3.
@@ -287,13 +212,6 @@ pub fn parse_names(flag: &str, text: &str) -> Result<Vec<String>, String> {
     parse_list(flag, text, |t| Ok(t.to_string()))
 }
 
-fn list_items(text: &str) -> Vec<&str> {
-    text.split(',')
-        .map(str::trim)
-        .filter(|t| !t.is_empty())
-        .collect()
-}
-
 /// The GA dataset of `--dataset`, else the embedded shipped one.
 pub fn load_dataset(path: &Option<PathBuf>) -> Result<Dataset, String> {
     match path {
@@ -319,27 +237,6 @@ pub fn course_episodes(
     paths: &[PathSpec],
     robot: &str,
 ) -> Result<(Vec<EpisodeSpec>, Selection), String> {
-    let model = RobotModel::preset(robot).map_err(|e| format!("--robot: {e}"))?;
-    let specs = evaluation_episodes(
-        seeds,
-        paths,
-        &[EvalTerrain::Nonflat],
-        runs,
-        &model,
-        DEFAULT_PARAM_RAMP,
-        DEFAULT_ROUGHNESS_RADIUS,
-    )
-    .map_err(|e| e.to_string())?;
-    let selection = Selection {
-        seeds: seeds.to_vec(),
-        runs,
-        terrains: vec![EvalTerrain::Nonflat],
-        paths: paths.iter().map(|p| p.id).collect(),
-        robot: robot.to_string(),
-        param_ramp: DEFAULT_PARAM_RAMP,
-        roughness_radius: DEFAULT_ROUGHNESS_RADIUS,
-        episodes: specs.len(),
-        course_episodes: specs.len(),
-    };
-    Ok((specs, selection))
+    let ids: Vec<usize> = paths.iter().map(|p| p.id).collect();
+    Selection::course(seeds, runs, &ids, robot)
 }

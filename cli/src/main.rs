@@ -28,6 +28,7 @@ mod output;
 mod rollout;
 #[cfg(feature = "serve")]
 mod serve;
+mod table_records;
 mod throughput;
 mod train;
 mod tune_tripod;
@@ -85,6 +86,9 @@ enum Command {
     /// race on the confirming split, checkpoints and --resume; the table as a dataset that
     /// `evaluate --controllers oracle --dataset` plays.
     FitTable(fit_table::FitTableArgs),
+    /// What a fitted table plays over a grid of (H, B), as dataset records a PGM trains on
+    /// (issue 35, step 3), alone or after a GA library's (--with).
+    TableRecords(table_records::TableRecordsArgs),
     /// Serve HexCPG-v0 worlds over DeepMind's dm_env_rpc v1 protocol (gRPC): any dm_env_rpc
     /// client in any language (Python: hexcpg.remote.RemoteEnv) creates, joins and steps them.
     #[cfg(feature = "serve")]
@@ -156,6 +160,7 @@ fn main() -> ExitCode {
         Command::Diagnose(a) => diagnose::run(&a),
         Command::Conditions(a) => conditions::run(&a),
         Command::FitTable(a) => fit_table::run(&a),
+        Command::TableRecords(a) => table_records::run(&a),
         #[cfg(feature = "serve")]
         Command::Serve(a) => serve::run_serve(&a),
     };

@@ -341,9 +341,80 @@ impl TableController {
 
     /// The parameters for an observation (and marks its bin visited).
     pub fn decide(&mut self, obs: &Observation) -> PgmParams {
-        let bin = self.bins.bin_of(obs);
-        self.visited |= 1u64 << bin;
-        steer(&self.params[bin], obs.curvature_cmd, self.gain)
+        self.visited |= 1u64 << self.bins.bin_of(obs);
+        self.play_at(obs.obstacle_ahead, obs.curvature_cmd)
+    }
+}
+
+/// What a record of a table's play says about where it came from ([`TableController::play_records`],
+/// [`crate::ga::dataset::Record::table_play`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TablePlay {
+    /// The bin that plays at the record's context.
+    pub bin: usize,
+    /// That bin's `source` in the table ([`TableBin::source`]).
+    pub source: String,
+}
+
+impl TableController {
+    /// The parameters the table plays at obstacle ahead `h` (m) and commanded curvature `b`
+    /// (1/m): [`decide`](Self::decide) without marking the bin visited.
+    pub fn play_at(&self, h: f64, b: f64) -> PgmParams {
+        let bin = self.bins.bin_of_cell(self.bins.cell_of(h, b.abs()));
+        steer(&self.params[bin], b, self.gain)
+    }
+
+    /// What the table plays over the grid `heights` x `curvatures`, as dataset records (issue
+    /// 35 step 3, docs/protocol.md: a PGM's training data): one record per point, `H` as its
+    /// obstacle height and `B` as its commanded (and realized) curvature, the parameters
+    /// [`play_at`](Self::play_at) gives, `table_play` naming the bin; `roughness` is 0 (the
+    /// records are for the obstacle-ahead descriptor), fitness and fall fraction 0 (not
+    /// scored). `sources` gives each bin's source (by bin index; missing ones are empty).
+    pub fn play_records(
+        &self,
+        robot: &str,
+        model: [f64; 4],
+        heights: &[f64],
+        curvatures: &[f64],
+        sources: &[(usize, String)],
+    ) -> Vec<Record> {
+        let mut out = Vec::with_capacity(heights.len() * curvatures.len());
+        for &h in heights {
+            for &b in curvatures {
+                let bin = self.bins.bin_of_cell(self.bins.cell_of(h, b.abs()));
+                let pgm = self.play_at(h, b);
+                let source = sources
+                    .iter()
+                    .find(|(i, _)| *i == bin)
+                    .map(|(_, s)| s.clone())
+                    .unwrap_or_default();
+                out.push(Record {
+                    obstacle_height: h,
+                    roughness: 0.0,
+                    curvature: b,
+                    realized_curvature: b,
+                    robot: robot.to_string(),
+                    model,
+                    pgm,
+                    cpg: pgm.expand().to_vec(),
+                    fitness: 0.0,
+                    fell_fraction: 0.0,
+                    mirrored: false,
+                    provenance: crate::ga::dataset::Provenance {
+                        run: 0,
+                        seed: 0,
+                        generation: 0,
+                        rank: 0,
+                    },
+                    validation: None,
+                    tripod: None,
+                    table_bin: None,
+                    table_play: Some(TablePlay { bin, source }),
+                });
+            }
+        }
+        out
     }
 }
 
@@ -442,15 +513,20 @@ mod tests {
         assert!(bad.validate().unwrap_err().to_string().starts_with("merge"));
     }
 
-    #[test]
-    fn the_steering_law_mirrors_for_right_turns_and_clamps() {
-        let p = PgmParams {
+    /// A gait that is not its own mirror image.
+    fn asymmetric() -> PgmParams {
+        PgmParams {
             a1: 0.1,
             a2: 0.06,
             b: 0.05,
             h: 0.22,
             k: [1.0, 2.0, 3.0, 4.0, 5.0],
-        };
+        }
+    }
+
+    #[test]
+    fn the_steering_law_mirrors_for_right_turns_and_clamps() {
+        let p = asymmetric();
         let l = steer(&p, 0.5, 0.32);
         assert_eq!((l.a1, l.a2, l.k), (0.1 * 1.16, 0.06 * 0.84, p.k));
         let r = steer(&p, -0.5, 0.32);
@@ -458,6 +534,36 @@ mod tests {
         assert_eq!((r.a1, r.a2, r.k), (0.06 * 0.84, 0.1 * 1.16, m.k));
         let big = steer(&p, 100.0, 0.32);
         assert_eq!((big.a1, big.a2), (A_RANGE.1, A_RANGE.0));
+    }
+
+    /// The table's play records: at every grid point the parameters the controller plays
+    /// there, each bin's source named; a uniform tripod table's records are the tripod's law.
+    #[test]
+    fn play_records_are_what_the_table_plays() {
+        let gait = crate::defaults::tuned_tripod().unwrap().winner;
+        let mut table = TableController::uniform(Bins::default(), tripod_entry(&gait));
+        let other = asymmetric();
+        table.params[8] = other;
+        let (hs, bs) = ([0.0, 0.05, 0.08], [-0.5, -0.2, 0.0, 0.2, 0.5]);
+        let sources = vec![(8, "fitted".to_string())];
+        let recs = table.play_records("standard", [1.0, 0.0, 1.0, 0.0], &hs, &bs, &sources);
+        assert_eq!(recs.len(), 15);
+        let tripod = TripodController::tuned(gait);
+        for r in &recs {
+            let (h, b) = (r.obstacle_height, r.curvature);
+            assert_eq!(r.pgm, table.decide(&obs(h, b)), "{h} {b}");
+            assert_eq!(r.cpg, r.pgm.expand().to_vec());
+            let play = r.table_play.as_ref().unwrap();
+            assert_eq!(play.bin, table.bins.cell_of(h, b.abs()));
+            if play.bin == 8 {
+                assert_eq!(play.source, "fitted");
+                assert_eq!(r.pgm, steer(&other, b, TRIPOD_STEERING_GAIN));
+            } else {
+                assert_eq!(play.source, "");
+                assert_eq!(r.pgm, tripod.params_for(b));
+            }
+        }
+        assert_eq!(recs.iter().filter(|r| r.table_play.as_ref().unwrap().bin == 8).count(), 2);
     }
 
     /// A table with every bin at the tuned tripod's gait is the tuned tripod: the same

@@ -39,6 +39,90 @@ pub fn check_selection_seeds(flag: &str, seeds: &[u64]) -> Result<(), String> {
     Ok(())
 }
 
+// The seed lists of the commands (`--seeds 1-4,7`), parsed and printed here so that the CLI
+// and the scripts that drive the library (scripts/fit_table_ray.py) read them alike.
+
+/// Parses a comma-separated list (items trimmed, empty items dropped) item by item; an empty
+/// list or a bad item names the flag.
+pub fn parse_list<T>(
+    flag: &str,
+    text: &str,
+    parse: impl Fn(&str) -> Result<T, String>,
+) -> Result<Vec<T>, String> {
+    let items = list_items(text);
+    if items.is_empty() {
+        return Err(format!("{flag}: the list is empty"));
+    }
+    items
+        .into_iter()
+        .map(|s| parse(s).map_err(|e| format!("{flag}: {e}")))
+        .collect()
+}
+
+/// Parses a comma-separated list of seeds, each a number or an inclusive range `A-B`
+/// (`1-4,7` = 1, 2, 3, 4, 7); no seed twice, at most 10,000.
+pub fn parse_seeds(flag: &str, text: &str) -> Result<Vec<u64>, String> {
+    let ranges = parse_list(flag, text, |t| {
+        let num = |x: &str| {
+            x.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("{t:?} is not a seed (a number >= 0, or a range A-B)"))
+        };
+        match t.split_once('-') {
+            Some((a, b)) => {
+                let (a, b) = (num(a)?, num(b)?);
+                if a > b {
+                    return Err(format!("{t:?}: the range's start is above its end"));
+                }
+                Ok(a..=b)
+            }
+            None => num(t).map(|a| a..=a),
+        }
+    })?;
+    let mut seeds: Vec<u64> = Vec::new();
+    for r in ranges {
+        if seeds.len() as u64 + (r.end() - r.start()) >= 10_000 {
+            return Err(format!("{flag}: more than 10000 seeds"));
+        }
+        for s in r {
+            if seeds.contains(&s) {
+                return Err(format!("{flag}: seed {s} is listed twice"));
+            }
+            seeds.push(s);
+        }
+    }
+    Ok(seeds)
+}
+
+/// Seeds as the shortest text `parse_seeds` reads back (`100-107`, `1,3`).
+pub fn seeds_text(seeds: &[u64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < seeds.len() {
+        let mut j = i;
+        while j + 1 < seeds.len() && seeds[j + 1] == seeds[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j > i + 1 {
+            format!("{}-{}", seeds[i], seeds[j])
+        } else if j == i + 1 {
+            format!("{},{}", seeds[i], seeds[j])
+        } else {
+            seeds[i].to_string()
+        });
+        i = j + 1;
+    }
+    parts.join(",")
+}
+
+/// The items of a comma-separated list: trimmed, empty ones dropped.
+pub fn list_items(text: &str) -> Vec<&str> {
+    text.split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

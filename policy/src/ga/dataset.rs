@@ -78,6 +78,10 @@ pub struct Record {
     /// absent for the GA's records.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub table_bin: Option<crate::control::TableBin>,
+    /// For a record of what a fitted table plays at the record's context (`hexcpg
+    /// table-records`, a PGM's training data): the bin that plays there; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table_play: Option<crate::control::TablePlay>,
 }
 
 /// A record re-scored on obstacle fields the GA never saw ([`crate::ga::validate`]).

@@ -155,6 +155,7 @@ pub fn add_tripod_records(
                         validation: None,
                         tripod: Some(gait),
                         table_bin: None,
+                        table_play: None,
                     },
                     job,
                 ));

@@ -52,6 +52,7 @@ pub fn dataset(n: usize, seed: u64) -> Dataset {
             validation: None,
             tripod: None,
             table_bin: None,
+            table_play: None,
         });
     }
     Dataset {

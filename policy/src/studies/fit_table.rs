@@ -631,6 +631,41 @@ impl TableFit {
         Ok(fit)
     }
 
+    /// The start table's (the tuned tripod's) successes on the fitting and confirming splits,
+    /// the incumbent's now, and the bins a race changed (sorted).
+    pub fn outcome(&self) -> ([usize; 2], [usize; 2], Vec<usize>) {
+        // The first bin's incumbent is the start table (before any change).
+        let start = match self.log.first() {
+            Some(l) => [l.incumbent_successes, l.race.incumbent_successes],
+            None => [summary(&self.fit_scores).0, summary(&self.conf_scores).0],
+        };
+        let now = [summary(&self.fit_scores).0, summary(&self.conf_scores).0];
+        let mut changed: Vec<usize> = self.log.iter().filter(|l| l.race.kept).map(|l| l.bin).collect();
+        changed.sort_unstable();
+        changed.dedup();
+        (start, now, changed)
+    }
+
+    /// The finished fit's table dataset as `hexcpg fit-table` writes it, its `config.fit_table`
+    /// the command, the settings, the outcome and the log.
+    pub fn finished_dataset_json(&self, command: &str) -> Result<String, String> {
+        if !self.is_done() {
+            return Err(format!("the fit is not over ({})", self.describe()));
+        }
+        let (start, now, changed) = self.outcome();
+        let meta = serde_json::json!({
+            "fit_table": {
+                "command": command,
+                "config": self.config,
+                "start_successes": start,
+                "final_successes": now,
+                "changed_bins": changed,
+                "log": self.log,
+            }
+        });
+        Ok(self.dataset(meta)?.to_json())
+    }
+
     /// The table as a dataset: one record per bin (its parameters, its cells, where they came
     /// from); `config` is stored as the dataset's `config`.
     pub fn dataset(&self, config: serde_json::Value) -> Result<Dataset, String> {
@@ -674,6 +709,7 @@ impl TableFit {
                             Some((s, c)) => format!("fit-table sweep {s} candidate {c}"),
                         },
                     }),
+                    table_play: None,
                 }
             })
             .collect();
@@ -687,6 +723,67 @@ impl TableFit {
     }
 }
 
+/// A grid `0, step, 2 step, ..., max` (`symmetric`: `-max, ..., max`), each value rounded to
+/// 1e-12 so that `0.01 * 3` is `0.03`; `step` in `(0, max]` (or `max = 0`: the one point 0).
+pub fn grid(max: f64, step: f64, symmetric: bool) -> Vec<f64> {
+    if max <= 0.0 || step <= 0.0 {
+        return vec![0.0];
+    }
+    let n = (max / step + 1e-9).floor() as i64;
+    let lo = if symmetric { -n } else { 0 };
+    (lo..=n)
+        .map(|i| ((i as f64 * step) * 1e12).round() / 1e12)
+        .collect()
+}
+
+/// The table's records for a PGM (issue 35 step 3, docs/protocol.md; `hexcpg table-records`):
+/// what the table dataset `table` plays at every point of `heights` x `curvatures`
+/// ([`TableController::play_records`]), after the records of `with` (a GA library) when given.
+/// The dataset's `config` is `with`'s (its density kept) plus `table_records`: the command, the
+/// grid and the table's fit settings.
+pub fn table_records(
+    table: &Dataset,
+    with: Option<&Dataset>,
+    heights: &[f64],
+    curvatures: &[f64],
+    command: &str,
+) -> Result<Dataset, String> {
+    let first = table
+        .records
+        .first()
+        .ok_or("the table dataset has no records")?;
+    if table.records.iter().any(|r| r.table_bin.is_none()) {
+        return Err("not a table dataset (hexcpg fit-table --out): a record has no table_bin".into());
+    }
+    let controller = TableController::of_records(&table.records)?;
+    let sources: Vec<(usize, String)> = table
+        .records
+        .iter()
+        .filter_map(|r| r.table_bin.as_ref().map(|t| (t.index, t.source.clone())))
+        .collect();
+    let play = controller.play_records(&first.robot, first.model, heights, curvatures, &sources);
+    let mut config = match with {
+        Some(w) if w.config.is_object() => w.config.clone(),
+        _ => serde_json::json!({}),
+    };
+    config["table_records"] = serde_json::json!({
+        "command": command,
+        "heights": heights,
+        "curvatures": curvatures,
+        "table_fit": table.config.get("fit_table").map(|f| f["command"].clone()),
+        "with_records": with.map(|w| w.records.len()).unwrap_or(0),
+    });
+    let mut records = with.map(|w| w.records.clone()).unwrap_or_default();
+    records.extend(play);
+    Ok(Dataset {
+        format: DATASET_FORMAT.into(),
+        version: DATASET_VERSION,
+        config,
+        runs: with.map(|w| w.runs.clone()).unwrap_or_default(),
+        records,
+    })
+}
+
 /// The checkpoint file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -698,6 +795,149 @@ struct Checkpoint {
     table: Vec<PgmParams>,
     log: Vec<BinLog>,
     batches: Vec<Vec<EpisodeScore>>,
+}
+
+/// The fit's settings as `hexcpg fit-table`'s flags give them (parsed): the one place where
+/// they are checked and turned into a fit, for the CLI and for scripts/fit_table_ray.py alike.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitSettings {
+    /// `--conditions`: the conditions file.
+    pub conditions: PathBuf,
+    /// `--tuned-tripod`: the tuned tripod's file; none: the embedded one.
+    #[serde(default)]
+    pub tuned_tripod: Option<PathBuf>,
+    /// `--fit-seeds`.
+    pub fit_seeds: Vec<u64>,
+    /// `--confirm-seeds`.
+    pub confirm_seeds: Vec<u64>,
+    /// `--runs`, in `[1, 1000]`.
+    pub runs: usize,
+    /// `--paths`: evaluation path numbers.
+    pub paths: Vec<usize>,
+    /// `--robot`: a robot preset.
+    pub robot: String,
+    /// `--population`.
+    pub population: usize,
+    /// `--generations`.
+    pub generations: usize,
+    /// `--sigma`.
+    pub sigma: f64,
+    /// `--sweeps`.
+    pub sweeps: usize,
+    /// `--alpha`.
+    pub alpha: f64,
+    /// `--seed`.
+    pub seed: u64,
+    /// `--out`: the table dataset (as given: it goes into the command).
+    pub out: PathBuf,
+}
+
+/// A fit ready to run: its config, its two splits' episodes and the command it records.
+#[derive(Debug, Clone)]
+pub struct FitSetup {
+    /// The fit.
+    pub config: FitConfig,
+    /// The fitting split's episodes.
+    pub fitting: Vec<EpisodeSpec>,
+    /// The confirming split's.
+    pub confirming: Vec<EpisodeSpec>,
+    /// The equivalent `hexcpg fit-table` command (stored in the table dataset).
+    pub command: String,
+}
+
+impl FitSettings {
+    /// Checks every setting (the error names its flag), loads the conditions and the tuned
+    /// tripod, and builds the fit.
+    pub fn setup(&self) -> Result<FitSetup, String> {
+        use crate::eval::protocol::{check_selection_seeds, seeds_text};
+        check_selection_seeds("--fit-seeds", &self.fit_seeds)?;
+        check_selection_seeds("--confirm-seeds", &self.confirm_seeds)?;
+        if self.fit_seeds.is_empty() || self.confirm_seeds.is_empty() {
+            return Err("--fit-seeds: each split needs at least one seed".into());
+        }
+        if let Some(s) = self
+            .confirm_seeds
+            .iter()
+            .find(|s| self.fit_seeds.contains(s))
+        {
+            return Err(format!(
+                "--confirm-seeds: seed {s} is also a fitting seed; the splits must not share one"
+            ));
+        }
+        ConfigError::check_range("--runs", self.runs as f64, 1.0, 1000.0)
+            .map_err(|e| e.to_string())?;
+        for &p in &self.paths {
+            crate::eval::PathSpec::evaluation(p).map_err(|e| format!("--paths: {e}"))?;
+        }
+        if self.paths.is_empty() {
+            return Err("--paths: the list is empty".into());
+        }
+        let conditions = crate::studies::conditions::ConditionsFile::load(&self.conditions)
+            .map_err(|e| format!("--conditions {e}"))?;
+        let tuned = match &self.tuned_tripod {
+            Some(p) => crate::studies::tune::TuneFile::load(p)
+                .map_err(|e| format!("--tuned-tripod {e}"))?,
+            None => crate::defaults::tuned_tripod()?,
+        };
+        if tuned.winner != conditions.gait {
+            return Err(format!(
+                "--tuned-tripod: its gait {:?} is not the one the conditions file ran ({:?})",
+                tuned.winner, conditions.gait
+            ));
+        }
+        let (fitting, fit_sel) =
+            Selection::course(&self.fit_seeds, self.runs, &self.paths, &self.robot)?;
+        let (confirming, conf_sel) =
+            Selection::course(&self.confirm_seeds, self.runs, &self.paths, &self.robot)?;
+        let config = FitConfig {
+            bins: conditions.bins.clone(),
+            order: conditions.fit_order.clone(),
+            start: tuned.winner,
+            population: self.population,
+            generations: self.generations,
+            sigma: self.sigma,
+            sweeps: self.sweeps,
+            alpha: self.alpha,
+            seed: self.seed,
+            fitting: fit_sel,
+            confirming: conf_sel,
+        };
+        config
+            .validate()
+            .map_err(|e| format!("--{}", e.to_string().replacen('_', "-", 1)))?;
+        let command = format!(
+            "hexcpg fit-table --conditions {}{} --fit-seeds {} --confirm-seeds {} --runs {} --paths {} --robot {} --population {} --generations {} --sigma {} --sweeps {} --alpha {} --seed {} --out {}",
+            self.conditions.display(),
+            self.tuned_tripod
+                .as_ref()
+                .map(|p| format!(" --tuned-tripod {}", p.display()))
+                .unwrap_or_default(),
+            seeds_text(&self.fit_seeds),
+            seeds_text(&self.confirm_seeds),
+            self.runs,
+            self.paths.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(","),
+            self.robot,
+            self.population,
+            self.generations,
+            self.sigma,
+            self.sweeps,
+            self.alpha,
+            self.seed,
+            self.out.display()
+        );
+        Ok(FitSetup {
+            config,
+            fitting,
+            confirming,
+            command,
+        })
+    }
+}
+
+/// The episodes of a fit's two splits, rebuilt from its config (a worker's copy).
+pub fn split_specs(config: &FitConfig) -> Result<(Vec<EpisodeSpec>, Vec<EpisodeSpec>), String> {
+    Ok((config.fitting.specs()?, config.confirming.specs()?))
 }
 
 /// Runs one job on its episode: the result and the bins the table visited.
@@ -730,6 +970,27 @@ pub fn run_job(
         success: r.success,
         progress: r.progress,
         visited,
+    })
+}
+
+/// Runs a batch of jobs on `pool`, their scores in job order; `tick` after each episode.
+pub fn run_jobs(
+    pool: &rayon::ThreadPool,
+    jobs: &[FitJob],
+    bins: &Bins,
+    fitting: &[EpisodeSpec],
+    confirming: &[EpisodeSpec],
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<EpisodeScore>, String> {
+    use rayon::prelude::*;
+    pool.install(|| {
+        jobs.par_iter()
+            .map(|j| {
+                let r = run_job(j, bins, fitting, confirming);
+                tick();
+                r
+            })
+            .collect()
     })
 }
 
@@ -787,7 +1048,6 @@ pub fn run(
     command: &str,
     progress: &dyn Progress,
 ) -> Result<FitReport, String> {
-    use rayon::prelude::*;
     config.validate().map_err(|e| e.to_string())?;
     probe_writable(&opts.out).map_err(|e| format!("--out: {e}"))?;
     let cp = checkpoint_path(opts);
@@ -823,15 +1083,7 @@ pub fn run(
         }
         let jobs = fit.ask();
         progress.start(&fit.describe(), jobs.len() as u64, "episodes");
-        let scores = pool.install(|| {
-            jobs.par_iter()
-                .map(|j| {
-                    let r = run_job(j, &bins, fitting, confirming);
-                    progress.inc();
-                    r
-                })
-                .collect::<Result<Vec<_>, String>>()
-        });
+        let scores = run_jobs(&pool, &jobs, &bins, fitting, confirming, &|| progress.inc());
         progress.finish();
         let scores = scores?;
         simulated += jobs.len();
@@ -840,31 +1092,11 @@ pub fn run(
         done_here += 1;
     }
     let wall = t0.elapsed().as_secs_f64();
+    let (start_successes, final_successes, changed_bins) = fit.outcome();
     let log = fit.log().to_vec();
-    let start = |l: Option<&BinLog>, (f, c): (&[EpisodeScore], &[EpisodeScore])| match l {
-        Some(l) => [l.incumbent_successes, l.race.incumbent_successes],
-        None => [summary(f).0, summary(c).0],
-    };
-    // The first bin's incumbent is the start table (before any change).
-    let start_successes = start(log.first(), fit.scores());
-    let (f, c) = fit.scores();
-    let final_successes = [summary(f).0, summary(c).0];
-    let mut changed_bins: Vec<usize> = log.iter().filter(|l| l.race.kept).map(|l| l.bin).collect();
-    changed_bins.sort_unstable();
-    changed_bins.dedup();
     let finished = fit.is_done();
     if finished {
-        let meta = serde_json::json!({
-            "fit_table": {
-                "command": command,
-                "config": config,
-                "start_successes": start_successes,
-                "final_successes": final_successes,
-                "changed_bins": changed_bins,
-                "log": log,
-            }
-        });
-        write_atomic(&opts.out, &fit.dataset(meta)?.to_json())?;
+        write_atomic(&opts.out, &fit.finished_dataset_json(command)?)?;
         let _ = std::fs::remove_file(&cp);
     }
     Ok(FitReport {
@@ -1114,6 +1346,37 @@ mod tests {
             }
         }
         std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    /// The table's records: the grid, what the table plays at each point, after a library's
+    /// records; a dataset that is not a table is refused.
+    #[test]
+    fn table_records_are_the_grid_after_the_library() {
+        assert_eq!(grid(0.1, 0.01, false).len(), 11);
+        assert_eq!(grid(0.1, 0.01, false)[3], 0.03);
+        let b = grid(1.0, 0.05, true);
+        assert_eq!((b.len(), b[0], b[20], b[40]), (41, -1.0, 0.0, 1.0));
+        assert_eq!(grid(0.0, 0.01, false), vec![0.0]);
+        let config = tiny_config();
+        let fit = TableFit::new(config.clone(), 1, 1).unwrap();
+        let table = fit.dataset(serde_json::json!({"fit_table": {"command": "c"}})).unwrap();
+        let lib = crate::defaults::dataset().unwrap();
+        let (hs, bs) = (grid(0.1, 0.05, false), grid(0.4, 0.2, true));
+        let ds = table_records(&table, Some(&lib), &hs, &bs, "cmd").unwrap();
+        assert_eq!(ds.records.len(), lib.records.len() + 15);
+        assert_eq!(ds.records[..lib.records.len()], lib.records[..]);
+        assert_eq!(ds.runs, lib.runs);
+        assert_eq!(ds.density(), lib.density());
+        assert_eq!(ds.config["table_records"]["table_fit"], "c");
+        let ctl = TableController::of_records(&table.records).unwrap();
+        for r in &ds.records[lib.records.len()..] {
+            assert_eq!(r.pgm, ctl.play_at(r.obstacle_height, r.curvature));
+            assert!(r.table_play.is_some() && r.table_bin.is_none());
+        }
+        // The records round-trip through the file format.
+        assert_eq!(Dataset::from_json(&ds.to_json()).unwrap(), ds);
+        let e = table_records(&lib, None, &hs, &bs, "cmd").unwrap_err();
+        assert!(e.contains("not a table dataset"), "{e}");
     }
 
     /// The start table's baseline is the tuned tripod's outcome on the same episodes.

@@ -124,6 +124,57 @@ pub struct Selection {
     pub course_episodes: usize,
 }
 
+impl Selection {
+    /// The course episodes of `seeds` x `runs` x `paths` (evaluation path numbers) for the
+    /// robot preset, as `hexcpg evaluate --terrains nonflat` builds them, and their selection.
+    pub fn course(
+        seeds: &[u64],
+        runs: usize,
+        paths: &[usize],
+        robot: &str,
+    ) -> Result<(Vec<EpisodeSpec>, Selection), String> {
+        let mut selection = Selection {
+            seeds: seeds.to_vec(),
+            runs,
+            terrains: vec![EvalTerrain::Nonflat],
+            paths: paths.to_vec(),
+            robot: robot.to_string(),
+            param_ramp: crate::eval::DEFAULT_PARAM_RAMP,
+            roughness_radius: crate::eval::DEFAULT_ROUGHNESS_RADIUS,
+            episodes: 0,
+            course_episodes: 0,
+        };
+        let specs = selection.specs()?;
+        selection.episodes = specs.len();
+        selection.course_episodes = specs
+            .iter()
+            .filter(|s| s.terrain == EvalTerrain::Nonflat)
+            .count();
+        Ok((specs, selection))
+    }
+
+    /// Its episodes, rebuilt from its fields (the same specs, bit for bit, on any machine).
+    pub fn specs(&self) -> Result<Vec<EpisodeSpec>, String> {
+        let model = hexcpg_env::robot::RobotModel::preset(&self.robot)
+            .map_err(|e| format!("--robot: {e}"))?;
+        let paths = self
+            .paths
+            .iter()
+            .map(|&n| crate::eval::PathSpec::evaluation(n).map_err(|e| format!("--paths: {e}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        crate::eval::evaluation_episodes(
+            &self.seeds,
+            &paths,
+            &self.terrains,
+            self.runs,
+            &model,
+            self.param_ramp,
+            self.roughness_radius,
+        )
+        .map_err(|e| e.to_string())
+    }
+}
+
 /// What one point did on a set of episodes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

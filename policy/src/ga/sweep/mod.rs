@@ -356,6 +356,7 @@ impl Sweep {
                     validation: None,
                     tripod: None,
                     table_bin: None,
+                    table_play: None,
                 };
                 if symmetric && run.spec.curvature > 0.0 {
                     let m: PgmParams = pgm.mirror();
