@@ -65,6 +65,10 @@ INPUTS = {
     "tuned_tripod": ("policy/data/tuned_tripod.json", None),  # the file records its own command
     "retune_confirm": ("docs/data/retune_confirm.json", None),  # the file records its commands
     "conditions": ("docs/data/conditions.json", None),  # the file records its own command
+    "fit_table": ("docs/data/fit_table.json", None),  # the table dataset records its own command
+    "table_selection": ("docs/data/table_selection.json", None),  # the file records its commands
+    "table_heldout": ("docs/data/table_heldout.json", None),  # the same
+    "table_heldout_tripod": ("docs/data/table_heldout_tripod.json", None),  # the same
 }
 
 TERRAIN = {"flat": "flat", "nonflat": "non-flat"}
@@ -1027,6 +1031,98 @@ def conditions_section(c) -> list[str]:
     return out
 
 
+def fit_table_section(t) -> list[str]:
+    """Issue 35, step 2: the fit's log per bin and sweep, and the table it ended with."""
+    out = ["## The fitted table: the fit's log per bin (issue 35, step 2)", ""]
+    if t is None:
+        return out + missing("fit_table")
+    f = t["config"]["fit_table"]
+    c = f["config"]
+    start, final = f["start_successes"], f["final_successes"]
+    out += [f"Every bin starts at the tuned tripod; CMA-ES proposes {c['population']} candidates a generation, "
+            f"{c['generations']} generations a bin (sigma {num(c['sigma'])} of each range), each scored by the "
+            f"whole table on the fitting split (seeds {', '.join(map(str, c['fitting']['seeds']))}, "
+            f"{c['fitting']['episodes']} course episodes); the best races the incumbent on the confirming split "
+            f"(seeds {', '.join(map(str, c['confirming']['seeds']))}, {c['confirming']['episodes']} episodes) and is "
+            f"kept only with more successes and one-sided exact McNemar p < {num(c['alpha'])} "
+            f"(docs/protocol.md, 2026-12-23). Successes, fitting / confirming: start {start[0]} / {start[1]}, "
+            f"table {final[0]} / {final[1]}; bins changed: {', '.join(map(str, f['changed_bins'])) or 'none'}.", ""]
+    rows = []
+    for e in f["log"]:
+        cands = e["candidates"]
+        best = next(x for x in cands if x["index"] == e["race"]["candidate"])
+        succ = sorted(x["successes"] for x in cands)
+        r = e["race"]
+        rows.append([e["sweep"], e["bin"], e["incumbent_successes"], len(cands),
+                     f"{succ[0]} / {succ[len(succ) // 2]} / {succ[-1]}", best["index"],
+                     sum(x["simulated"] for x in cands) + r["simulated"],
+                     f"{r['incumbent_successes']} vs {r['candidate_successes']}", r["b"], r["c"],
+                     f"{r['p']:.3g}", "yes" if r["kept"] else "no"])
+    out += table(["sweep", "bin", "incumbent (fitting)", "candidates", "their successes min / median / max",
+                  "raced", "episodes simulated", "race: incumbent vs candidate", "b", "c", "p", "kept"], rows)
+    rows = []
+    for r in t["records"]:
+        b, p = r["table_bin"], r["pgm"]
+        rows.append([b["index"], len(b["cells"]), f3(p["a1"]), f3(p["a2"]), f3(p["b"]), f3(p["h"]),
+                     ", ".join(f"{k:.2f}" for k in p["k"]), b["source"]])
+    out += ["The table (each bin's 9 parameters before the steering law; a merged cell plays its bin's):", ""]
+    out += table(["bin", "cells", "a1 (m)", "a2 (m)", "b (m)", "h (m)", "k1..k5 (rad)", "source"], rows)
+    out += [f"_From `docs/data/fit_table.json` (the table dataset), written by `{f['command']}` and copied there._", ""]
+    return out
+
+
+def table_selection_section(t, key: str = "table_selection",
+                            title: str = "## The table and its PGMs on the selection episodes (issue 35, steps 3 and 4)") \
+        -> list[str]:
+    """Issue 35, steps 3 and 4: the table and the PGMs trained on its records against the tuned
+    tripod on the 600 selection episodes, and the registered rule's verdict (the same table for
+    the held-out rung)."""
+    out = [title, ""]
+    if t is None:
+        return out + missing(key)
+    held_out_column = key == "table_selection"
+    b = t["baseline"]
+    out += [f"Episodes: {t['episodes']}; each paired with the {b['label']} ({b['successes']} / {b['falls']} / "
+            f"{b['timeouts']} successes / falls / time-outs, mean cross-track {f3(b['mean_cross_track_m'])} m). "
+            + (f"A candidate goes to the held-out seeds if it beats the tuned tripod (more successes, McNemar exact "
+             f"p < {t['rule']['beats_p']}) or is non-inferior (the 95 % lower bound of its paired success "
+             f"difference above {t['rule']['non_inferiority_margin']}) with a smaller mean cross-track error "
+             f"(docs/protocol.md, 2026-12-23)." if held_out_column else
+             f"The goal: beat the baseline (more successes, McNemar exact p < {t['rule']['beats_p']}) with a mean "
+             f"cross-track error at most {t['rule'].get('cross_track_bound', 1.2)}x its (docs/protocol.md)."), ""]
+    rows = []
+    for r in t["candidates"]:
+        p, d, x, v = r["paired"], r["paired"]["success_difference"], r["paired"]["cross_track_ratio"], r["rule"]
+        why = (f"identical to the {b['label']}" if v["identical_to_baseline"] else
+               "beats" if v["beats"] else
+               "non-inferior, smaller cross-track" if v["non_inferior"] and v["smaller_cross_track"] else
+               "non-inferior, larger cross-track" if v["non_inferior"] else "neither")
+        rows.append([r["label"], f"{r['successes']} / {r['falls']} / {r['timeouts']}", p["first_only"],
+                     p["second_only"], f"{p['mcnemar_p']:.3g}", f"{d['value']:+.3f} [{d['ci95'][0]:+.3f}, "
+                     f"{d['ci95'][1]:+.3f}]", f3(r["mean_cross_track_m"]), f"{x['value']:.2f}",
+                     why, "**yes**" if v["goes_held_out" if held_out_column else "beats_within_cross_track_bound"]
+                     else "no"])
+    out += table(["candidate", "successes / falls / time-outs", "b (only it)", f"c (only {b['label']})",
+                  "McNemar p", "success difference [95 %]", "cross-track (m)", "ratio", "rule",
+                  "held out" if held_out_column else "goal met"], rows)
+    out += [f"_From `{INPUTS[key][0]}`, written by `{t['command']}`._", ""]
+    return out
+
+
+def table_heldout_section(sel, held, held_tripod) -> list[str]:
+    """Issue 35's held-out rung: run once, only for the candidates that passed selection."""
+    if held is None:
+        if sel is not None and not any(r["rule"]["goes_held_out"] for r in sel["candidates"]):
+            return ["No candidate passed the selection rule, so the held-out rung did not run: seeds 200-207 "
+                    "(and the weak-leg robot's 210-217) stay unspent (docs/protocol.md).", ""]
+        return []
+    out = table_selection_section(held, "table_heldout", "### Held out (seeds 200-207, run once)")
+    if held_tripod is not None:
+        out += table_selection_section(held_tripod, "table_heldout_tripod",
+                                       "### The same episodes against the tripod")
+    return out
+
+
 def levers_section(lv) -> list[str]:
     """Issue 28 rungs 2 and 5: each lever's library on the 600 selection episodes."""
     out = ["## The GA levers, the descriptor and the library's cut on the selection episodes (rungs 2-5)", ""]
@@ -1134,6 +1230,9 @@ def results_md() -> str:
     out += levers_section(load("levers"))
     out += retune_section(load("tuned_tripod"), load("retune_confirm"))
     out += conditions_section(load("conditions"))
+    out += fit_table_section(load("fit_table"))
+    out += table_selection_section(load("table_selection"))
+    out += table_heldout_section(load("table_selection"), load("table_heldout"), load("table_heldout_tripod"))
     out += robustness_section(load("fuzz"), load("soak"))
     out += server_section(load("load_server"), load("bench_server"))
     out += heldout_section(load("benchmark_heldout"))

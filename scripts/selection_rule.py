@@ -29,6 +29,7 @@ from hexcpg import _core  # noqa: E402
 #: The registered rule's thresholds.
 BEATS_P = 0.05
 NON_INFERIORITY_MARGIN = -0.02
+CROSS_TRACK_BOUND = 1.2
 
 
 def verdict(c: dict, same: bool) -> dict:
@@ -39,8 +40,11 @@ def verdict(c: dict, same: bool) -> dict:
     beats = s1 > s2 and c["mcnemar_p"] < BEATS_P
     non_inferior = lower is not None and lower > NON_INFERIORITY_MARGIN
     smaller = x1 < x2
+    ratio = c["cross_track_ratio"]["value"]
     return {"identical_to_baseline": same, "beats": beats, "non_inferior": non_inferior,
             "smaller_cross_track": smaller,
+            # The held-out goal (docs/protocol.md section 4): beats, cross-track at most 1.2x.
+            "beats_within_cross_track_bound": beats and ratio is not None and ratio <= CROSS_TRACK_BOUND,
             "goes_held_out": (not same) and (beats or (non_inferior and smaller))}
 
 
@@ -71,7 +75,8 @@ def main(argv=None) -> int:
                                                   "mcnemar_mid_p", "success_difference", "cross_track_ratio")},
                      "rule": verdict(c, same)})
     out = {"episodes": a.episodes, "terrain": tb, "command": a.command,
-           "rule": {"beats_p": BEATS_P, "non_inferiority_margin": NON_INFERIORITY_MARGIN},
+           "rule": {"beats_p": BEATS_P, "non_inferiority_margin": NON_INFERIORITY_MARGIN,
+                    "cross_track_bound": CROSS_TRACK_BOUND},
            "baseline": base, "candidates": rows}
     Path(a.out).write_text(json.dumps(out, indent=2) + "\n")
     for r in rows:
@@ -80,7 +85,8 @@ def main(argv=None) -> int:
               f"b {p['first_only']}, c {p['second_only']}, p {p['mcnemar_p']:.3g}, "
               f"difference {d['value']:+.3f} [{d['ci95'][0]:+.3f}, {d['ci95'][1]:+.3f}], cross-track "
               f"{r['mean_cross_track_m']:.3f} vs {base['mean_cross_track_m']:.3f} m -> "
-              f"{'held out' if r['rule']['goes_held_out'] else 'stops here'}")
+              f"{'passes to held out' if r['rule']['goes_held_out'] else 'does not pass'}"
+              f"{'; beats within 1.2x cross-track' if r['rule']['beats_within_cross_track_bound'] else ''}")
     print(f"-> {a.out}")
     return 0
 
