@@ -57,7 +57,11 @@ impl FitTable {
     /// A new fit of a JSON `FitConfig` (`fit_table_setup(...)["config"]`) over its two splits'
     /// episode counts.
     #[new]
-    fn new(config_json: &str, fitting_episodes: usize, confirming_episodes: usize) -> PyResult<Self> {
+    fn new(
+        config_json: &str,
+        fitting_episodes: usize,
+        confirming_episodes: usize,
+    ) -> PyResult<Self> {
         let c = config_of(config_json)?;
         Ok(FitTable {
             fit: TableFit::new(c, fitting_episodes, confirming_episodes).map_err(verr)?,
@@ -128,7 +132,9 @@ impl FitTable {
     /// The finished fit's table dataset JSON (byte-identical to `hexcpg fit-table --out` for
     /// the same command).
     fn dataset_json(&self, command: &str) -> PyResult<String> {
-        self.fit.finished_dataset_json(command).map_err(PyValueError::new_err)
+        self.fit
+            .finished_dataset_json(command)
+            .map_err(PyValueError::new_err)
     }
 }
 
@@ -162,7 +168,14 @@ impl FitWorker {
             serde_json::from_str(jobs_json).map_err(|e| verr(format!("jobs: {e}")))?;
         let pool = hexcpg_env::batch::thread_pool(threads).map_err(verr)?;
         let scores = detach(py, || {
-            run_jobs(&pool, &jobs, &self.bins, &self.fitting, &self.confirming, &|| {})
+            run_jobs(
+                &pool,
+                &jobs,
+                &self.bins,
+                &self.fitting,
+                &self.confirming,
+                &|| {},
+            )
         })?
         .map_err(PyValueError::new_err)?;
         Ok(serde_json::to_string(&scores).expect("scores serialise"))

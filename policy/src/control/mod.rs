@@ -134,8 +134,8 @@ mod tripod;
 pub use oracle::OracleController;
 pub use pgm::PgmController;
 pub use table::{
-    steer, tripod_entry, Bins, TableBin, TableCell, TableController, TablePlay, B_EDGES, H_EDGES, MAX_CELLS,
-    MIN_TIME_FRACTION,
+    steer, tripod_entry, Bins, TableBin, TableCell, TableController, TablePlay, B_EDGES, H_EDGES,
+    MAX_CELLS, MIN_TIME_FRACTION,
 };
 pub use tripod::{TripodController, TripodGait, SHIPPED_TRIPOD_A0};
 

@@ -563,7 +563,12 @@ mod tests {
                 assert_eq!(r.pgm, tripod.params_for(b));
             }
         }
-        assert_eq!(recs.iter().filter(|r| r.table_play.as_ref().unwrap().bin == 8).count(), 2);
+        assert_eq!(
+            recs.iter()
+                .filter(|r| r.table_play.as_ref().unwrap().bin == 8)
+                .count(),
+            2
+        );
     }
 
     /// A table with every bin at the tuned tripod's gait is the tuned tripod: the same

@@ -640,7 +640,12 @@ impl TableFit {
             None => [summary(&self.fit_scores).0, summary(&self.conf_scores).0],
         };
         let now = [summary(&self.fit_scores).0, summary(&self.conf_scores).0];
-        let mut changed: Vec<usize> = self.log.iter().filter(|l| l.race.kept).map(|l| l.bin).collect();
+        let mut changed: Vec<usize> = self
+            .log
+            .iter()
+            .filter(|l| l.race.kept)
+            .map(|l| l.bin)
+            .collect();
         changed.sort_unstable();
         changed.dedup();
         (start, now, changed)
@@ -753,7 +758,9 @@ pub fn table_records(
         .first()
         .ok_or("the table dataset has no records")?;
     if table.records.iter().any(|r| r.table_bin.is_none()) {
-        return Err("not a table dataset (hexcpg fit-table --out): a record has no table_bin".into());
+        return Err(
+            "not a table dataset (hexcpg fit-table --out): a record has no table_bin".into(),
+        );
     }
     let controller = TableController::of_records(&table.records)?;
     let sources: Vec<(usize, String)> = table
@@ -1359,7 +1366,9 @@ mod tests {
         assert_eq!(grid(0.0, 0.01, false), vec![0.0]);
         let config = tiny_config();
         let fit = TableFit::new(config.clone(), 1, 1).unwrap();
-        let table = fit.dataset(serde_json::json!({"fit_table": {"command": "c"}})).unwrap();
+        let table = fit
+            .dataset(serde_json::json!({"fit_table": {"command": "c"}}))
+            .unwrap();
         let lib = crate::defaults::dataset().unwrap();
         let (hs, bs) = (grid(0.1, 0.05, false), grid(0.4, 0.2, true));
         let ds = table_records(&table, Some(&lib), &hs, &bs, "cmd").unwrap();
