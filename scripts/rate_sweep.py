@@ -1,0 +1,95 @@
+#!/usr/bin/env python3
+"""Issue 36, lever 1, a first measurement: the physics rate alone. The selection episodes
+(seeds 1-4 x 50 runs x paths 1-3, course) for the tuned tripod and the shipped PGM, each
+episode's config with only ``physics.rate_hz`` changed (today's solver settings), run by the
+evaluation's own runner (``hexcpg._core.EvalController.run_episode``, the GIL released, 2
+threads); per rate the outcomes paired with 240 Hz on the same episodes (``compare_episodes``:
+McNemar exact), the wall time, and the worst joint-anchor error over a smaller battery (seed 1 x
+4 runs x paths 1-3, the tuned tripod stepped through ``EpisodeHandle``). For information: it
+lands nothing (a lower rate needs its own solver settings and every check of issue 36).
+
+    .venv/bin/python scripts/rate_sweep.py --rates 240,200,160,120 --out docs/data/rate_sweep.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from hexcpg import _core
+
+
+def with_rate(ep: dict, rate: float) -> dict:
+    cfg = json.loads(ep["config_json"])
+    cfg["physics"]["rate_hz"] = rate
+    return {**ep, "config_json": json.dumps(cfg)}
+
+
+def outcomes(controller: str, eps: list[dict], rate: float, threads: int) -> tuple[list[tuple], float]:
+    c = _core.EvalController(controller)
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(threads) as pool:
+        rows = list(pool.map(lambda e: c.run_episode(with_rate(e, rate))["result"], eps))
+    wall = time.perf_counter() - t0
+    return [(r["path"], r["episode_seed"], r["success"], r["fell"], r["mean_cross_track_m"]) for r in rows], wall
+
+
+def joint_error_mm(ep: dict, rate: float) -> float:
+    """The tuned tripod's episode stepped period by period; the summary's worst joint error."""
+    ep = with_rate(ep, rate)
+    c = _core.EvalController("tuned-tripod")
+    h = _core.EpisodeHandle(ep["episode_seed"], ep["config_json"], 0)
+    obs, hist, done, n = h.observe(), [], False, 0
+    while not done and n < ep["max_steps"]:
+        hist.append(np.asarray(obs, np.float64))
+        obs, _, done, _ = h.step_params(np.asarray(c.decisions(np.array(hist))[-1], np.float64))
+        n += 1
+    return float(json.loads(h.summary_json())["max_joint_error_mm"])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rates", default="240,200,160,120")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--out", required=True)
+    a = ap.parse_args(argv)
+    rates = [float(r) for r in a.rates.split(",")]
+    eps = [e for s in (1, 2, 3, 4) for e in _core.evaluation_episodes(s, [1, 2, 3], ["nonflat"], 50)]
+    battery = _core.evaluation_episodes(1, [1, 2, 3], ["nonflat"], 4)
+    keys = ("episodes", "successes", "falls", "timeouts", "mean_cross_track_m")
+    out = {"episodes": "selection: seeds 1-4 x 50 runs x paths 1-3, course (600)",
+           "joint_error_battery": "seed 1 x 4 runs x paths 1-3, course, the tuned tripod",
+           "solver": json.loads(eps[0]["config_json"])["physics"], "rates": []}
+    base = {}
+    for rate in rates:
+        row = {"rate_hz": rate, "controllers": {}}
+        for ctl in ("tuned-tripod", "pgm"):
+            ep, wall = outcomes(ctl, eps, rate, a.threads)
+            tot = _core.episode_totals("nonflat", "", ep)
+            entry = {**{k: tot[k] for k in keys}, "wall_seconds": wall}
+            if ctl in base:
+                cmp = _core.compare_episodes("nonflat", f"{rate:g} Hz", ep, f"{rates[0]:g} Hz", base[ctl])
+                entry["paired_with_first_rate"] = {k: cmp[k] for k in ("first_only", "second_only", "mcnemar_p")}
+            else:
+                base[ctl] = ep
+            row["controllers"][ctl] = entry
+            print(f"{rate:g} Hz {ctl}: {entry['successes']} / {entry['falls']} / {entry['timeouts']}, "
+                  f"cross-track {entry['mean_cross_track_m']:.3f} m, {wall:.0f} s"
+                  + (f", vs {rates[0]:g} Hz b {entry['paired_with_first_rate']['first_only']} c "
+                     f"{entry['paired_with_first_rate']['second_only']} p {entry['paired_with_first_rate']['mcnemar_p']:.3g}"
+                     if "paired_with_first_rate" in entry else ""), flush=True)
+        row["max_joint_error_mm"] = max(joint_error_mm(e, rate) for e in battery)
+        print(f"{rate:g} Hz: worst joint error {row['max_joint_error_mm']:.1f} mm", flush=True)
+        out["rates"].append(row)
+    Path(a.out).write_text(json.dumps(out, indent=2) + "\n")
+    print(f"-> {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
