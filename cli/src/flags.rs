@@ -177,10 +177,7 @@ pub fn check_flag(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), String> {
 
 /// The tuned tripod of `--tuned-tripod`, else the embedded shipped one.
 pub fn load_tuned_tripod(path: &Option<PathBuf>) -> Result<TuneFile, String> {
-    match path {
-        Some(p) => TuneFile::load(p).map_err(|e| format!("--tuned-tripod {e}")),
-        None => defaults::tuned_tripod(),
-    }
+    defaults::tuned_tripod_or(path.as_deref())
 }
 
 /// Parses a tripod base gait: `tuned` (the file of `tuned` or the embedded tuned tripod),

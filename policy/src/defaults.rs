@@ -28,3 +28,15 @@ pub fn tuned_tripod() -> Result<crate::studies::tune::TuneFile, String> {
     crate::studies::tune::TuneFile::from_json(TUNED_TRIPOD_JSON)
         .map_err(|e| format!("embedded tuned tripod: {e}"))
 }
+
+/// The tuned-tripod file at `path` (an error starts `--tuned-tripod`), else the embedded one.
+pub fn tuned_tripod_or(
+    path: Option<&std::path::Path>,
+) -> Result<crate::studies::tune::TuneFile, String> {
+    match path {
+        Some(p) => {
+            crate::studies::tune::TuneFile::load(p).map_err(|e| format!("--tuned-tripod {e}"))
+        }
+        None => tuned_tripod(),
+    }
+}

@@ -146,9 +146,15 @@ impl Bins {
         self.merge.get(cell).copied().flatten().unwrap_or(cell)
     }
 
+    /// The bin that plays at obstacle ahead `h` (m) and commanded curvature `b` (1/m, either
+    /// sign).
+    pub fn bin_at(&self, h: f64, b: f64) -> usize {
+        self.bin_of_cell(self.cell_of(h, b.abs()))
+    }
+
     /// The bin of an observation: its obstacle ahead `H` and commanded curvature's magnitude.
     pub fn bin_of(&self, obs: &Observation) -> usize {
-        self.bin_of_cell(self.cell_of(obs.obstacle_ahead, obs.curvature_cmd.abs()))
+        self.bin_at(obs.obstacle_ahead, obs.curvature_cmd)
     }
 
     /// The bins (unmerged cells), in cell order.
@@ -341,8 +347,9 @@ impl TableController {
 
     /// The parameters for an observation (and marks its bin visited).
     pub fn decide(&mut self, obs: &Observation) -> PgmParams {
-        self.visited |= 1u64 << self.bins.bin_of(obs);
-        self.play_at(obs.obstacle_ahead, obs.curvature_cmd)
+        let bin = self.bins.bin_of(obs);
+        self.visited |= 1u64 << bin;
+        steer(&self.params[bin], obs.curvature_cmd, self.gain)
     }
 }
 
@@ -361,8 +368,7 @@ impl TableController {
     /// The parameters the table plays at obstacle ahead `h` (m) and commanded curvature `b`
     /// (1/m): [`decide`](Self::decide) without marking the bin visited.
     pub fn play_at(&self, h: f64, b: f64) -> PgmParams {
-        let bin = self.bins.bin_of_cell(self.bins.cell_of(h, b.abs()));
-        steer(&self.params[bin], b, self.gain)
+        steer(&self.params[self.bins.bin_at(h, b)], b, self.gain)
     }
 
     /// What the table plays over the grid `heights` x `curvatures`, as dataset records (issue
@@ -382,36 +388,21 @@ impl TableController {
         let mut out = Vec::with_capacity(heights.len() * curvatures.len());
         for &h in heights {
             for &b in curvatures {
-                let bin = self.bins.bin_of_cell(self.bins.cell_of(h, b.abs()));
-                let pgm = self.play_at(h, b);
+                let bin = self.bins.bin_at(h, b);
                 let source = sources
                     .iter()
                     .find(|(i, _)| *i == bin)
                     .map(|(_, s)| s.clone())
                     .unwrap_or_default();
-                out.push(Record {
-                    obstacle_height: h,
-                    roughness: 0.0,
-                    curvature: b,
-                    realized_curvature: b,
-                    robot: robot.to_string(),
-                    model,
-                    pgm,
-                    cpg: pgm.expand().to_vec(),
-                    fitness: 0.0,
-                    fell_fraction: 0.0,
-                    mirrored: false,
-                    provenance: crate::ga::dataset::Provenance {
-                        run: 0,
-                        seed: 0,
-                        generation: 0,
-                        rank: 0,
-                    },
-                    validation: None,
-                    tripod: None,
-                    table_bin: None,
-                    table_play: Some(TablePlay { bin, source }),
-                });
+                let provenance = crate::ga::dataset::Provenance {
+                    run: 0,
+                    seed: 0,
+                    generation: 0,
+                    rank: 0,
+                };
+                let mut r = Record::unscored(h, b, b, robot, model, self.play_at(h, b), provenance);
+                r.table_play = Some(TablePlay { bin, source });
+                out.push(r);
             }
         }
         out

@@ -105,6 +105,39 @@ pub struct Validation {
 }
 
 impl Record {
+    /// A record the GA did not find (a fitted table's entry or play): the parameters at a
+    /// context, its CPG expansion, `roughness`, `fitness` and `fell_fraction` 0 (not scored),
+    /// not mirrored, never validated, no `tripod`, `table_bin` or `table_play` (the caller sets
+    /// the one that applies).
+    pub fn unscored(
+        obstacle_height: f64,
+        curvature: f64,
+        realized_curvature: f64,
+        robot: &str,
+        model: [f64; 4],
+        pgm: PgmParams,
+        provenance: Provenance,
+    ) -> Record {
+        Record {
+            obstacle_height,
+            roughness: 0.0,
+            curvature,
+            realized_curvature,
+            robot: robot.to_string(),
+            model,
+            pgm,
+            cpg: pgm.expand().to_vec(),
+            fitness: 0.0,
+            fell_fraction: 0.0,
+            mirrored: false,
+            provenance,
+            validation: None,
+            tripod: None,
+            table_bin: None,
+            table_play: None,
+        }
+    }
+
     /// The fall fraction that says how robust the record is: the validation's when it has
     /// one, else the GA's own.
     pub fn robust_fell_fraction(&self) -> f64 {

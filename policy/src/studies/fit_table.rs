@@ -684,38 +684,30 @@ impl TableFit {
             .into_iter()
             .map(|bin| {
                 let cells = bins.cells_of_bin(bin);
-                let pgm = self.table[bin];
                 let (sweep, candidate) = self.origin[bin].unwrap_or((0, 0));
-                Record {
-                    obstacle_height: cells[0].h_min,
-                    roughness: 0.0,
-                    curvature: cells[0].b_min,
-                    realized_curvature: 0.0,
-                    robot: robot.clone(),
+                let mut r = Record::unscored(
+                    cells[0].h_min,
+                    cells[0].b_min,
+                    0.0,
+                    robot,
                     model,
-                    pgm,
-                    cpg: pgm.expand().to_vec(),
-                    fitness: 0.0,
-                    fell_fraction: 0.0,
-                    mirrored: false,
-                    provenance: Provenance {
+                    self.table[bin],
+                    Provenance {
                         run: 0,
                         seed: self.config.seed,
                         generation: sweep,
                         rank: candidate,
                     },
-                    validation: None,
-                    tripod: None,
-                    table_bin: Some(TableBin {
-                        index: bin,
-                        cells,
-                        source: match self.origin[bin] {
-                            None => "start (the tuned tripod)".into(),
-                            Some((s, c)) => format!("fit-table sweep {s} candidate {c}"),
-                        },
-                    }),
-                    table_play: None,
-                }
+                );
+                r.table_bin = Some(TableBin {
+                    index: bin,
+                    cells,
+                    source: match self.origin[bin] {
+                        None => "start (the tuned tripod)".into(),
+                        Some((s, c)) => format!("fit-table sweep {s} candidate {c}"),
+                    },
+                });
+                r
             })
             .collect();
         Ok(Dataset {
@@ -882,11 +874,7 @@ impl FitSettings {
         }
         let conditions = crate::studies::conditions::ConditionsFile::load(&self.conditions)
             .map_err(|e| format!("--conditions {e}"))?;
-        let tuned = match &self.tuned_tripod {
-            Some(p) => crate::studies::tune::TuneFile::load(p)
-                .map_err(|e| format!("--tuned-tripod {e}"))?,
-            None => crate::defaults::tuned_tripod()?,
-        };
+        let tuned = crate::defaults::tuned_tripod_or(self.tuned_tripod.as_deref())?;
         if tuned.winner != conditions.gait {
             return Err(format!(
                 "--tuned-tripod: its gait {:?} is not the one the conditions file ran ({:?})",
