@@ -16,8 +16,16 @@ physics alone too). Both robots have the same contacts: feet and body meet the g
 tibias (capsules) meet obstacles only, of which this flat scene has none. The older figure, a
 Python loop of ``mj_step`` with the targets computed per step, is kept in the JSON.
 
+At equal accuracy (``--equal-accuracy docs/data/rate_settings.json``), each engine also runs at
+its fastest setting that holds the walking checks: hexcpg at the cheapest setting of
+scripts/rate_settings.py's grid that passes ``hexcpg walking``, MuJoCo at the lowest of
+``--mujoco-rates`` where its walk passes the flat tripod check (the one check of the battery
+this model plays; its joints are exact, so it has no joint error), timed in ``--rounds``
+interleaved rounds (simulated seconds per wall second; the median ratio is the figure).
+
 Usage:
     .venv/bin/python scripts/mujoco_compare.py [--seconds 20] [--json] [--compare target/release/hexcpg]
+        [--equal-accuracy docs/data/rate_settings.json --rounds 5]
 """
 
 import argparse
@@ -102,7 +110,8 @@ def leg_xml(name, hx, hy):
       </body>"""
 
 
-def build_mjcf():
+def build_mjcf(dt=None):
+    dt = DT if dt is None else dt
     hx, hy, hz = (s / 2 for s in BODY_SIZE)
     legs = "".join(leg_xml(*leg) for leg in LEGS)
     acts = "".join(
@@ -111,7 +120,7 @@ def build_mjcf():
         for n, _, _ in LEGS for j in ("yaw", "hip", "knee"))
     return f"""
 <mujoco model="hexcpg_hexapod">
-  <option timestep="{DT}" integrator="implicitfast"/>
+  <option timestep="{dt}" integrator="implicitfast"/>
   <default><joint type="hinge" armature="{ARMATURE}"/></default>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" friction="1 0.005 0.0001"
@@ -172,17 +181,19 @@ def walked(data, start_xy):
     }
 
 
-def run_rollout(seconds, repeats):
-    """MuJoCo's C rollout of the whole walk, the controls precomputed: steps/s of the fastest
-    of `repeats` (nothing but MuJoCo's C code in the timed call)."""
-    model = mujoco.MjModel.from_xml_string(build_mjcf())
+def run_rollout(seconds, repeats, rate_hz=None):
+    """MuJoCo's C rollout of the whole walk at `rate_hz` (default the simulator's), the controls
+    precomputed: steps/s of the fastest of `repeats` (nothing but MuJoCo's C code in the timed
+    call), and the walk's fall figures over every step (lowest body height, largest tilt)."""
+    dt = DT if rate_hz is None else 1.0 / rate_hz
+    model = mujoco.MjModel.from_xml_string(build_mjcf(dt))
     data = standing(model)
     start_xy = data.qpos[:2].copy()
-    steps = int(round(seconds / DT))
+    steps = int(round(seconds / dt))
     control = np.zeros((1, steps, model.nu))
     buf = np.zeros(model.nu)
     for k in range(steps):
-        control[0, k] = gait_targets(k * DT, buf)
+        control[0, k] = gait_targets(k * dt, buf)
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.zeros((1, mujoco.mj_stateSize(model, spec)))
     mujoco.mj_getState(model, data, state0[0], spec)
@@ -193,7 +204,87 @@ def run_rollout(seconds, repeats):
         mujoco_rollout.rollout(model, data, state0, control, state=states)
         best = min(best, time.perf_counter() - t0)
     mujoco.mj_setState(model, data, states[0, -1], spec)
-    return {"rollout_steps_per_s": steps / best, **walked(data, start_xy)}
+    qpos = states[0, :, 1:1 + model.nq]  # the state's layout: time, then qpos
+    w, x, y, z = (qpos[:, 3 + i] for i in range(4))
+    tilt = np.degrees(np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0)))  # body z from vertical
+    return {"rollout_steps_per_s": steps / best, "rate_hz": 1.0 / dt, "sim_seconds_per_wall_second": seconds / best,
+            "min_body_z": float(qpos[:, 2].min()), "max_tilt_deg": float(tilt.max()),
+            "lateral_m": float(data.qpos[1] - start_xy[1]), **walked(data, start_xy)}
+
+
+# The flat tripod check of the walking battery (`hexcpg walking`'s
+# tripod_walks_straight_on_flat_ground: 20 s, no fall, >= 4 m, lateral drift within 0.75 m), the
+# one check of the battery this MuJoCo model plays (its own open-loop tripod on flat ground). A
+# fall: the body tilted beyond the episode's fall_tilt_deg or down on the ground.
+FALL_TILT_DEG = _CFG["fall_tilt_deg"]
+BODY_DOWN_Z = BODY_SIZE[2] / 2 + 0.01
+
+
+def flat_tripod_check(r):
+    fell = r["max_tilt_deg"] > FALL_TILT_DEG or r["min_body_z"] < BODY_DOWN_Z
+    return {"fell": fell, "passed": (not fell) and r["distance_m"] >= 4.0 and abs(r["lateral_m"]) <= 0.75}
+
+
+def hexcpg_bench(exe, seconds, repeats, setting=None):
+    """`hexcpg bench --threads 1` at a physics setting {rate_hz, solver_iterations, ...}."""
+    import subprocess
+    extra = []
+    for k, v in (setting or {}).items():
+        extra += [f"--{k.replace('_', '-')}", f"{v:g}" if isinstance(v, float) else str(v)]
+    out = subprocess.run([exe, "bench", "--seconds", str(seconds), "--threads", "1", "--envs", "1",
+                          "--repeats", str(repeats), "--json", *extra],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats):
+    """Each engine at its fastest setting that holds the walking checks, interleaved rounds.
+
+    hexcpg: the settings of `settings_file` (scripts/rate_settings.py's JSON: every setting's
+    walking checks and instruction count) that pass the whole battery, the cheapest by
+    instructions per simulated second; and the default, for the same-rate ratio. MuJoCo: each of
+    `mujoco_rates` checked once on the flat tripod check (its joints are exact, so the
+    joint-error bound holds at every rate); its lowest passing rate is timed. Each round times
+    hexcpg at the default and at its setting, MuJoCo at 240 Hz and at its rate, in turn."""
+    rs = json.loads(pathlib.Path(settings_file).read_text())
+    passing = [r for r in rs["settings"] if r["passed"]]
+    best = min(passing, key=lambda r: r["instructions_per_sim_second"])
+    keys = ("rate_hz", "solver_iterations", "pgs_iterations", "stabilization_iterations")
+    setting = {k: best[k] for k in keys}
+    checks = []
+    for rate in sorted(mujoco_rates, reverse=True):
+        r = run_rollout(seconds, 1, rate)
+        checks.append({"rate_hz": rate, **flat_tripod_check(r), "distance_m": r["distance_m"],
+                       "lateral_m": r["lateral_m"], "max_tilt_deg": r["max_tilt_deg"], "min_body_z": r["min_body_z"]})
+    ok = [c["rate_hz"] for c in checks if c["passed"]]
+    mj_rate = min(ok) if ok else DT ** -1
+    out_rounds = []
+    for i in range(rounds):
+        hd = hexcpg_bench(exe, seconds, repeats)
+        hb = hexcpg_bench(exe, seconds, repeats, setting)
+        m240 = run_rollout(seconds, repeats)
+        mlow = run_rollout(seconds, repeats, mj_rate)
+        row = {"hexcpg_default_sim_s_per_wall_s": hd["real_time_factor"],
+               "hexcpg_best_sim_s_per_wall_s": hb["real_time_factor"],
+               "mujoco_default_sim_s_per_wall_s": m240["sim_seconds_per_wall_second"],
+               "mujoco_lowest_rate_sim_s_per_wall_s": mlow["sim_seconds_per_wall_second"]}
+        row["same_rate_ratio"] = row["hexcpg_default_sim_s_per_wall_s"] / row["mujoco_default_sim_s_per_wall_s"]
+        row["equal_accuracy_ratio"] = (row["hexcpg_best_sim_s_per_wall_s"]
+                                       / row["mujoco_lowest_rate_sim_s_per_wall_s"])
+        row["hexcpg_best_only_ratio"] = (row["hexcpg_best_sim_s_per_wall_s"]
+                                         / row["mujoco_default_sim_s_per_wall_s"])
+        print(f"round {i + 1}: hexcpg {row['hexcpg_default_sim_s_per_wall_s']:.0f} / "
+              f"{row['hexcpg_best_sim_s_per_wall_s']:.0f} sim s per wall s, MuJoCo "
+              f"{row['mujoco_default_sim_s_per_wall_s']:.0f} / {row['mujoco_lowest_rate_sim_s_per_wall_s']:.0f}: "
+              f"same rate {row['same_rate_ratio']:.2f}x, equal accuracy {row['equal_accuracy_ratio']:.2f}x", flush=True)
+        out_rounds.append(row)
+    med = {k: float(np.median([r[k] for r in out_rounds])) for k in out_rounds[0]}
+    return {"hexcpg_setting": {**setting, "worst_joint_error_mm": best["worst_joint_error_mm"],
+                               "instructions_per_sim_second": best["instructions_per_sim_second"],
+                               "default_instructions_per_sim_second": rs["settings"][0]["instructions_per_sim_second"]},
+            "hexcpg_settings_file": str(settings_file), "mujoco_rate_checks": checks, "mujoco_rate_hz": mj_rate,
+            "mujoco_check": "the flat tripod check (20 s, no fall, >= 4 m, lateral drift within 0.75 m) on its own tripod",
+            "rounds": out_rounds, "median": med, "seconds": seconds, "repeats": repeats}
 
 
 def run(seconds):
@@ -238,6 +329,12 @@ def main():
     ap.add_argument("--compare", metavar="HEXCPG", default=str(DEFAULT_HEXCPG),
                     help="the hexcpg binary whose `bench --threads 1` runs in the same run for "
                          "the ratio (default: target/release/hexcpg); 'none' for MuJoCo alone")
+    ap.add_argument("--equal-accuracy", metavar="RATE_SETTINGS_JSON",
+                    help="also compare each engine at its fastest setting that holds the walking checks "
+                         "(scripts/rate_settings.py's JSON for hexcpg), in --rounds interleaved rounds")
+    ap.add_argument("--rounds", type=int, default=5, help="rounds of --equal-accuracy (default 5)")
+    ap.add_argument("--mujoco-rates", default="240,200,160,120,100,80,60",
+                    help="MuJoCo's rates checked by --equal-accuracy (Hz)")
     args = ap.parse_args()
     repeats = max(1, args.repeats)
     runs = [run(args.seconds) for _ in range(repeats)]
@@ -262,6 +359,10 @@ def main():
             res["rapier_physics_only_over_rollout"] = (res["rapier_physics_only_steps_per_s"]
                                                        / res["rollout_steps_per_s"])
         res["rapier_distance_m"] = rap["distance_m"]
+        if args.equal_accuracy:
+            res["equal_accuracy"] = equal_accuracy(args.compare, args.equal_accuracy,
+                                                   [float(r) for r in args.mujoco_rates.split(",")],
+                                                   max(1, args.rounds), args.seconds, repeats)
     if args.json:
         print(json.dumps(res))
         return
@@ -277,6 +378,14 @@ def main():
             print(f"  hexcpg physics alone (bench profile)    "
                   f"{res['rapier_physics_only_steps_per_s']:8.0f} steps/s = "
                   f"{res['rapier_physics_only_over_rollout']:.2f}x MuJoCo's rollout")
+    if "equal_accuracy" in res:
+        ea = res["equal_accuracy"]
+        hs = ea["hexcpg_setting"]
+        print(f"  at equal accuracy (median of {len(ea['rounds'])} rounds): hexcpg at {hs['rate_hz']:g} Hz "
+              f"({hs['solver_iterations']}x{hs['pgs_iterations']} PGS) "
+              f"{ea['median']['hexcpg_best_sim_s_per_wall_s']:.0f} sim s per wall s, MuJoCo at "
+              f"{ea['mujoco_rate_hz']:g} Hz {ea['median']['mujoco_lowest_rate_sim_s_per_wall_s']:.0f}: "
+              f"{ea['median']['equal_accuracy_ratio']:.2f}x (same rate {ea['median']['same_rate_ratio']:.2f}x)")
     print(f"  older figure: Python loop of mj_step    {res['physics_steps_per_s']:8.0f} steps/s "
           f"(mj_step alone {res['mj_step_only_steps_per_s']:.0f})")
 

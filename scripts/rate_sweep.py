@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
-"""Issue 36, lever 1, a first measurement: the physics rate alone. The selection episodes
-(seeds 1-4 x 50 runs x paths 1-3, course) for the tuned tripod and the shipped PGM, each
-episode's config with only ``physics.rate_hz`` changed (today's solver settings), run by the
+"""Issue 36, lever 1: the physics rate, alone (``--rates``: today's solver settings) or with each
+rate's own solver settings (``--settings RATE:ITERATIONS:PGS:STABILIZATION,...``, the first the
+baseline). The selection episodes (seeds 1-4 x 50 runs x paths 1-3, course) for the tuned
+tripod and the shipped PGM, each episode's config with only ``physics`` changed, run by the
 evaluation's own runner (``hexcpg._core.EvalController.run_episode``, the GIL released, 2
 threads); per rate the outcomes paired with 240 Hz on the same episodes (``compare_episodes``:
 McNemar exact), the wall time, and the worst joint-anchor error over a smaller battery (seed 1 x
-4 runs x paths 1-3, the tuned tripod stepped through ``EpisodeHandle``). For information: it
-lands nothing (a lower rate needs its own solver settings and every check of issue 36).
+4 runs x paths 1-3, the tuned tripod stepped through ``EpisodeHandle``).
 
     .venv/bin/python scripts/rate_sweep.py --rates 240,200,160,120 --out docs/data/rate_sweep.json
+    .venv/bin/python scripts/rate_sweep.py --settings 240:1:4:1,200:1:5:1 --out OUT.json
 """
 
 from __future__ import annotations
@@ -24,10 +25,28 @@ import numpy as np
 from hexcpg import _core
 
 
-def with_rate(ep: dict, rate: float) -> dict:
+KEYS = ("rate_hz", "solver_iterations", "pgs_iterations", "stabilization_iterations")
+
+
+def with_rate(ep: dict, rate) -> dict:
+    """The episode with physics.rate_hz = `rate`, or with every field of a setting dict."""
     cfg = json.loads(ep["config_json"])
-    cfg["physics"]["rate_hz"] = rate
+    cfg["physics"].update(rate if isinstance(rate, dict) else {"rate_hz": rate})
     return {**ep, "config_json": json.dumps(cfg)}
+
+
+def parse_setting(text: str) -> dict:
+    parts = text.split(":")
+    if len(parts) != 4:
+        raise SystemExit(f"--settings: {text!r} is not RATE:ITERATIONS:PGS:STABILIZATION")
+    return {"rate_hz": float(parts[0]), **{k: int(v) for k, v in zip(KEYS[1:], parts[1:])}}
+
+
+def label(rate) -> str:
+    if isinstance(rate, dict):
+        return (f"{rate['rate_hz']:g} Hz {rate['solver_iterations']}x{rate['pgs_iterations']} PGS "
+                f"stab {rate['stabilization_iterations']}")
+    return f"{rate:g} Hz"
 
 
 def outcomes(controller: str, eps: list[dict], rate: float, threads: int) -> tuple[list[tuple], float]:
@@ -55,10 +74,12 @@ def joint_error_mm(ep: dict, rate: float) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rates", default="240,200,160,120")
+    ap.add_argument("--settings", help="RATE:ITERATIONS:PGS:STABILIZATION,... instead of --rates")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", required=True)
     a = ap.parse_args(argv)
-    rates = [float(r) for r in a.rates.split(",")]
+    rates = ([parse_setting(t) for t in a.settings.split(",")] if a.settings
+             else [float(r) for r in a.rates.split(",")])
     eps = [e for s in (1, 2, 3, 4) for e in _core.evaluation_episodes(s, [1, 2, 3], ["nonflat"], 50)]
     battery = _core.evaluation_episodes(1, [1, 2, 3], ["nonflat"], 4)
     keys = ("episodes", "successes", "falls", "timeouts", "mean_cross_track_m")
@@ -67,24 +88,24 @@ def main(argv=None) -> int:
            "solver": json.loads(eps[0]["config_json"])["physics"], "rates": []}
     base = {}
     for rate in rates:
-        row = {"rate_hz": rate, "controllers": {}}
+        row = {**(rate if isinstance(rate, dict) else {"rate_hz": rate}), "controllers": {}}
         for ctl in ("tuned-tripod", "pgm"):
             ep, wall = outcomes(ctl, eps, rate, a.threads)
             tot = _core.episode_totals("nonflat", "", ep)
             entry = {**{k: tot[k] for k in keys}, "wall_seconds": wall}
             if ctl in base:
-                cmp = _core.compare_episodes("nonflat", f"{rate:g} Hz", ep, f"{rates[0]:g} Hz", base[ctl])
+                cmp = _core.compare_episodes("nonflat", label(rate), ep, label(rates[0]), base[ctl])
                 entry["paired_with_first_rate"] = {k: cmp[k] for k in ("first_only", "second_only", "mcnemar_p")}
             else:
                 base[ctl] = ep
             row["controllers"][ctl] = entry
-            print(f"{rate:g} Hz {ctl}: {entry['successes']} / {entry['falls']} / {entry['timeouts']}, "
+            print(f"{label(rate)} {ctl}: {entry['successes']} / {entry['falls']} / {entry['timeouts']}, "
                   f"cross-track {entry['mean_cross_track_m']:.3f} m, {wall:.0f} s"
-                  + (f", vs {rates[0]:g} Hz b {entry['paired_with_first_rate']['first_only']} c "
+                  + (f", vs {label(rates[0])} b {entry['paired_with_first_rate']['first_only']} c "
                      f"{entry['paired_with_first_rate']['second_only']} p {entry['paired_with_first_rate']['mcnemar_p']:.3g}"
                      if "paired_with_first_rate" in entry else ""), flush=True)
         row["max_joint_error_mm"] = max(joint_error_mm(e, rate) for e in battery)
-        print(f"{rate:g} Hz: worst joint error {row['max_joint_error_mm']:.1f} mm", flush=True)
+        print(f"{label(rate)}: worst joint error {row['max_joint_error_mm']:.1f} mm", flush=True)
         out["rates"].append(row)
     Path(a.out).write_text(json.dumps(out, indent=2) + "\n")
     print(f"-> {a.out}")

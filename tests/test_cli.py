@@ -102,3 +102,32 @@ def test_bench_json_contract():
     assert set(prof) == {"physics_ms", "cpg_ik_ms", "sensing_ms", "other_ms"}
     # Behaviour only (the split between the parts is a benchmark's figure, not a test's).
     assert all(v >= 0 for v in prof.values()) and sum(prof.values()) > 0
+
+
+def test_physics_flags_set_the_solver_and_bad_ones_name_their_range():
+    out = json.loads(run("rollout", "--seconds", "2", "--rate-hz", "160", "--pgs-iterations", "6", "--json").stdout)
+    assert out["physics_steps"] == 320 and not out["fell"]
+    default = json.loads(run("rollout", "--seconds", "2", "--json").stdout)
+    assert out["distance_m"] != default["distance_m"], "the solver setting reaches the simulation"
+    for cmd in ("rollout", "bench", "walking"):
+        for flag, value, allowed in (("--rate-hz", "59", "[60, 2000]"), ("--pgs-iterations", "0", "[1, 32]"),
+                                     ("--solver-iterations", "33", "[1, 32]"),
+                                     ("--stabilization-iterations", "-1", "[0, 32]")):
+            p = run(cmd, flag, value, check=False)
+            lines = p.stderr.strip().splitlines()
+            assert p.returncode == 2 and len(lines) == 1, (cmd, flag, p.stderr)
+            assert lines[0].startswith(f"error: {flag} = ") and allowed in lines[0], lines[0]
+
+
+def test_walking_checks_pass_at_the_default_and_exit_1_on_a_failing_setting():
+    ok = run("walking", "--json")
+    r = json.loads(ok.stdout)
+    assert r["passed"] and r["joint_error_bound_mm"] == 10.0 and len(r["runs"]) == 18
+    assert {c["name"] for c in r["checks"]} >= {"tripod_walks_straight_on_flat_ground", "joint_error_bound"}
+    assert r["worst_joint_error_mm"] == max(x["max_joint_error_mm"] for x in r["runs"])
+    bad = run("walking", "--rate-hz", "60", "--pgs-iterations", "1", "--stabilization-iterations", "0", "--json",
+              check=False)
+    assert bad.returncode == 1, bad.stderr
+    b = json.loads(bad.stdout)
+    assert not b["passed"] and b["physics"]["rate_hz"] == 60.0
+    assert not next(c for c in b["checks"] if c["name"] == "joint_error_bound")["passed"]

@@ -6,7 +6,7 @@ use crate::throughput as bench;
 use hexcpg_env::robot::JointKind;
 use hexcpg_env::EpisodeConfig;
 
-use crate::flags::{check_flag, load_model, JointsFlag, JsonFlag};
+use crate::flags::{check_flag, load_model, JointsFlag, JsonFlag, PhysicsFlags};
 use crate::output::emit;
 
 /// `hexcpg bench`'s flags.
@@ -23,6 +23,8 @@ pub struct BenchArgs {
     envs: Option<usize>,
     #[command(flatten)]
     joints: JointsFlag,
+    #[command(flatten)]
+    physics: PhysicsFlags,
     /// Repeats of each part; the fastest is reported.
     #[arg(long, default_value_t = 3)]
     repeats: usize,
@@ -58,6 +60,9 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
 fn run_physics(a: &BenchArgs) -> Result<(), String> {
     let mut cfg = EpisodeConfig::default();
     cfg.physics.joints = JointKind::parse(&a.joints.joints).map_err(|e| e.to_string())?;
+    a.physics
+        .apply(&mut cfg.physics)
+        .map_err(|e| e.to_string())?;
     let r = bench::run(
         &cfg,
         a.seconds,

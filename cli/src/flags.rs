@@ -90,6 +90,61 @@ pub struct JointsFlag {
     pub joints: String,
 }
 
+/// The solver's flags: `--rate-hz`, `--solver-iterations`, `--pgs-iterations`,
+/// `--stabilization-iterations` (each unset = the default of `hexcpg_env::PhysicsConfig`).
+#[derive(clap::Args, Clone, Default)]
+pub struct PhysicsFlags {
+    /// Physics rate (Hz), in [60, 2000] (default 240).
+    #[arg(long, allow_hyphen_values = true)]
+    pub rate_hz: Option<f64>,
+    /// Solver iterations per physics step, in [1, 32] (default 1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub solver_iterations: Option<i64>,
+    /// PGS passes per solver iteration, in [1, 32] (default 4).
+    #[arg(long, allow_hyphen_values = true)]
+    pub pgs_iterations: Option<i64>,
+    /// Position-stabilization passes per solver iteration, in [0, 32] (default 1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub stabilization_iterations: Option<i64>,
+}
+
+impl PhysicsFlags {
+    /// Sets the given flags on `physics`; the error names the flag and its range.
+    pub fn apply(&self, physics: &mut hexcpg_env::PhysicsConfig) -> Result<(), ConfigError> {
+        if let Some(r) = self.rate_hz {
+            ConfigError::check_range("--rate-hz", r, 60.0, 2000.0)?;
+            physics.rate_hz = r;
+        }
+        let counts = [
+            (
+                "--solver-iterations",
+                self.solver_iterations,
+                1.0,
+                &mut physics.solver_iterations,
+            ),
+            (
+                "--pgs-iterations",
+                self.pgs_iterations,
+                1.0,
+                &mut physics.pgs_iterations,
+            ),
+            (
+                "--stabilization-iterations",
+                self.stabilization_iterations,
+                0.0,
+                &mut physics.stabilization_iterations,
+            ),
+        ];
+        for (flag, value, lo, field) in counts {
+            if let Some(n) = value {
+                ConfigError::check_range(flag, n as f64, lo, 32.0)?;
+                *field = n as usize;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// `--robot`.
 #[derive(clap::Args, Clone)]
 pub struct RobotFlag {
@@ -115,6 +170,8 @@ pub struct SimArgs {
     pub joints: JointsFlag,
     #[command(flatten)]
     pub robot: RobotFlag,
+    #[command(flatten)]
+    pub physics: PhysicsFlags,
 }
 
 impl SimArgs {
@@ -133,6 +190,7 @@ impl SimArgs {
         cfg.robot = RobotModel::preset(&self.robot.robot)?;
         ConfigError::check_range("--curvature", curvature, -2.0, 2.0)?;
         cfg.task = TaskConfig::Curvature { c: curvature };
+        self.physics.apply(&mut cfg.physics)?;
         cfg.validate()?;
         Ok(cfg)
     }

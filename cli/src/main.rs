@@ -34,6 +34,7 @@ mod train;
 mod tune_tripod;
 mod validate;
 mod video;
+mod walking;
 
 #[derive(Parser)]
 #[command(
@@ -67,6 +68,9 @@ enum Command {
     Merge(merge::MergeArgs),
     /// Physics throughput: one episode on one thread, then N episodes on N threads.
     Bench(bench::BenchArgs),
+    /// The walking checks at a physics setting (rate, solver passes): the battery of gait runs
+    /// and the joint-error bound a setting must pass to replace the default; exit 1 on a fail.
+    Walking(walking::WalkingArgs),
     /// The grid search of the tuned-tripod baseline: every (a0, b, h) of a grid on the
     /// protocol's selection episodes (docs/protocol.md), successive halving, the file
     /// `hexcpg evaluate --tuned-tripod` reads.
@@ -155,6 +159,7 @@ fn main() -> ExitCode {
         Command::Validate(a) => validate::run(&a),
         Command::Merge(a) => merge::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Walking(a) => walking::run(&a),
         Command::TuneTripod(a) => tune_tripod::run(&a),
         Command::Headroom(a) => headroom::run(&a),
         Command::Diagnose(a) => diagnose::run(&a),

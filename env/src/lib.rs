@@ -20,6 +20,7 @@ pub mod robot;
 pub mod sensing;
 pub mod settings;
 pub mod terrain;
+pub mod walking;
 
 pub use batch::BatchEpisodes;
 pub use config::{EpisodeConfig, PhysicsConfig, TaskConfig};

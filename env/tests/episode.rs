@@ -5,98 +5,54 @@ use hexcpg_env::params::{CpgParams, Gait, PgmParams};
 use hexcpg_env::robot::ROBOT_GROUP;
 use hexcpg_env::sensing::{HeightMap, HeightMapConfig, RayScene};
 use hexcpg_env::terrain::{BoxObstacle, Terrain, TerrainConfig};
-use hexcpg_env::{rollout, ConfigError, Episode, EpisodeConfig, TaskConfig};
+use hexcpg_env::walking::walking_checks;
+use hexcpg_env::{rollout, ConfigError, Episode, EpisodeConfig, PhysicsConfig, TaskConfig};
 use rapier3d::prelude::*;
 
 fn tripod() -> CpgParams {
     Gait::Tripod.default_params().expand()
 }
 
+/// The walking checks (`hexcpg_env::walking`) at the default physics: the tripod walks straight
+/// on flat ground, every gait walks forward, unequal step lengths turn the robot, the
+/// high-stepping tripod climbs obstacle fields, and the battery's worst joint error is within
+/// the bound.
 #[test]
-fn tripod_walks_straight_on_flat_ground() {
-    let ep = rollout(0, &EpisodeConfig::default(), &tripod(), 20.0).unwrap();
-    let s = ep.summary();
-    assert!(!s.fell);
-    assert!(s.distance_m >= 4.0, "distance {}", s.distance_m);
+fn walking_checks_pass_at_the_default_physics() {
+    let r = walking_checks(&PhysicsConfig::default()).unwrap();
+    for c in &r.checks {
+        assert!(c.passed, "{}: {:?}", c.name, c.detail);
+    }
+    assert!(r.passed);
+    assert_eq!(r.runs.len(), 18);
+    // 20 s at the default 240 Hz.
+    assert_eq!(r.runs[0].physics_steps, 4800);
+    assert!(r.worst_joint_error_mm > 0.0);
+}
+
+/// The checks can fail: a solver far too weak for these joints (60 Hz, one PGS pass, no
+/// stabilization) breaks the joint-error bound.
+#[test]
+fn walking_checks_fail_with_a_too_weak_solver() {
+    let weak = PhysicsConfig {
+        rate_hz: 60.0,
+        pgs_iterations: 1,
+        stabilization_iterations: 0,
+        ..Default::default()
+    };
+    let r = walking_checks(&weak).unwrap();
+    assert!(!r.passed);
     assert!(
-        s.final_pose.y.abs() <= 0.75,
-        "lateral drift {}",
-        s.final_pose.y
+        !r.check("joint_error_bound").passed,
+        "{:?}",
+        r.check("joint_error_bound")
     );
-    assert!(
-        s.max_joint_error_mm < 10.0,
-        "joint error {} mm",
-        s.max_joint_error_mm
-    );
-    assert_eq!(s.physics_steps, 4800);
-    assert_eq!(s.ik_clamps, 0);
-}
-
-#[test]
-fn every_gait_walks_forward() {
-    for g in [Gait::Tripod, Gait::Ripple, Gait::Wave] {
-        let ep = rollout(
-            0,
-            &EpisodeConfig::default(),
-            &g.default_params().expand(),
-            10.0,
-        )
-        .unwrap();
-        let s = ep.summary();
-        assert!(!s.fell, "{g:?} fell");
-        assert!(s.final_pose.x > 1.5, "{g:?} reached x = {}", s.final_pose.x);
-    }
-}
-
-#[test]
-fn unequal_step_lengths_turn_the_robot() {
-    let mut max_curv: f64 = 0.0;
-    for (a1, a2) in [(0.12, 0.04), (0.10, 0.06), (0.04, 0.12), (0.06, 0.10)] {
-        let p = PgmParams {
-            a1,
-            a2,
-            ..Gait::Tripod.default_params()
-        };
-        let s = rollout(0, &EpisodeConfig::default(), &p.expand(), 10.0)
-            .unwrap()
-            .summary();
-        assert!(!s.fell);
-        if a1 > a2 {
-            assert!(
-                s.yaw_rate_radps > 0.05,
-                "a1 > a2 should turn left: {}",
-                s.yaw_rate_radps
-            );
-        } else {
-            assert!(
-                s.yaw_rate_radps < -0.05,
-                "a1 < a2 should turn right: {}",
-                s.yaw_rate_radps
-            );
-        }
-        max_curv = max_curv.max(s.realized_curvature.abs());
-    }
-    assert!(max_curv >= 0.4, "max |curvature| {max_curv}");
-}
-
-#[test]
-fn high_stepping_tripod_climbs_obstacle_fields() {
-    let p = PgmParams {
-        b: 0.10,
-        ..Gait::Tripod.default_params()
-    }
-    .expand();
-    for h in [0.05, 0.025] {
-        let cfg = EpisodeConfig {
-            terrain: TerrainConfig::obstacles(h, 2.0),
-            ..Default::default()
-        };
-        let ep = rollout(0, &cfg, &p, 20.0).unwrap();
-        assert!(ep.terrain().obstacles.len() > 300);
-        let s = ep.summary();
-        assert!(!s.fell, "fell on {h} m obstacles");
-        assert!(s.distance_m >= 3.0, "{h} m: distance {}", s.distance_m);
-    }
+    let bad = PhysicsConfig {
+        rate_hz: 10.0,
+        ..Default::default()
+    };
+    let e = walking_checks(&bad).unwrap_err().to_string();
+    assert!(e.starts_with("physics.rate_hz"), "{e}");
 }
 
 #[test]

@@ -1,0 +1,333 @@
+//! The walking checks: a fixed battery of open-loop gait runs that every physics setting must
+//! pass before it may replace the default (`docs/design.md` section 1a, issue 36's rate lever).
+//!
+//! Each check is a group of runs of [`rollout`] with the named gaits of [`Gait`] and the
+//! thresholds the walking tests hold at the default physics (`env/tests/episode.rs` asserts
+//! these same checks): the tripod walks straight on flat ground, every gait walks forward,
+//! unequal step lengths (`a1 != a2`) turn the robot, and the high-stepping tripod (`b = 0.10`)
+//! climbs obstacle fields. Two more groups, the tripod on the obstacle fields and on the
+//! course of seeds 0-3, carry no threshold of their own but count for the joint-error bound:
+//! the worst joint-anchor error over every run of the battery must stay below
+//! [`JOINT_ERROR_BOUND_MM`].
+//!
+//! The battery's runs are independent and run on rayon's pool; the report is the same for any
+//! thread count (each run is seeded).
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::config::{EpisodeConfig, PhysicsConfig};
+use crate::episode::rollout;
+use crate::error::ConfigError;
+use crate::params::{Gait, PgmParams};
+use crate::terrain::TerrainConfig;
+
+/// The joint-error bound (mm): the worst joint-anchor error of any run of the battery (the flat
+/// tripod test's bound, applied to every run).
+pub const JOINT_ERROR_BOUND_MM: f64 = 10.0;
+
+/// One run of the battery: what was run and what the episode summary says of it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WalkingRun {
+    /// The check this run belongs to.
+    pub check: String,
+    /// What the run is (gait, parameters, terrain).
+    pub run: String,
+    /// Terrain seed.
+    pub seed: u64,
+    /// Simulated seconds asked for.
+    pub seconds: f64,
+    /// Straight-line distance from the start (m).
+    pub distance_m: f64,
+    /// Final position along the start heading (m).
+    pub x_m: f64,
+    /// Final lateral position (m).
+    pub y_m: f64,
+    /// Mean yaw rate (rad/s), positive to the left.
+    pub yaw_rate_radps: f64,
+    /// Realized curvature of the walk (1/m).
+    pub realized_curvature: f64,
+    /// Whether the robot fell.
+    pub fell: bool,
+    /// Worst joint-anchor error of the run (mm).
+    pub max_joint_error_mm: f64,
+    /// IK clamps during the run.
+    pub ik_clamps: u64,
+    /// Physics steps taken.
+    pub physics_steps: u64,
+}
+
+/// One check: passed or not, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WalkingCheck {
+    /// The check's name (the walking test's).
+    pub name: String,
+    /// Whether every condition of the check holds.
+    pub passed: bool,
+    /// The conditions, each with its measured value.
+    pub detail: Vec<String>,
+}
+
+/// The whole battery at one physics setting.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WalkingReport {
+    /// The physics setting run.
+    pub physics: PhysicsConfig,
+    /// Every check, in battery order.
+    pub checks: Vec<WalkingCheck>,
+    /// Every run, in battery order.
+    pub runs: Vec<WalkingRun>,
+    /// The worst joint-anchor error over every run (mm).
+    pub worst_joint_error_mm: f64,
+    /// [`JOINT_ERROR_BOUND_MM`].
+    pub joint_error_bound_mm: f64,
+    /// Every check passed and the worst joint error is below the bound.
+    pub passed: bool,
+}
+
+/// A run of the battery before it is walked.
+struct Spec {
+    check: &'static str,
+    run: String,
+    seed: u64,
+    seconds: f64,
+    terrain: TerrainConfig,
+    params: PgmParams,
+}
+
+fn tripod() -> PgmParams {
+    Gait::Tripod.default_params()
+}
+
+/// The unequal step lengths of the turning check (`a1`, `a2`, m): left turns first.
+const TURNS: [(f64, f64); 4] = [(0.12, 0.04), (0.10, 0.06), (0.04, 0.12), (0.06, 0.10)];
+
+fn specs() -> Vec<Spec> {
+    let flat = TerrainConfig::flat;
+    let mut v = vec![Spec {
+        check: "tripod_walks_straight_on_flat_ground",
+        run: "tripod, flat".into(),
+        seed: 0,
+        seconds: 20.0,
+        terrain: flat(),
+        params: tripod(),
+    }];
+    for g in [Gait::Tripod, Gait::Ripple, Gait::Wave] {
+        v.push(Spec {
+            check: "every_gait_walks_forward",
+            run: format!("{g:?}, flat").to_lowercase(),
+            seed: 0,
+            seconds: 10.0,
+            terrain: flat(),
+            params: g.default_params(),
+        });
+    }
+    for (a1, a2) in TURNS {
+        v.push(Spec {
+            check: "unequal_step_lengths_turn_the_robot",
+            run: format!("tripod a1 {a1} a2 {a2}, flat"),
+            seed: 0,
+            seconds: 10.0,
+            terrain: flat(),
+            params: PgmParams { a1, a2, ..tripod() },
+        });
+    }
+    for h in [0.05, 0.025] {
+        v.push(Spec {
+            check: "high_stepping_tripod_climbs_obstacle_fields",
+            run: format!("tripod b 0.10, {h} m obstacles"),
+            seed: 0,
+            seconds: 20.0,
+            terrain: TerrainConfig::obstacles(h, 2.0),
+            params: PgmParams {
+                b: 0.10,
+                ..tripod()
+            },
+        });
+    }
+    for seed in 0..4 {
+        v.push(Spec {
+            check: "tripod_on_obstacle_fields",
+            run: "tripod, 0.05 m obstacles".into(),
+            seed,
+            seconds: 20.0,
+            terrain: TerrainConfig::obstacles(0.05, 2.0),
+            params: tripod(),
+        });
+    }
+    for seed in 0..4 {
+        v.push(Spec {
+            check: "tripod_on_the_course",
+            run: "tripod, course".into(),
+            seed,
+            seconds: 20.0,
+            terrain: TerrainConfig::course(TerrainConfig::default().density),
+            params: tripod(),
+        });
+    }
+    v
+}
+
+fn walk(spec: &Spec, physics: &PhysicsConfig) -> Result<WalkingRun, ConfigError> {
+    let cfg = EpisodeConfig {
+        physics: *physics,
+        terrain: spec.terrain.clone(),
+        ..Default::default()
+    };
+    let s = rollout(spec.seed, &cfg, &spec.params.expand(), spec.seconds)?.summary();
+    Ok(WalkingRun {
+        check: spec.check.into(),
+        run: spec.run.clone(),
+        seed: spec.seed,
+        seconds: spec.seconds,
+        distance_m: s.distance_m,
+        x_m: s.final_pose.x,
+        y_m: s.final_pose.y,
+        yaw_rate_radps: s.yaw_rate_radps,
+        realized_curvature: s.realized_curvature,
+        fell: s.fell,
+        max_joint_error_mm: s.max_joint_error_mm,
+        ik_clamps: s.ik_clamps,
+        physics_steps: s.physics_steps,
+    })
+}
+
+/// Collects a check's conditions: each `(holds, text)`.
+fn check(name: &str, conditions: Vec<(bool, String)>) -> WalkingCheck {
+    WalkingCheck {
+        name: name.into(),
+        passed: conditions.iter().all(|c| c.0),
+        detail: conditions.into_iter().map(|c| c.1).collect(),
+    }
+}
+
+fn no_fall(r: &WalkingRun) -> (bool, String) {
+    (!r.fell, format!("{}: fell {}", r.run, r.fell))
+}
+
+/// The checks of the battery's runs (in battery order).
+fn judge(runs: &[WalkingRun]) -> Vec<WalkingCheck> {
+    let of = |name: &str| runs.iter().filter(|r| r.check == name).collect::<Vec<_>>();
+    let mut out = Vec::new();
+    let name = "tripod_walks_straight_on_flat_ground";
+    let r = of(name)[0];
+    out.push(check(
+        name,
+        vec![
+            no_fall(r),
+            (
+                r.distance_m >= 4.0,
+                format!("distance {:.3} m >= 4", r.distance_m),
+            ),
+            (
+                r.y_m.abs() <= 0.75,
+                format!("lateral drift {:.3} m within 0.75", r.y_m),
+            ),
+            (
+                r.max_joint_error_mm < JOINT_ERROR_BOUND_MM,
+                format!(
+                    "joint error {:.2} mm < {JOINT_ERROR_BOUND_MM}",
+                    r.max_joint_error_mm
+                ),
+            ),
+            (r.ik_clamps == 0, format!("IK clamps {} = 0", r.ik_clamps)),
+        ],
+    ));
+    let name = "every_gait_walks_forward";
+    let mut c = Vec::new();
+    for r in of(name) {
+        c.push(no_fall(r));
+        c.push((r.x_m > 1.5, format!("{}: x {:.3} m > 1.5", r.run, r.x_m)));
+    }
+    out.push(check(name, c));
+    let name = "unequal_step_lengths_turn_the_robot";
+    let mut c = Vec::new();
+    let mut max_curv: f64 = 0.0;
+    for (r, (a1, a2)) in of(name).into_iter().zip(TURNS) {
+        c.push(no_fall(r));
+        let turns = if a1 > a2 {
+            r.yaw_rate_radps > 0.05
+        } else {
+            r.yaw_rate_radps < -0.05
+        };
+        let side = if a1 > a2 {
+            "left (> 0.05)"
+        } else {
+            "right (< -0.05)"
+        };
+        c.push((
+            turns,
+            format!(
+                "{}: yaw rate {:.3} rad/s turns {side}",
+                r.run, r.yaw_rate_radps
+            ),
+        ));
+        max_curv = max_curv.max(r.realized_curvature.abs());
+    }
+    c.push((
+        max_curv >= 0.4,
+        format!("max |curvature| {max_curv:.3} 1/m >= 0.4"),
+    ));
+    out.push(check(name, c));
+    let name = "high_stepping_tripod_climbs_obstacle_fields";
+    let mut c = Vec::new();
+    for r in of(name) {
+        c.push(no_fall(r));
+        c.push((
+            r.distance_m >= 3.0,
+            format!("{}: distance {:.3} m >= 3", r.run, r.distance_m),
+        ));
+    }
+    out.push(check(name, c));
+    let worst = runs
+        .iter()
+        .map(|r| r.max_joint_error_mm)
+        .fold(0.0, f64::max);
+    out.push(check(
+        "joint_error_bound",
+        vec![(
+            worst < JOINT_ERROR_BOUND_MM,
+            format!(
+                "worst joint error over the {} runs {worst:.2} mm < {JOINT_ERROR_BOUND_MM}",
+                runs.len()
+            ),
+        )],
+    ));
+    out
+}
+
+/// Runs the battery at `physics` (validated as an episode's) and judges it.
+pub fn walking_checks(physics: &PhysicsConfig) -> Result<WalkingReport, ConfigError> {
+    EpisodeConfig {
+        physics: *physics,
+        ..Default::default()
+    }
+    .validate()?;
+    let runs = specs()
+        .par_iter()
+        .map(|s| walk(s, physics))
+        .collect::<Result<Vec<_>, _>>()?;
+    let checks = judge(&runs);
+    let worst_joint_error_mm = runs
+        .iter()
+        .map(|r| r.max_joint_error_mm)
+        .fold(0.0, f64::max);
+    Ok(WalkingReport {
+        physics: *physics,
+        passed: checks.iter().all(|c| c.passed),
+        checks,
+        runs,
+        worst_joint_error_mm,
+        joint_error_bound_mm: JOINT_ERROR_BOUND_MM,
+    })
+}
+
+impl WalkingReport {
+    /// The named check (panics on an unknown name: the names are this module's).
+    pub fn check(&self, name: &str) -> &WalkingCheck {
+        self.checks
+            .iter()
+            .find(|c| c.name == name)
+            .unwrap_or_else(|| panic!("no walking check {name:?}"))
+    }
+}
