@@ -35,6 +35,11 @@ INPUTS = {
                         f"{HEXCPG} bench --joints multibody --seconds 5 --json > docs/data/bench_multibody.json"),
     "mujoco": ("docs/data/mujoco_compare.json",
                f"{PY} scripts/mujoco_compare.py --compare {HEXCPG} --json > docs/data/mujoco_compare.json"),
+    "rate_settings": ("docs/data/rate_settings.json",
+                      f"{PY} scripts/rate_settings.py --out docs/data/rate_settings.json"),
+    "rate_sweep_settings": ("docs/data/rate_sweep_settings.json",
+                            f"{PY} scripts/rate_sweep.py --settings 240:1:4:1,200:1:5:1,160:1:10:1,120:1:10:1 "
+                            "--out docs/data/rate_sweep_settings.json"),
     "bench_pgm": ("docs/data/bench_pgm.json", f"{HEXCPG} bench --pgm --json > docs/data/bench_pgm.json"),
     "headroom": ("docs/data/headroom.json", f"{HEXCPG} headroom --base 0.08,0.06,0.20 --json > docs/data/headroom.json"),
     "headroom_control": ("docs/data/headroom_control.json",
@@ -371,6 +376,45 @@ def dataset_section(ds: dict) -> list[str]:
 # ---------------------------------------------------------------------------------------------
 # Performance
 
+def rate_section(settings, sweep) -> list[str]:
+    """The physics rate with each rate's own solver setting (issue 36, lever 1)."""
+    out = ["### The physics rate, each with its own solver setting", ""]
+    if settings is None:
+        return out + missing("rate_settings")
+    tried = {}
+    for r in settings["settings"]:
+        tried.setdefault(r["rate_hz"], [0, 0])
+        tried[r["rate_hz"]][0] += 1
+        tried[r["rate_hz"]][1] += r["passed"]
+    paired = {}
+    if sweep is not None:
+        for row in sweep["rates"]:
+            paired[(row["rate_hz"], row.get("solver_iterations"), row.get("pgs_iterations"))] = row["controllers"]
+    body = []
+    for key, b in sorted(settings["best_per_rate"].items(), key=lambda kv: -float(kv[0])):
+        rate = float(key)
+        row = [f"{rate:g} Hz", f"{tried[rate][1]} of {tried[rate][0]}",
+               f"{b['solver_iterations']} x {b['pgs_iterations']} PGS, {b['stabilization_iterations']} stab.",
+               f"{b['instructions_per_sim_second'] / 1e6:.1f} M ({b['instructions_per_step']:,.0f} a step)",
+               f"{b['speedup_over_default']:.2f}x", f"{b['worst_joint_error_mm']:.2f} mm"]
+        for ctl in ("tuned-tripod", "pgm"):
+            c = paired.get((rate, b["solver_iterations"], b["pgs_iterations"]), {}).get(ctl)
+            if c is None:
+                row.append("-")
+            else:
+                pv = c.get("paired_with_first_rate")
+                row.append(f"{c['successes']} / {c['falls']} / {c['timeouts']}"
+                           + (f" (p {pv['mcnemar_p']:.2g})" if pv else ""))
+        body.append(row)
+    out += table(["rate", "settings passing the walking checks", "cheapest passing setting",
+                  "instructions per simulated second", "vs 240 Hz", "worst joint error (battery)",
+                  "tuned tripod, 600 selection episodes (s / f / t, McNemar p vs 240 Hz)", "PGM, same"], body)
+    out += ["", source("rate_settings")]
+    if sweep is not None:
+        out += [source("rate_sweep_settings")]
+    return out + [""]
+
+
 def physics_section(bench, multibody, mujoco) -> list[str]:
     out = ["## Performance", "", "### Physics (tripod on flat ground, 240 Hz)", ""]
     if bench is None:
@@ -408,6 +452,22 @@ def physics_section(bench, multibody, mujoco) -> list[str]:
                      f"{mujoco['rapier_over_mujoco']:.2f}x MuJoCo, {mujoco['rapier_over_mj_step_only']:.2f}x "
                      f"bare mj_step", "`docs/data/mujoco_compare.json`"])
     out += table(["what", "figure", "file"], body)
+    if mujoco is not None and "equal_accuracy" in mujoco:
+        ea = mujoco["equal_accuracy"]
+        hs, med = ea["hexcpg_setting"], ea["median"]
+        body = [["hexcpg, its cheapest setting that passes `hexcpg walking`",
+                 f"{hs['rate_hz']:g} Hz, {hs['solver_iterations']} x {hs['pgs_iterations']} PGS: "
+                 f"{med['hexcpg_best_sim_s_per_wall_s']:.0f} sim s per wall s (at 240 Hz "
+                 f"{med['hexcpg_default_sim_s_per_wall_s']:.0f})"],
+                ["MuJoCo, its lowest rate that passes the flat tripod check (exact joints: no joint error)",
+                 f"{ea['mujoco_rate_hz']:g} Hz: {med['mujoco_lowest_rate_sim_s_per_wall_s']:.0f} sim s per wall s "
+                 f"(at 240 Hz {med['mujoco_default_sim_s_per_wall_s']:.0f})"],
+                ["**hexcpg / MuJoCo at equal accuracy**", f"**{med['equal_accuracy_ratio']:.2f}x** (same rate, 240 Hz: "
+                 f"{med['same_rate_ratio']:.2f}x)"]]
+        rates = ", ".join(f"{c['rate_hz']:g}" for c in ea["mujoco_rate_checks"])
+        out += ["", "At equal accuracy (each engine at its fastest setting that holds the walking checks; "
+                f"MuJoCo's rates checked: {rates} Hz):",
+                ""] + table(["", f"median of {len(ea['rounds'])} interleaved rounds"], body)
     out += [source("bench")]
     if multibody is not None:
         out += [source("bench_multibody")]
@@ -1219,6 +1279,7 @@ def results_md() -> str:
     if ds is not None:
         out += dataset_section(ds)
     out += physics_section(load("bench"), load("bench_multibody"), load("mujoco"))
+    out += rate_section(load("rate_settings"), load("rate_sweep_settings"))
     out += pgm_bench_section(load("bench_pgm"))
     out += env_bench_section(load("bench_env"))
     out += render_bench_section(load("bench_render"))
