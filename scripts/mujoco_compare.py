@@ -333,7 +333,7 @@ def main():
                     help="also compare each engine at its fastest setting that holds the walking checks "
                          "(scripts/rate_settings.py's JSON for hexcpg), in --rounds interleaved rounds")
     ap.add_argument("--rounds", type=int, default=5, help="rounds of --equal-accuracy (default 5)")
-    ap.add_argument("--mujoco-rates", default="240,200,160,120,100,80,60",
+    ap.add_argument("--mujoco-rates", default="240,200,160,120,100,80,60,50,40",
                     help="MuJoCo's rates checked by --equal-accuracy (Hz)")
     args = ap.parse_args()
     repeats = max(1, args.repeats)
