@@ -4,7 +4,10 @@ native vector env at 1 and 2 envs, and Gymnasium's MuJoCo Ant-v5, all in one run
 
 Every figure is the fastest of ``--repeats`` runs (the machine is shared and noisy). The Rust
 figure comes from ``hexcpg rollout`` (the same tripod, flat ground, 0.5 s control period), whose
-wall time covers the same per-period work (CPG, IK, physics, height map, observation)."""
+wall time covers the same per-period work (CPG, IK, physics, height map, observation).
+
+``--physics RATE:ITERATIONS:PGS:STABILIZATION`` also times HexCPG-v0 at that solver setting
+(``config={"physics": ...}``), interleaved with the default in the same run."""
 
 import argparse
 import json
@@ -33,8 +36,9 @@ def rust_rate(steps):
     return steps / json.loads(out)["wall_seconds"]
 
 
-def gym_rate(steps):
-    env = gymnasium.make("HexCPG-v0", max_episode_steps=10 * steps)
+def gym_rate(steps, physics=None):
+    kw = {"config": {"physics": physics}} if physics else {}
+    env = gymnasium.make("HexCPG-v0", max_episode_steps=10 * steps, **kw)
     env.reset(seed=0)
     a = env.unwrapped.params_to_action(_core.gait_params("tripod"))
     t0 = time.perf_counter()
@@ -71,11 +75,25 @@ def main():
     ap.add_argument("--steps", type=int, default=200, help="env steps per measurement (0.5 s each)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--physics", metavar="RATE:ITERATIONS:PGS:STABILIZATION",
+                    help="also time HexCPG-v0 at this solver setting, interleaved with the default")
     args = ap.parse_args()
     r = {}
     r["rust_env_steps_per_s"] = best(lambda: rust_rate(args.steps), args.repeats)
     r["gym_env_steps_per_s"] = best(lambda: gym_rate(args.steps), args.repeats)
     r["gym_over_rust"] = r["gym_env_steps_per_s"] / r["rust_env_steps_per_s"]
+    if args.physics:
+        rate, it, pgs, stab = args.physics.split(":")
+        phys = {"rate_hz": float(rate), "solver_iterations": int(it), "pgs_iterations": int(pgs),
+                "stabilization_iterations": int(stab)}
+        d, s = [], []
+        for _ in range(args.repeats):
+            d.append(gym_rate(args.steps))
+            s.append(gym_rate(args.steps, phys))
+        r["physics_setting"] = phys
+        r["gym_default_interleaved_steps_per_s"] = max(d)
+        r["gym_setting_steps_per_s"] = max(s)
+        r["setting_over_default"] = max(s) / max(d)
     # Interleaved (1 env, 2 envs, 1 env, ...) so that a slow spell of the machine hits both.
     v1, v2 = [], []
     for _ in range(args.repeats):
@@ -95,6 +113,9 @@ def main():
         return
     print(f"Rust episode API        {r['rust_env_steps_per_s']:8.1f} env steps/s ({PERIOD} s each)")
     print(f"gymnasium.make          {r['gym_env_steps_per_s']:8.1f} env steps/s = {r['gym_over_rust']:.3f}x Rust")
+    if "physics_setting" in r:
+        print(f"HexCPG-v0 at {args.physics}  {r['gym_setting_steps_per_s']:8.1f} env steps/s = "
+              f"{r['setting_over_default']:.2f}x the default in the same run")
     print(f"vector env, 1 env       {r['vector_1_env_steps_per_s']:8.1f} env steps/s")
     print(f"vector env, 2 envs      {r['vector_2_env_steps_per_s']:8.1f} env steps/s = {r['vector_2_over_1']:.2f}x one env")
     print(f"Ant-v5 (MuJoCo)         {r['ant_v5_env_steps_per_s']:8.1f} env steps/s of {ant_dt} s = "
