@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use crate::throughput as bench;
-use hexcpg_env::robot::JointKind;
 use hexcpg_env::EpisodeConfig;
 
 use crate::flags::{check_flag, load_model, JointsFlag, JsonFlag};
@@ -57,7 +56,10 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
 /// Physics throughput: one episode on one thread, then N episodes on N threads.
 fn run_physics(a: &BenchArgs) -> Result<(), String> {
     let mut cfg = EpisodeConfig::default();
-    cfg.physics.joints = JointKind::parse(&a.joints.joints).map_err(|e| e.to_string())?;
+    a.joints
+        .apply(&mut cfg.physics)
+        .map_err(|e| e.to_string())?;
+    cfg.validate().map_err(|e| e.to_string())?;
     let r = bench::run(
         &cfg,
         a.seconds,

@@ -88,6 +88,22 @@ pub struct JointsFlag {
     /// Joint formulation: impulse (fast, default) or multibody (exact, much slower).
     #[arg(long, default_value = "impulse")]
     pub joints: String,
+    /// Impulse joints' row reuse bound (degrees, in [0, 10]; 0 = rebuild every step): a
+    /// joint's constraint rows are kept until one of its bodies rotated more than this
+    /// (`physics.joint_row_reuse_deg`; default: the configuration's).
+    #[arg(long, value_name = "DEG")]
+    pub joint_row_reuse: Option<f64>,
+}
+
+impl JointsFlag {
+    /// Sets `--joints` and `--joint-row-reuse` on `physics` (validated with the episode).
+    pub fn apply(&self, physics: &mut hexcpg_env::PhysicsConfig) -> Result<(), ConfigError> {
+        physics.joints = JointKind::parse(&self.joints)?;
+        if let Some(deg) = self.joint_row_reuse {
+            physics.joint_row_reuse_deg = deg;
+        }
+        Ok(())
+    }
 }
 
 /// `--robot`.
@@ -129,7 +145,7 @@ impl SimArgs {
         // Range checks apply whatever the terrain, so a typo is never silently ignored.
         ConfigError::check_range("--obstacle-height", self.obstacle_height, 0.0, 0.15)?;
         ConfigError::check_range("--density", self.density, 0.0, 20.0)?;
-        cfg.physics.joints = JointKind::parse(&self.joints.joints)?;
+        self.joints.apply(&mut cfg.physics)?;
         cfg.robot = RobotModel::preset(&self.robot.robot)?;
         ConfigError::check_range("--curvature", curvature, -2.0, 2.0)?;
         cfg.task = TaskConfig::Curvature { c: curvature };

@@ -33,6 +33,13 @@ pub struct PhysicsConfig {
     pub joints: JointKind,
     /// Warm-start impulse joints from the previous step's impulses.
     pub warmstart_joints: bool,
+    /// Reuse bound (degrees) of the impulse joints' constraint rows, in `[0, 10]`: a joint's
+    /// rows (their orthogonalized jacobians and effective masses) are kept from the step that
+    /// built them until one of the joint's two bodies has rotated more than this since, and
+    /// only their position errors and motor targets are refreshed (rapier's
+    /// `IntegrationParameters::joint_row_reuse_angle`, patched in). 0 rebuilds every joint's
+    /// rows every step: the trajectories of before the setting, bit for bit.
+    pub joint_row_reuse_deg: f64,
 }
 
 impl Default for PhysicsConfig {
@@ -45,6 +52,7 @@ impl Default for PhysicsConfig {
             ccd: false,
             joints: JointKind::Impulse,
             warmstart_joints: true,
+            joint_row_reuse_deg: 0.0,
         }
     }
 }
@@ -170,6 +178,12 @@ impl EpisodeConfig {
             self.physics.stabilization_iterations as f64,
             0.0,
             32.0,
+        )?;
+        ConfigError::check_range(
+            "physics.joint_row_reuse_deg",
+            self.physics.joint_row_reuse_deg,
+            0.0,
+            10.0,
         )?;
         ConfigError::check_range(
             "control_period",

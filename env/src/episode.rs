@@ -386,6 +386,7 @@ impl Episode {
         ip.num_internal_stabilization_iterations = config.physics.stabilization_iterations;
         ip.max_ccd_substeps = usize::from(config.physics.ccd);
         ip.warmstart_joints = config.physics.warmstart_joints;
+        ip.joint_row_reuse_angle = config.physics.joint_row_reuse_deg.to_radians() as Real;
         let field = match &config.task {
             TaskConfig::Curvature { c } => Some(CurvatureField {
                 c: *c,
