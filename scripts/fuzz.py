@@ -95,6 +95,7 @@ config = _weighted((1, junk), (6, st.fixed_dictionaries({}, optional={
         "rate_hz": _or_junk(st.floats(30, 3000)),
         "solver_iterations": _or_junk(st.integers(0, 40)),
         "pgs_iterations": _or_junk(st.integers(0, 40)),
+        "joint_row_reuse_deg": _or_junk(st.floats(-1, 15)),
     }),
     "terrain": st.fixed_dictionaries({}, optional={
         "arena": _or_junk(st.lists(st.floats(-300, 300), min_size=4, max_size=4)),

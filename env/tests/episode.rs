@@ -32,6 +32,48 @@ fn tripod_walks_straight_on_flat_ground() {
     assert_eq!(s.ik_clamps, 0);
 }
 
+/// The impulse joints' row reuse (`physics.joint_row_reuse_deg`): off (0, the default) it
+/// changes nothing; at 4 degrees the tripod still walks as straight and its joints hold as
+/// tightly (the rows lag the bodies by at most 4 degrees).
+#[test]
+fn joint_row_reuse_keeps_the_tripod_walking() {
+    let base = rollout(0, &EpisodeConfig::default(), &tripod(), 20.0).unwrap();
+    let base = base.summary();
+    let mut off = EpisodeConfig::default();
+    off.physics.joint_row_reuse_deg = 0.0;
+    let off = rollout(0, &off, &tripod(), 20.0).unwrap();
+    assert_eq!(
+        off.summary().final_pose,
+        base.final_pose,
+        "0 is the default: no reuse"
+    );
+    let mut on = EpisodeConfig::default();
+    on.physics.joint_row_reuse_deg = 4.0;
+    let s = rollout(0, &on, &tripod(), 20.0).unwrap();
+    let s = s.summary();
+    assert!(!s.fell);
+    assert!(
+        s.final_pose != base.final_pose,
+        "the kept rows change the trajectory"
+    );
+    assert!(
+        (s.distance_m - base.distance_m).abs() < 0.1 * base.distance_m,
+        "distance {} against {}",
+        s.distance_m,
+        base.distance_m
+    );
+    assert!(
+        s.final_pose.y.abs() <= 0.75,
+        "lateral drift {}",
+        s.final_pose.y
+    );
+    assert!(
+        s.max_joint_error_mm < 10.0,
+        "joint error {} mm",
+        s.max_joint_error_mm
+    );
+}
+
 #[test]
 fn every_gait_walks_forward() {
     for g in [Gait::Tripod, Gait::Ripple, Gait::Wave] {

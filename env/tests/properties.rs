@@ -95,7 +95,7 @@ proptest! {
 
     /// Any JSON number in a numeric field of the configuration: valid or an error naming it.
     #[test]
-    fn configs_validate_or_fail_cleanly(field in 0usize..10, x in any_f64()) {
+    fn configs_validate_or_fail_cleanly(field in 0usize..11, x in any_f64()) {
         let mut c = EpisodeConfig::default();
         let name = match field {
             0 => { c.control_period = x; "control_period" }
@@ -107,7 +107,8 @@ proptest! {
             6 => { c.terrain.obstacle_height = x; "terrain.obstacle_height" }
             7 => { c.settle_seconds = x; "settle_seconds" }
             8 => { c.task = TaskConfig::Curvature { c: x }; "task.c" }
-            _ => { c.param_ramp_seconds = x; "param_ramp_seconds" }
+            9 => { c.param_ramp_seconds = x; "param_ramp_seconds" }
+            _ => { c.physics.joint_row_reuse_deg = x; "physics.joint_row_reuse_deg" }
         };
         if let Err(e) = c.validate() {
             prop_assert!(e.to_string().contains(name), "{name}: {e}");
