@@ -251,6 +251,9 @@ def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats):
     best = min(passing, key=lambda r: r["instructions_per_sim_second"])
     keys = ("rate_hz", "solver_iterations", "pgs_iterations", "stabilization_iterations")
     setting = {k: best[k] for k in keys}
+    # The same checks as MuJoCo's: the cheapest setting passing the flat tripod check and the bound.
+    flat = rs.get("best_on_the_flat_check")
+    flat_setting = {k: flat[k] for k in keys} if flat else None
     checks = []
     for rate in sorted(mujoco_rates, reverse=True):
         r = run_rollout(seconds, 1, rate)
@@ -262,6 +265,7 @@ def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats):
     for i in range(rounds):
         hd = hexcpg_bench(exe, seconds, repeats)
         hb = hexcpg_bench(exe, seconds, repeats, setting)
+        hf = hexcpg_bench(exe, seconds, repeats, flat_setting) if flat_setting else None
         m240 = run_rollout(seconds, repeats)
         mlow = run_rollout(seconds, repeats, mj_rate)
         row = {"hexcpg_default_sim_s_per_wall_s": hd["real_time_factor"],
@@ -273,13 +277,20 @@ def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats):
                                        / row["mujoco_lowest_rate_sim_s_per_wall_s"])
         row["hexcpg_best_only_ratio"] = (row["hexcpg_best_sim_s_per_wall_s"]
                                          / row["mujoco_default_sim_s_per_wall_s"])
+        if hf is not None:
+            row["hexcpg_flat_check_sim_s_per_wall_s"] = hf["real_time_factor"]
+            row["same_checks_ratio"] = (row["hexcpg_flat_check_sim_s_per_wall_s"]
+                                        / row["mujoco_lowest_rate_sim_s_per_wall_s"])
         print(f"round {i + 1}: hexcpg {row['hexcpg_default_sim_s_per_wall_s']:.0f} / "
               f"{row['hexcpg_best_sim_s_per_wall_s']:.0f} sim s per wall s, MuJoCo "
               f"{row['mujoco_default_sim_s_per_wall_s']:.0f} / {row['mujoco_lowest_rate_sim_s_per_wall_s']:.0f}: "
-              f"same rate {row['same_rate_ratio']:.2f}x, equal accuracy {row['equal_accuracy_ratio']:.2f}x", flush=True)
+              f"same rate {row['same_rate_ratio']:.2f}x, equal accuracy {row['equal_accuracy_ratio']:.2f}x"
+              + (f", on MuJoCo's checks {row['same_checks_ratio']:.2f}x" if hf is not None else ""), flush=True)
         out_rounds.append(row)
     med = {k: float(np.median([r[k] for r in out_rounds])) for k in out_rounds[0]}
-    return {"hexcpg_setting": {**setting, "worst_joint_error_mm": best["worst_joint_error_mm"],
+    return {"hexcpg_flat_check_setting": flat_setting and {
+                **flat_setting, "instructions_per_sim_second": flat["instructions_per_sim_second"]},
+            "hexcpg_setting": {**setting, "worst_joint_error_mm": best["worst_joint_error_mm"],
                                "instructions_per_sim_second": best["instructions_per_sim_second"],
                                "default_instructions_per_sim_second": rs["settings"][0]["instructions_per_sim_second"]},
             "hexcpg_settings_file": str(settings_file), "mujoco_rate_checks": checks, "mujoco_rate_hz": mj_rate,

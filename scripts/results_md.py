@@ -34,7 +34,8 @@ INPUTS = {
     "bench_multibody": ("docs/data/bench_multibody.json",
                         f"{HEXCPG} bench --joints multibody --seconds 5 --json > docs/data/bench_multibody.json"),
     "mujoco": ("docs/data/mujoco_compare.json",
-               f"{PY} scripts/mujoco_compare.py --compare {HEXCPG} --json > docs/data/mujoco_compare.json"),
+               f"{PY} scripts/mujoco_compare.py --compare {HEXCPG} --equal-accuracy docs/data/rate_settings.json "
+               "--rounds 5 --json > docs/data/mujoco_compare.json"),
     "rate_settings": ("docs/data/rate_settings.json",
                       f"{PY} scripts/rate_settings.py --out docs/data/rate_settings.json"),
     "rate_sweep_settings": ("docs/data/rate_sweep_settings.json",
@@ -47,7 +48,7 @@ INPUTS = {
                          "--control-successes --json > docs/data/headroom_control.json"),
     "bench_render": ("docs/data/bench_render.json", f"{HEXCPG} bench --render --json > docs/data/bench_render.json"),
     "bench_env": ("docs/data/bench_env.json",
-                  f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --json > docs/data/bench_env.json"),
+                  f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --physics 120:1:10:1 --json > docs/data/bench_env.json"),
     "bench_ga": ("docs/data/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --json > docs/data/bench_ga.json"),
     "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
     "fuzz": ("docs/data/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/data/fuzz.json"),
@@ -464,6 +465,12 @@ def physics_section(bench, multibody, mujoco) -> list[str]:
                  f"(at 240 Hz {med['mujoco_default_sim_s_per_wall_s']:.0f})"],
                 ["**hexcpg / MuJoCo at equal accuracy**", f"**{med['equal_accuracy_ratio']:.2f}x** (same rate, 240 Hz: "
                  f"{med['same_rate_ratio']:.2f}x)"]]
+        fs = ea.get("hexcpg_flat_check_setting")
+        if fs and "same_checks_ratio" in med:
+            body.append(["hexcpg on MuJoCo's check only (the flat tripod check, its joint error below 10 mm)",
+                         f"{fs['rate_hz']:g} Hz, {fs['solver_iterations']} x {fs['pgs_iterations']} PGS: "
+                         f"{med['hexcpg_flat_check_sim_s_per_wall_s']:.0f} sim s per wall s, "
+                         f"{med['same_checks_ratio']:.2f}x MuJoCo"])
         rates = ", ".join(f"{c['rate_hz']:g}" for c in ea["mujoco_rate_checks"])
         out += ["", "At equal accuracy (each engine at its fastest setting that holds the walking checks; "
                 f"MuJoCo's rates checked: {rates} Hz):",
@@ -503,7 +510,11 @@ def env_bench_section(e) -> list[str]:
          "per repeat " + ", ".join(f"{x:.2f}x" for x in e["vector_2_over_1_per_repeat"]) + ")"],
         ["Gymnasium `Ant-v5` (MuJoCo)", f"{thousands(e['ant_v5_env_steps_per_s'])} = "
          f"{e['ant_v5_sim_s_per_wall_s']:.1f} sim s per wall s; HexCPG-v0 {e['hexcpg_sim_s_per_wall_s']:.1f} "
-         f"({e['hexcpg_over_ant_sim_time']:.2f}x)"]])
+         f"({e['hexcpg_over_ant_sim_time']:.2f}x)"]]
+        + ([[f"`HexCPG-v0` at {e['physics_setting']['rate_hz']:g} Hz, {e['physics_setting']['solver_iterations']} x "
+             f"{e['physics_setting']['pgs_iterations']} PGS (`config={{\"physics\": ...}}`), interleaved with the default",
+             f"{e['gym_setting_steps_per_s']:.1f} ({e['setting_over_default']:.2f}x the default's "
+             f"{e['gym_default_interleaved_steps_per_s']:.1f})"]] if "physics_setting" in e else []))
     return out + [source("bench_env"), ""]
 
 

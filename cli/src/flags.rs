@@ -90,8 +90,17 @@ pub struct JointsFlag {
     pub joints: String,
 }
 
+impl JointsFlag {
+    /// Sets `--joints` on `physics`.
+    pub fn apply(&self, physics: &mut hexcpg_env::PhysicsConfig) -> Result<(), ConfigError> {
+        physics.joints = JointKind::parse(&self.joints)?;
+        Ok(())
+    }
+}
+
 /// The solver's flags: `--rate-hz`, `--solver-iterations`, `--pgs-iterations`,
-/// `--stabilization-iterations` (each unset = the default of `hexcpg_env::PhysicsConfig`).
+/// `--stabilization-iterations`, `--joint-row-reuse` (each unset = the default of
+/// `hexcpg_env::PhysicsConfig`).
 #[derive(clap::Args, Clone, Default)]
 pub struct PhysicsFlags {
     /// Physics rate (Hz), in [60, 2000] (default 240).
@@ -106,6 +115,10 @@ pub struct PhysicsFlags {
     /// Position-stabilization passes per solver iteration, in [0, 32] (default 1).
     #[arg(long, allow_hyphen_values = true)]
     pub stabilization_iterations: Option<i64>,
+    /// Impulse joints' row reuse bound (degrees, in [0, 10]; default 0 = rebuild every step): a
+    /// joint's constraint rows are kept until one of its frames rotated more than this.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub joint_row_reuse: Option<f64>,
 }
 
 impl PhysicsFlags {
@@ -114,6 +127,10 @@ impl PhysicsFlags {
         if let Some(r) = self.rate_hz {
             ConfigError::check_range("--rate-hz", r, 60.0, 2000.0)?;
             physics.rate_hz = r;
+        }
+        if let Some(deg) = self.joint_row_reuse {
+            ConfigError::check_range("--joint-row-reuse", deg, 0.0, 10.0)?;
+            physics.joint_row_reuse_deg = deg;
         }
         let counts = [
             (
@@ -186,7 +203,7 @@ impl SimArgs {
         // Range checks apply whatever the terrain, so a typo is never silently ignored.
         ConfigError::check_range("--obstacle-height", self.obstacle_height, 0.0, 0.15)?;
         ConfigError::check_range("--density", self.density, 0.0, 20.0)?;
-        cfg.physics.joints = JointKind::parse(&self.joints.joints)?;
+        self.joints.apply(&mut cfg.physics)?;
         cfg.robot = RobotModel::preset(&self.robot.robot)?;
         ConfigError::check_range("--curvature", curvature, -2.0, 2.0)?;
         cfg.task = TaskConfig::Curvature { c: curvature };

@@ -55,6 +55,29 @@ fn walking_checks_fail_with_a_too_weak_solver() {
     assert!(e.starts_with("physics.rate_hz"), "{e}");
 }
 
+/// The impulse joints' row reuse (`physics.joint_row_reuse_deg`): 0, the default, rebuilds
+/// every joint's rows every step (the battery's runs bit for bit); at 4 degrees the
+/// trajectories change, the tripod still walks straight on flat ground and every run's joints
+/// hold within the bound (the other checks are chaotic in the setting: docs/experiments.md).
+#[test]
+fn joint_row_reuse_is_off_by_default_and_holds_the_joints_at_4_degrees() {
+    let base = walking_checks(&PhysicsConfig::default()).unwrap();
+    let off = PhysicsConfig {
+        joint_row_reuse_deg: 0.0,
+        ..Default::default()
+    };
+    assert_eq!(walking_checks(&off).unwrap().runs, base.runs);
+    let on = PhysicsConfig {
+        joint_row_reuse_deg: 4.0,
+        ..Default::default()
+    };
+    let r = walking_checks(&on).unwrap();
+    assert_ne!(r.runs, base.runs, "the kept rows change the trajectories");
+    for name in ["tripod_walks_straight_on_flat_ground", "joint_error_bound"] {
+        assert!(r.check(name).passed, "{name}: {:?}", r.check(name).detail);
+    }
+}
+
 #[test]
 fn same_seed_gives_bit_identical_episodes() {
     let cfg = EpisodeConfig {
