@@ -28,6 +28,13 @@ fn walking_checks_pass_at_the_default_physics() {
     // 20 s at the default 240 Hz.
     assert_eq!(r.runs[0].physics_steps, 4800);
     assert!(r.worst_joint_error_mm > 0.0);
+    // The same report on one thread as on the default pool.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| walking_checks(&PhysicsConfig::default()).unwrap());
+    assert_eq!(one, r);
 }
 
 /// The checks can fail: a solver far too weak for these joints (60 Hz, one PGS pass, no
