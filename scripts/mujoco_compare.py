@@ -32,6 +32,7 @@ import argparse
 import json
 import math
 import pathlib
+import sys
 import time
 
 import mujoco
@@ -285,7 +286,8 @@ def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats):
               f"{row['hexcpg_best_sim_s_per_wall_s']:.0f} sim s per wall s, MuJoCo "
               f"{row['mujoco_default_sim_s_per_wall_s']:.0f} / {row['mujoco_lowest_rate_sim_s_per_wall_s']:.0f}: "
               f"same rate {row['same_rate_ratio']:.2f}x, equal accuracy {row['equal_accuracy_ratio']:.2f}x"
-              + (f", on MuJoCo's checks {row['same_checks_ratio']:.2f}x" if hf is not None else ""), flush=True)
+              + (f", on MuJoCo's checks {row['same_checks_ratio']:.2f}x" if hf is not None else ""),
+              file=sys.stderr, flush=True)
         out_rounds.append(row)
     med = {k: float(np.median([r[k] for r in out_rounds])) for k in out_rounds[0]}
     return {"hexcpg_flat_check_setting": flat_setting and {

@@ -49,7 +49,8 @@ INPUTS = {
     "bench_render": ("docs/data/bench_render.json", f"{HEXCPG} bench --render --json > docs/data/bench_render.json"),
     "bench_env": ("docs/data/bench_env.json",
                   f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --physics 120:1:10:1 --json > docs/data/bench_env.json"),
-    "bench_ga": ("docs/data/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --json > docs/data/bench_ga.json"),
+    "bench_ga": ("docs/data/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --baseline OLD_HEXCPG --json "
+                 "> docs/data/bench_ga.json"),
     "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
     "fuzz": ("docs/data/fuzz.json", f"{PY} scripts/fuzz.py --examples 1500 --json docs/data/fuzz.json"),
     "soak": ("docs/data/soak.json", f"{PY} scripts/soak.py --physics-steps 1000000 --json docs/data/soak.json"),
@@ -719,7 +720,11 @@ def ga_bench_section(g) -> list[str]:
          thousands(t2["physics_steps_per_s"])],
         [f"`scripts/ga_ray.py --workers {ray['workers']}` (local Ray)",
          f"{ray['rollouts_per_s']:.1f} ({g['ray_over_2_threads']:.2f}x the 2 threads)",
-         thousands(ray["physics_steps_per_s"])]])
+         thousands(ray["physics_steps_per_s"])]]
+        + [[f"the older binary (`--baseline`), {t} thread{'s' if t == '2' else ''}, interleaved",
+            f"{g[f'baseline_threads_{t}']['rollouts_per_s']:.1f} (this binary {g[f'speedup_threads_{t}']:.2f}x)",
+            thousands(g[f"baseline_threads_{t}"]["physics_steps_per_s"])]
+           for t in ("1", "2") if f"baseline_threads_{t}" in g])
     out += [f"The paper's sweep ({g['paper_sweep_rollouts']:.1e} rollouts) at the 1-thread rate: "
             f"{g['paper_sweep_core_hours']:.0f} core-hours, {g['paper_sweep_hours_on_2_threads']:.0f} h "
             "on 2 threads.", ""]
