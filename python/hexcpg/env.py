@@ -272,7 +272,7 @@ class HexCPGEnv(gym.Env):
     | ``robot`` | ``"standard"`` | ``"standard"``, ``"weak-leg"`` or a dict of the Rust ``RobotModel`` |
     | ``control_period`` | ``0.5`` | seconds per step, in [1 / rate, 10] (one physics step to 10 s) |
     | ``joints`` | ``"impulse"`` | ``"impulse"`` (fast) or ``"multibody"`` (exact, several times slower: docs/design.md section 1a) |
-    | ``config`` | ``None`` | dict of overrides of the full Rust ``EpisodeConfig`` (see ``hexcpg._core.default_config_json()``) |
+    | ``config`` | ``None`` | dict of overrides of the full Rust ``EpisodeConfig`` (see ``hexcpg._core.default_config_json()``); e.g. ``{"physics": {"rate_hz": 120, "pgs_iterations": 10}}``, a faster solver setting that passes the walking checks (``hexcpg walking``; it changes the dynamics) |
     | ``render_mode`` | ``None`` | ``"rgb_array"`` (``render()`` returns the frame now) or ``"rgb_array_list"`` (the frames since the last ``render()`` or ``reset()``, ``render_fps`` per simulated second); see "Rendering" |
     | ``width``, ``height`` | ``480``, ``480`` | frame size in pixels, each in [16, 4096] |
     | ``camera`` | ``"chase"`` | ``"chase"`` (behind and above, turning with the robot), ``"side"`` (from its left at body height) or ``"top"`` (the map, straight down, 5 m across) |
