@@ -20,6 +20,7 @@ import numpy as np
 
 import hexcpg
 from hexcpg import _core
+from rate_sweep import parse_setting  # scripts/: RATE:ITERATIONS:PGS:STABILIZATION
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 #: Simulated seconds per env step: the default control period of the Rust ``EpisodeConfig``.
@@ -83,9 +84,7 @@ def main():
     r["gym_env_steps_per_s"] = best(lambda: gym_rate(args.steps), args.repeats)
     r["gym_over_rust"] = r["gym_env_steps_per_s"] / r["rust_env_steps_per_s"]
     if args.physics:
-        rate, it, pgs, stab = args.physics.split(":")
-        phys = {"rate_hz": float(rate), "solver_iterations": int(it), "pgs_iterations": int(pgs),
-                "stabilization_iterations": int(stab)}
+        phys = parse_setting(args.physics, "--physics")
         d, s = [], []
         for _ in range(args.repeats):
             d.append(gym_rate(args.steps))

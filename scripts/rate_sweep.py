@@ -35,10 +35,11 @@ def with_rate(ep: dict, rate) -> dict:
     return {**ep, "config_json": json.dumps(cfg)}
 
 
-def parse_setting(text: str) -> dict:
+def parse_setting(text: str, flag: str = "--settings") -> dict:
+    """RATE:ITERATIONS:PGS:STABILIZATION as a physics dict; the error names `flag`."""
     parts = text.split(":")
     if len(parts) != 4:
-        raise SystemExit(f"--settings: {text!r} is not RATE:ITERATIONS:PGS:STABILIZATION")
+        raise SystemExit(f"{flag}: {text!r} is not RATE:ITERATIONS:PGS:STABILIZATION")
     return {"rate_hz": float(parts[0]), **{k: int(v) for k, v in zip(KEYS[1:], parts[1:])}}
 
 

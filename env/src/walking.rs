@@ -205,8 +205,8 @@ fn no_fall(r: &WalkingRun) -> (bool, String) {
     (!r.fell, format!("{}: fell {}", r.run, r.fell))
 }
 
-/// The checks of the battery's runs (in battery order).
-fn judge(runs: &[WalkingRun]) -> Vec<WalkingCheck> {
+/// The checks of the battery's runs (in battery order); `worst` is their worst joint error (mm).
+fn judge(runs: &[WalkingRun], worst: f64) -> Vec<WalkingCheck> {
     let of = |name: &str| runs.iter().filter(|r| r.check == name).collect::<Vec<_>>();
     let mut out = Vec::new();
     let name = "tripod_walks_straight_on_flat_ground";
@@ -279,10 +279,6 @@ fn judge(runs: &[WalkingRun]) -> Vec<WalkingCheck> {
         ));
     }
     out.push(check(name, c));
-    let worst = runs
-        .iter()
-        .map(|r| r.max_joint_error_mm)
-        .fold(0.0, f64::max);
     out.push(check(
         "joint_error_bound",
         vec![(
@@ -307,11 +303,11 @@ pub fn walking_checks(physics: &PhysicsConfig) -> Result<WalkingReport, ConfigEr
         .par_iter()
         .map(|s| walk(s, physics))
         .collect::<Result<Vec<_>, _>>()?;
-    let checks = judge(&runs);
     let worst_joint_error_mm = runs
         .iter()
         .map(|r| r.max_joint_error_mm)
         .fold(0.0, f64::max);
+    let checks = judge(&runs, worst_joint_error_mm);
     Ok(WalkingReport {
         physics: *physics,
         passed: checks.iter().all(|c| c.passed),
