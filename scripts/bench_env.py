@@ -79,12 +79,12 @@ def main():
     ap.add_argument("--physics", metavar="RATE:ITERATIONS:PGS:STABILIZATION",
                     help="also time HexCPG-v0 at this solver setting, interleaved with the default")
     args = ap.parse_args()
+    phys = parse_setting(args.physics, "--physics") if args.physics else None
     r = {}
     r["rust_env_steps_per_s"] = best(lambda: rust_rate(args.steps), args.repeats)
     r["gym_env_steps_per_s"] = best(lambda: gym_rate(args.steps), args.repeats)
     r["gym_over_rust"] = r["gym_env_steps_per_s"] / r["rust_env_steps_per_s"]
-    if args.physics:
-        phys = parse_setting(args.physics, "--physics")
+    if phys:
         d, s = [], []
         for _ in range(args.repeats):
             d.append(gym_rate(args.steps))
