@@ -32,6 +32,7 @@ import argparse
 import json
 import math
 import pathlib
+import subprocess
 import sys
 import time
 
@@ -228,7 +229,6 @@ def flat_tripod_check(r):
 
 def hexcpg_bench(exe, seconds, repeats, setting=None):
     """`hexcpg bench --threads 1` at a physics setting {rate_hz, solver_iterations, ...}."""
-    import subprocess
     extra = []
     for k, v in (setting or {}).items():
         extra += [f"--{k.replace('_', '-')}", f"{v:g}" if isinstance(v, float) else str(v)]
@@ -357,11 +357,7 @@ def main():
     res["rollout_steps_per_s"] = roll["rollout_steps_per_s"]
     res["rollout_distance_m"] = roll["distance_m"]
     if args.compare != "none":
-        import subprocess
-        out = subprocess.run([args.compare, "bench", "--seconds", str(args.seconds), "--threads", "1",
-                              "--envs", "1", "--repeats", str(repeats), "--json"],
-                             check=True, capture_output=True, text=True).stdout
-        rap = json.loads(out)
+        rap = hexcpg_bench(args.compare, args.seconds, repeats)
         res["rapier_physics_steps_per_s"] = rap["physics_steps_per_s"]
         res["rapier_over_mujoco"] = rap["physics_steps_per_s"] / res["physics_steps_per_s"]
         res["rapier_over_mj_step_only"] = rap["physics_steps_per_s"] / res["mj_step_only_steps_per_s"]
