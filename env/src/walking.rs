@@ -10,6 +10,13 @@
 //! the worst joint-anchor error over every run of the battery must stay below
 //! [`JOINT_ERROR_BOUND_MM`].
 //!
+//! One walk of the battery is a set of single chaotic runs (a climb falls on about one field in
+//! ten at the default), so a setting is judged on [`walking_rates`]: the battery walked as
+//! several replicates, each check's passes counted over them (`docs/design.md` section 1a).
+//! Replicate 0 is the fixed battery of [`walking_checks`]; replicate `r >= 1` starts every run
+//! at the CPG phase drawn from its seed ([`EpisodeConfig::random_start_phase`]) and walks it on
+//! seed `4 r` plus the run's own (the obstacle and course runs on seeds `4 r` to `4 r + 3`).
+//!
 //! The battery's runs are independent and run on rayon's pool; the report is the same for any
 //! thread count (each run is seeded).
 
@@ -66,6 +73,8 @@ pub struct WalkingCheck {
     pub passed: bool,
     /// The conditions, each with its measured value.
     pub detail: Vec<String>,
+    /// The conditions of `detail` that do not hold.
+    pub failed: Vec<String>,
 }
 
 /// The whole battery at one physics setting.
@@ -168,17 +177,20 @@ fn specs() -> Vec<Spec> {
     v
 }
 
-fn walk(spec: &Spec, physics: &PhysicsConfig) -> Result<WalkingRun, ConfigError> {
+/// Walks `spec` as replicate `replicate` (module docs: the seed offset and the start phase).
+fn walk(spec: &Spec, physics: &PhysicsConfig, replicate: u64) -> Result<WalkingRun, ConfigError> {
     let cfg = EpisodeConfig {
         physics: *physics,
         terrain: spec.terrain.clone(),
+        random_start_phase: replicate > 0,
         ..Default::default()
     };
-    let s = rollout(spec.seed, &cfg, &spec.params.expand(), spec.seconds)?.summary();
+    let seed = spec.seed + 4 * replicate;
+    let s = rollout(seed, &cfg, &spec.params.expand(), spec.seconds)?.summary();
     Ok(WalkingRun {
         check: spec.check.into(),
         run: spec.run.clone(),
-        seed: spec.seed,
+        seed,
         seconds: spec.seconds,
         distance_m: s.distance_m,
         x_m: s.final_pose.x,
@@ -197,6 +209,11 @@ fn check(name: &str, conditions: Vec<(bool, String)>) -> WalkingCheck {
     WalkingCheck {
         name: name.into(),
         passed: conditions.iter().all(|c| c.0),
+        failed: conditions
+            .iter()
+            .filter(|c| !c.0)
+            .map(|c| c.1.clone())
+            .collect(),
         detail: conditions.into_iter().map(|c| c.1).collect(),
     }
 }
@@ -292,29 +309,115 @@ fn judge(runs: &[WalkingRun], worst: f64) -> Vec<WalkingCheck> {
     out
 }
 
-/// Runs the battery at `physics` (validated as an episode's) and judges it.
-pub fn walking_checks(physics: &PhysicsConfig) -> Result<WalkingReport, ConfigError> {
-    EpisodeConfig {
-        physics: *physics,
-        ..Default::default()
-    }
-    .validate()?;
-    let runs = specs()
-        .par_iter()
-        .map(|s| walk(s, physics))
-        .collect::<Result<Vec<_>, _>>()?;
+/// Judges one replicate's runs (in battery order) into its report.
+fn report(physics: &PhysicsConfig, runs: Vec<WalkingRun>) -> WalkingReport {
     let worst_joint_error_mm = runs
         .iter()
         .map(|r| r.max_joint_error_mm)
         .fold(0.0, f64::max);
     let checks = judge(&runs, worst_joint_error_mm);
-    Ok(WalkingReport {
+    WalkingReport {
         physics: *physics,
         passed: checks.iter().all(|c| c.passed),
         checks,
         runs,
         worst_joint_error_mm,
         joint_error_bound_mm: JOINT_ERROR_BOUND_MM,
+    }
+}
+
+/// Validates `physics` as an episode's and walks the battery's replicates `0..replicates`, every
+/// run of every replicate on rayon's pool; one report per replicate.
+fn walk_replicates(
+    physics: &PhysicsConfig,
+    replicates: u64,
+) -> Result<Vec<WalkingReport>, ConfigError> {
+    EpisodeConfig {
+        physics: *physics,
+        ..Default::default()
+    }
+    .validate()?;
+    let specs = specs();
+    let jobs: Vec<(u64, &Spec)> = (0..replicates)
+        .flat_map(|r| specs.iter().map(move |s| (r, s)))
+        .collect();
+    let mut runs = jobs
+        .par_iter()
+        .map(|(r, s)| walk(s, physics, *r))
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter();
+    Ok((0..replicates)
+        .map(|_| report(physics, runs.by_ref().take(specs.len()).collect()))
+        .collect())
+}
+
+/// Runs the battery at `physics` (validated as an episode's) and judges it.
+pub fn walking_checks(physics: &PhysicsConfig) -> Result<WalkingReport, ConfigError> {
+    Ok(walk_replicates(physics, 1)?.remove(0))
+}
+
+/// The most replicates [`walking_rates`] takes.
+pub const MAX_REPLICATES: u64 = 1000;
+
+/// One check over the replicates: on which it passed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckRate {
+    /// The check's name ([`WalkingCheck::name`]; `joint_error_bound` is the bound).
+    pub name: String,
+    /// Replicates on which the check passed.
+    pub passes: u64,
+    /// Per replicate, in order: whether the check passed.
+    pub passed_on: Vec<bool>,
+}
+
+/// The battery walked as replicates at one physics setting (module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WalkingRates {
+    /// The physics setting run.
+    pub physics: PhysicsConfig,
+    /// Replicates walked (replicate 0 is [`walking_checks`]'s battery).
+    pub replicates: u64,
+    /// Every check in battery order, with its passes over the replicates.
+    pub checks: Vec<CheckRate>,
+    /// Per replicate: its worst joint-anchor error (mm).
+    pub worst_joint_error_mm: Vec<f64>,
+    /// Per replicate: the runs that fell.
+    pub falls: Vec<u64>,
+    /// Every replicate's full report, in order (replicate 0's is the fixed battery's).
+    pub reports: Vec<WalkingReport>,
+}
+
+/// Walks the battery as `replicates` replicates (1 to [`MAX_REPLICATES`]) at `physics` and
+/// counts each check's passes. Replicate 0's report equals [`walking_checks`]'s.
+pub fn walking_rates(
+    physics: &PhysicsConfig,
+    replicates: u64,
+) -> Result<WalkingRates, ConfigError> {
+    ConfigError::check_range("replicates", replicates as f64, 1.0, MAX_REPLICATES as f64)?;
+    let reports = walk_replicates(physics, replicates)?;
+    let checks = reports[0]
+        .checks
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let passed_on: Vec<bool> = reports.iter().map(|r| r.checks[i].passed).collect();
+            CheckRate {
+                name: c.name.clone(),
+                passes: passed_on.iter().filter(|p| **p).count() as u64,
+                passed_on,
+            }
+        })
+        .collect();
+    Ok(WalkingRates {
+        physics: *physics,
+        replicates,
+        checks,
+        worst_joint_error_mm: reports.iter().map(|r| r.worst_joint_error_mm).collect(),
+        falls: reports
+            .iter()
+            .map(|r| r.runs.iter().filter(|x| x.fell).count() as u64)
+            .collect(),
+        reports,
     })
 }
 

@@ -5,7 +5,7 @@ use hexcpg_env::params::{CpgParams, Gait, PgmParams};
 use hexcpg_env::robot::ROBOT_GROUP;
 use hexcpg_env::sensing::{HeightMap, HeightMapConfig, RayScene};
 use hexcpg_env::terrain::{BoxObstacle, Terrain, TerrainConfig};
-use hexcpg_env::walking::walking_checks;
+use hexcpg_env::walking::{walking_checks, walking_rates};
 use hexcpg_env::{rollout, ConfigError, Episode, EpisodeConfig, PhysicsConfig, TaskConfig};
 use rapier3d::prelude::*;
 
@@ -60,6 +60,31 @@ fn walking_checks_fail_with_a_too_weak_solver() {
     };
     let e = walking_checks(&bad).unwrap_err().to_string();
     assert!(e.starts_with("physics.rate_hz"), "{e}");
+}
+
+/// The battery as replicates: replicate 0 is the fixed battery, replicate 1 starts from its
+/// seed's phase on other seeds (so its runs differ), each check's passes are the count of its
+/// replicates that passed, and a count outside [1, 1000] is refused naming the field.
+#[test]
+fn walking_rates_count_each_checks_passes_over_the_replicates() {
+    let physics = PhysicsConfig::default();
+    let r = walking_rates(&physics, 2).unwrap();
+    assert_eq!(r.reports.len(), 2);
+    assert_eq!(r.reports[0], walking_checks(&physics).unwrap());
+    assert_ne!(r.reports[1].runs[0].x_m, r.reports[0].runs[0].x_m);
+    assert_eq!(r.reports[1].runs[0].seed, 4);
+    for (i, c) in r.checks.iter().enumerate() {
+        let on: Vec<bool> = r.reports.iter().map(|x| x.checks[i].passed).collect();
+        assert_eq!(c.passed_on, on, "{}", c.name);
+        assert_eq!(c.passes, on.iter().filter(|p| **p).count() as u64);
+    }
+    for (rep, worst) in r.reports.iter().zip(&r.worst_joint_error_mm) {
+        assert_eq!(rep.worst_joint_error_mm, *worst);
+        let failed: Vec<&String> = rep.checks.iter().flat_map(|c| &c.failed).collect();
+        assert_eq!(failed.is_empty(), rep.passed, "{failed:?}");
+    }
+    let e = walking_rates(&physics, 0).unwrap_err().to_string();
+    assert!(e.starts_with("replicates"), "{e}");
 }
 
 /// The impulse joints' row reuse (`physics.joint_row_reuse_deg`): 0, the default, rebuilds
