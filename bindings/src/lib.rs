@@ -569,18 +569,25 @@ fn default_config_json() -> String {
     serde_json::to_string(&EpisodeConfig::default()).expect("config serialises")
 }
 
-/// The env's base configuration as JSON text: the default `EpisodeConfig` with
+/// The env's base configuration as JSON text: the default `EpisodeConfig` on env version
+/// `version`'s physics (0 and 1 the 240 Hz `PhysicsConfig::V0`, 2 and 3 the default) with
 /// `control_period` (s), `joints` and the overrides `config_json` (JSON text of an object of
 /// `EpisodeConfig` fields, or `None`) merged in (`hexcpg_env::settings::base_config`);
 /// `ValueError` names an unknown key by its dotted path.
 #[pyfunction]
-#[pyo3(signature = (control_period, joints, config_json=None))]
-fn base_config(control_period: f64, joints: &str, config_json: Option<&str>) -> PyResult<String> {
+#[pyo3(signature = (control_period, joints, config_json=None, version=2))]
+fn base_config(
+    control_period: f64,
+    joints: &str,
+    config_json: Option<&str>,
+    version: u32,
+) -> PyResult<String> {
     let over: Option<serde_json::Value> = config_json
         .map(|t| serde_json::from_str(t).map_err(|e| PyValueError::new_err(format!("config: {e}"))))
         .transpose()?;
     let base =
-        hexcpg_env::settings::base_config(control_period, joints, over.as_ref()).map_err(verr)?;
+        hexcpg_env::settings::base_config(version, control_period, joints, over.as_ref())
+            .map_err(verr)?;
     Ok(base.to_string())
 }
 

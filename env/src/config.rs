@@ -9,9 +9,10 @@ use crate::robot::{JointKind, RobotGeometry, RobotModel};
 use crate::sensing::HeightMapConfig;
 use crate::terrain::TerrainConfig;
 
-/// Physics settings. Defaults: 240 Hz, 1 solver iteration of 4 PGS passes and 1 stabilization
-/// pass, impulse joints with warm-start, CCD off (the fast configuration of docs/design.md
-/// section 1a).
+/// Physics settings. Defaults: 80 Hz, 3 solver iterations (substeps) of 3 PGS passes and 1
+/// stabilization pass each, impulse joints with warm-start, CCD off (the fast configuration of
+/// docs/design.md section 1a; `HexCPG-v2`/`-v3`'s physics). [`PhysicsConfig::V0`] is the
+/// physics of `HexCPG-v0`/`-v1` (240 Hz, 1 iteration of 4 PGS passes).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhysicsConfig {
@@ -42,18 +43,33 @@ pub struct PhysicsConfig {
     pub joint_row_reuse_deg: f64,
 }
 
+impl PhysicsConfig {
+    /// The physics of `HexCPG-v0` and `-v1` (and the default before `HexCPG-v2`): 240 Hz, 1
+    /// solver iteration of 4 PGS passes, 1 stabilization pass; otherwise the default's.
+    pub const V0: PhysicsConfig = PhysicsConfig {
+        rate_hz: 240.0,
+        solver_iterations: 1,
+        pgs_iterations: 4,
+        stabilization_iterations: 1,
+        ..PhysicsConfig::DEFAULT
+    };
+
+    /// [`PhysicsConfig::default`] as a constant.
+    pub const DEFAULT: PhysicsConfig = PhysicsConfig {
+        rate_hz: 80.0,
+        solver_iterations: 3,
+        pgs_iterations: 3,
+        stabilization_iterations: 1,
+        ccd: false,
+        joints: JointKind::Impulse,
+        warmstart_joints: true,
+        joint_row_reuse_deg: 0.0,
+    };
+}
+
 impl Default for PhysicsConfig {
     fn default() -> Self {
-        PhysicsConfig {
-            rate_hz: 240.0,
-            solver_iterations: 1,
-            pgs_iterations: 4,
-            stabilization_iterations: 1,
-            ccd: false,
-            joints: JointKind::Impulse,
-            warmstart_joints: true,
-            joint_row_reuse_deg: 0.0,
-        }
+        PhysicsConfig::DEFAULT
     }
 }
 

@@ -8,9 +8,9 @@
 //!
 //! Two steps, as the env does them:
 //!
-//! 1. [`base_config`]: once per env (world), the default [`EpisodeConfig`] with the env's
-//!    `control_period`, `joints` and the `config` overrides merged in (an unknown key is an
-//!    error naming its dotted path).
+//! 1. [`base_config`]: once per env (world), the default [`EpisodeConfig`] on the env
+//!    version's physics ([`version_physics`]) with the env's `control_period`, `joints` and the
+//!    `config` overrides merged in (an unknown key is an error naming its dotted path).
 //! 2. [`episode_config`]: once per episode, the per-episode options (`curvature`, `path`,
 //!    `terrain`, `obstacle_height`, `density`, `robot`) applied to the base, with the random
 //!    choices already drawn by the caller (the Python env draws them from Gymnasium's
@@ -25,7 +25,7 @@
 
 use serde_json::{Map, Value};
 
-use crate::config::EpisodeConfig;
+use crate::config::{EpisodeConfig, PhysicsConfig};
 use crate::error::ConfigError;
 use crate::path::{evaluation_path, random_path, Polyline, NUM_EVALUATION_PATHS};
 use crate::robot::{RobotModel, ROBOT_PRESETS};
@@ -46,6 +46,35 @@ pub const EPISODE_OPTIONS: [&str; 6] = [
     "density",
     "robot",
 ];
+
+/// The env versions, `HexCPG-v0` to `-v3`: `0..ENV_VERSIONS`.
+pub const ENV_VERSIONS: u32 = 4;
+
+/// The physics of env version `version` (`HexCPG-v<version>`): [`PhysicsConfig::V0`] (240 Hz,
+/// 1 x 4 PGS passes) for 0 and 1, the default (80 Hz, 3 x 3) for 2 and 3.
+///
+/// | version | physics | observation |
+/// |---|---|---|
+/// | 0 | [`PhysicsConfig::V0`] | 29 entries |
+/// | 1 | [`PhysicsConfig::V0`] | 30 (the obstacle ahead `H` appended) |
+/// | 2 | [`PhysicsConfig::default`] | 29 |
+/// | 3 | [`PhysicsConfig::default`] | 30 |
+pub fn version_physics(version: u32) -> Result<PhysicsConfig, ConfigError> {
+    match version {
+        0 | 1 => Ok(PhysicsConfig::V0),
+        2 | 3 => Ok(PhysicsConfig::default()),
+        _ => Err(ConfigError::invalid(
+            "version",
+            format!("must be 0 to {}, got {version}", ENV_VERSIONS - 1),
+        )),
+    }
+}
+
+/// The observation's layout of env version `version` (valid per [`version_physics`]): 0 for
+/// versions 0 and 2 (29 entries), 1 for 1 and 3 (the obstacle ahead `H` appended).
+pub fn obs_version(version: u32) -> u32 {
+    version % 2
+}
 
 /// Merges `over` into `base` recursively (objects into objects, anything else replaced);
 /// `at` is the dotted name of `base` for the message of an unknown key.
@@ -77,10 +106,12 @@ pub fn merge(base: &mut Value, over: &Value, at: &str) -> Result<(), ConfigError
     Ok(())
 }
 
-/// The env's base configuration: the default [`EpisodeConfig`] with `control_period` (s),
-/// `joints` (`"impulse"` or `"multibody"`) and the overrides `config` (an object of
-/// `EpisodeConfig` fields, merged by [`merge`]) applied. Validated by [`episode_config`].
+/// The env's base configuration: the default [`EpisodeConfig`] on env version `version`'s
+/// physics ([`version_physics`]) with `control_period` (s), `joints` (`"impulse"` or
+/// `"multibody"`) and the overrides `config` (an object of `EpisodeConfig` fields, merged by
+/// [`merge`]) applied. Validated by [`episode_config`].
 pub fn base_config(
+    version: u32,
     control_period: f64,
     joints: &str,
     config: Option<&Value>,
@@ -91,7 +122,12 @@ pub fn base_config(
             format!("must be 'impulse' or 'multibody', got {joints:?}"),
         ));
     }
-    let mut base = serde_json::to_value(EpisodeConfig::default()).expect("config serialises");
+    let physics = version_physics(version)?;
+    let mut base = serde_json::to_value(EpisodeConfig {
+        physics,
+        ..Default::default()
+    })
+    .expect("config serialises");
     base["control_period"] = number(control_period, "control_period")?;
     base["physics"]["joints"] = Value::from(joints);
     if let Some(over) = config {
@@ -349,14 +385,39 @@ mod tests {
 
     #[test]
     fn defaults_give_the_default_config() {
-        let base = base_config(0.5, "impulse", None).unwrap();
+        let base = base_config(2, 0.5, "impulse", None).unwrap();
         let cfg = episode_config(&base, "curvature", &defaults(), 1).unwrap();
         assert_eq!(cfg, EpisodeConfig::default());
     }
 
     #[test]
+    fn versions_0_and_1_keep_the_240_hz_physics_and_2_and_3_take_the_default() {
+        for v in 0..ENV_VERSIONS {
+            let base = base_config(v, 0.5, "impulse", None).unwrap();
+            let cfg = episode_config(&base, "curvature", &defaults(), 1).unwrap();
+            let want = if v < 2 {
+                PhysicsConfig::V0
+            } else {
+                PhysicsConfig::default()
+            };
+            assert_eq!(cfg.physics, want, "version {v}");
+            assert_eq!(obs_version(v), v % 2);
+        }
+        assert_eq!(PhysicsConfig::V0.rate_hz, 240.0);
+        assert_eq!(PhysicsConfig::V0.pgs_iterations, 4);
+        assert_ne!(PhysicsConfig::V0, PhysicsConfig::default());
+        // A config override still wins over the version's physics.
+        let over = json!({"physics": {"rate_hz": 120.0}});
+        let base = base_config(0, 0.5, "impulse", Some(&over)).unwrap();
+        assert_eq!(base["physics"]["rate_hz"], json!(120.0));
+        assert_eq!(base["physics"]["pgs_iterations"], json!(4));
+        let e = base_config(4, 0.5, "impulse", None).unwrap_err().to_string();
+        assert!(e.starts_with("version: must be 0 to 3"), "{e}");
+    }
+
+    #[test]
     fn every_option_lands_in_its_field() {
-        let base = base_config(0.25, "multibody", Some(&json!({"k_e": 2.0}))).unwrap();
+        let base = base_config(2, 0.25, "multibody", Some(&json!({"k_e": 2.0}))).unwrap();
         let mut o = defaults();
         o.insert("terrain".into(), json!("obstacles"));
         o.insert("obstacle_height".into(), json!(0.1));
@@ -383,7 +444,7 @@ mod tests {
 
     #[test]
     fn a_valid_ignored_option_changes_nothing() {
-        let base = base_config(0.5, "impulse", None).unwrap();
+        let base = base_config(2, 0.5, "impulse", None).unwrap();
         let mut o = defaults();
         o.insert("path".into(), json!(2));
         let path = episode_config(&base, "path", &o, 3).unwrap();
@@ -401,7 +462,7 @@ mod tests {
 
     #[test]
     fn bad_values_name_the_setting() {
-        let base = base_config(0.5, "impulse", None).unwrap();
+        let base = base_config(2, 0.5, "impulse", None).unwrap();
         let cases = [
             ("terrain", json!("lava"), "terrain: must be one of"),
             ("path", json!(4), "path = 4 is out of range"),
@@ -418,12 +479,12 @@ mod tests {
             let e = episode_config(&base, task, &o, 0).unwrap_err().to_string();
             assert!(e.contains(want), "{k}: {e:?} lacks {want:?}");
         }
-        let e = base_config(0.5, "impulse", Some(&json!({"physics": {"warp": 1}}))).unwrap_err();
+        let e = base_config(2, 0.5, "impulse", Some(&json!({"physics": {"warp": 1}}))).unwrap_err();
         assert!(
             e.to_string().starts_with("config.physics: unknown key"),
             "{e}"
         );
-        assert!(base_config(0.5, "soft", None).is_err());
+        assert!(base_config(2, 0.5, "soft", None).is_err());
         // An option the task ignores is checked as if it read it, and then ignored.
         let ignored = [
             ("curvature", "path", json!(99), "path = 99 is out of range"),

@@ -158,7 +158,7 @@ proptest! {
         (key, value) in bad_setting(),
     ) {
         use hexcpg_env::settings::{base_config, episode_config};
-        let base = base_config(0.5, "impulse", None).unwrap();
+        let base = base_config(2, 0.5, "impulse", None).unwrap();
         let mut o = serde_json::Map::new();
         for (k, v) in [
             ("curvature", serde_json::json!(0.0)),

@@ -204,7 +204,8 @@ class HexCPGEnv(gym.Env):
     r"""An 18-joint hexapod whose action is the 18 parameters of a task-space CPG.
 
     Each step holds the CPG parameters for one control period (default 0.5 s, 120 physics steps
-    at 240 Hz) while the robot walks in a rapier3d simulation written in Rust.
+    at 240 Hz; ``HexCPG-v2``/``-v3``: 40 at 80 Hz) while the robot walks in a rapier3d
+    simulation written in Rust.
 
     ## Action space
     ``Box(-1, 1, (18,), float32)``, mapped affinely onto the physical ranges
@@ -316,14 +317,18 @@ class HexCPGEnv(gym.Env):
     |---|---|
     | ``v0`` | the environment as documented here; rendering options (cameras, sizes, ``"rgb_array_list"``) are additions that change no observation, reward or dynamics |
     | ``v1`` | the observation gains entry 29, the obstacle ahead ``H`` (the terrain descriptor of PGM models trained with ``hexcpg train --descriptor obstacle-ahead``); dynamics, rewards, episode ends and entries 0-28 are v0's |
+    | ``v2`` | v0 on the new default physics: 80 Hz, 3 solver iterations (substeps) of 3 PGS passes (v0 and v1: 240 Hz, 1 of 4; ``hexcpg._core.base_config(..., version=...)``, ``PhysicsConfig::V0``), 1.36x fewer instructions per simulated second, the same walking checks and evaluation outcomes within the noise (docs/design.md section 1a); observation, rewards and episode ends are v0's, trajectories differ |
+    | ``v3`` | v1 (the obstacle ahead ``H`` as entry 29) on v2's physics |
 
-    Both versions, without a new version number since no observation, reward, dynamics or
+    v0 and v1, without a new version number since no observation, reward, dynamics or
     episode end changed: a step that both falls and reaches the goal reports ``fell`` only
     (before, both flags were true), and a setting the task ignores is now checked (before,
     ``path=99`` with ``task="curvature"`` was silently accepted; a valid value behaves as before).
     """
 
-    #: The observation vector's version (``HexCPG-v0``).
+    #: The env version (``HexCPG-v0``): its physics (``_core.base_config``'s ``version``).
+    _VERSION = 0
+    #: The observation vector's version (``HexCPG-v0``'s 29 entries).
     _OBS_VERSION = 0
 
     metadata = {"render_modes": ["rgb_array", "rgb_array_list"], "render_fps": 30}
@@ -359,7 +364,7 @@ class HexCPGEnv(gym.Env):
         self._defaults = dict(curvature=curvature, path=path, terrain=terrain, obstacle_height=obstacle_height,
                               density=density, robot=robot)
         self._base = _core.base_config(_real("control_period", control_period), joints,
-                                       None if config is None else json.dumps(config))
+                                       None if config is None else json.dumps(config), self._VERSION)
         self._control_period = json.loads(self._base)["control_period"]
         # Validate the whole configuration once, now, so a bad argument fails at construction
         # (before anything is computed from it).
@@ -455,4 +460,24 @@ class HexCPGEnvV1(HexCPGEnv):
     rewards, dynamics and episode ends are v0's, bit for bit.
     """
 
+    _VERSION = 1
+    _OBS_VERSION = 1
+
+
+class HexCPGEnvV2(HexCPGEnv):
+    """``HexCPG-v2``: ``HexCPG-v0`` (:class:`HexCPGEnv`, whose docstring is the manual) on the
+    default physics, 80 Hz with 3 solver iterations of 3 PGS passes (v0: 240 Hz, 1 of 4). The
+    observation, rewards and episode ends are v0's; the trajectories are the new physics'.
+    ``config={"physics": ...}`` overrides it as in v0.
+    """
+
+    _VERSION = 2
+    _OBS_VERSION = 0
+
+
+class HexCPGEnvV3(HexCPGEnvV1):
+    """``HexCPG-v3``: ``HexCPG-v1`` (the obstacle ahead ``H`` as the observation's entry 29) on
+    ``HexCPG-v2``'s physics (:class:`HexCPGEnvV2`)."""
+
+    _VERSION = 3
     _OBS_VERSION = 1

@@ -103,10 +103,14 @@ class RemoteEnv(gym.Env):
     |---|---|
     | ``v0`` | ``HexCPG-v0`` over dm_env_rpc v1 |
     | ``v1`` | ``HexCPG-v1`` (:class:`RemoteEnvV1`: the world setting ``version`` 1, the observation's entry 29 the obstacle ahead ``H``) |
+    | ``v2`` | ``HexCPG-v2`` (:class:`RemoteEnvV2`: ``version`` 2, v0 on the default 80 Hz physics) |
+    | ``v3`` | ``HexCPG-v3`` (:class:`RemoteEnvV3`: ``version`` 3, v1 on the default 80 Hz physics) |
     """
 
     metadata = {"render_modes": [], "render_fps": 2}
-    #: The observation's version (the world setting ``version``; ``HexCPG-v0``).
+    #: The env version (the world setting ``version``; ``HexCPG-v0``).
+    _VERSION = 0
+    #: The observation's version (``HexCPG-v0``'s 29 entries).
     _OBS_VERSION = 0
 
     def __init__(
@@ -138,8 +142,8 @@ class RemoteEnv(gym.Env):
                               density=density, robot=robot)
         settings = dict(self._defaults, task=task, control_period=control_period, joints=joints,
                         max_episode_steps=_NO_LIMIT if max_episode_steps is None else max_episode_steps)
-        if self._OBS_VERSION:
-            settings["version"] = self._OBS_VERSION
+        if self._VERSION:
+            settings["version"] = self._VERSION
         if config is not None:
             if not isinstance(config, dict):
                 raise TypeError(f"config must be a dict of EpisodeConfig overrides or None, got {type(config).__name__}")
@@ -257,6 +261,23 @@ class RemoteEnvV1(RemoteEnv):
     """``HexCPGRemote-v1``: ``HexCPG-v1`` (the obstacle ahead ``H`` as the observation's entry 29)
     in a ``hexcpg serve``; otherwise :class:`RemoteEnv`."""
 
+    _VERSION = 1
+    _OBS_VERSION = 1
+
+
+class RemoteEnvV2(RemoteEnv):
+    """``HexCPGRemote-v2``: ``HexCPG-v2`` (v0 on the default physics) in a ``hexcpg serve``;
+    otherwise :class:`RemoteEnv`."""
+
+    _VERSION = 2
+    _OBS_VERSION = 0
+
+
+class RemoteEnvV3(RemoteEnv):
+    """``HexCPGRemote-v3``: ``HexCPG-v3`` (v1 on the default physics) in a ``hexcpg serve``;
+    otherwise :class:`RemoteEnv`."""
+
+    _VERSION = 3
     _OBS_VERSION = 1
 
 

@@ -10,7 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
-from .env import HexCPGEnv, HexCPGEnvV1, check_action, check_batch_args, check_seeds
+from .env import HexCPGEnv, HexCPGEnvV1, HexCPGEnvV2, HexCPGEnvV3, check_action, check_batch_args, check_seeds
 
 INFO_KEYS = ("reward_line_integral", "fell", "reached_goal", "cross_track", "roughness", "curvature_cmd",
              "sim_time", "ik_clamps", "progress", "obstacle_ahead")
@@ -117,3 +117,15 @@ class HexCPGVectorEnvV1(HexCPGVectorEnv):
     """The native vector env of ``HexCPG-v1`` (:class:`HexCPGEnvV1`'s observation)."""
 
     _ENV = HexCPGEnvV1
+
+
+class HexCPGVectorEnvV2(HexCPGVectorEnv):
+    """The native vector env of ``HexCPG-v2`` (:class:`HexCPGEnvV2`: v0 on the default physics)."""
+
+    _ENV = HexCPGEnvV2
+
+
+class HexCPGVectorEnvV3(HexCPGVectorEnv):
+    """The native vector env of ``HexCPG-v3`` (:class:`HexCPGEnvV3`: v1 on the default physics)."""
+
+    _ENV = HexCPGEnvV3

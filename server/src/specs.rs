@@ -3,7 +3,7 @@
 //! | uid | name | dtype, shape | bounds | what |
 //! |---|---|---|---|---|
 //! | action 1 | `action` | float32 `[18]` | [-1, 1] | `HexCPG-v0`'s action: the 18 CPG parameters, mapped affinely |
-//! | 1 | `observation` | float32 `[29]` (`[30]` with the world setting `version` 1) | [-`OBS_BOUND`, `OBS_BOUND`] | `HexCPG-v0`'s observation (names: `OBS_NAMES`), or `HexCPG-v1`'s (the obstacle ahead `H` appended) |
+//! | 1 | `observation` | float32 `[29]` (`[30]` with the world setting `version` 1 or 3) | [-`OBS_BOUND`, `OBS_BOUND`] | `HexCPG-v0`/`-v2`'s observation (names: `OBS_NAMES`), or `HexCPG-v1`/`-v3`'s (the obstacle ahead `H` appended) |
 //! | 2 | `reward` | float64 `[]` | | the step's reward (0 on a sequence's first step) |
 //! | 3.. | `info/...` | see [`OBSERVATIONS`] | | the in-process env's `info` entries |
 //!
@@ -67,7 +67,7 @@ pub fn specs(version: u32) -> ActionObservationSpecs {
         },
     );
     for (uid, name, dtype, shape) in OBSERVATIONS {
-        let shape: &[i32] = if uid == 1 && version == 1 {
+        let shape: &[i32] = if uid == 1 && hexcpg_env::settings::obs_version(version) == 1 {
             &[OBS_DIM_V1 as i32]
         } else {
             shape

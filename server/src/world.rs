@@ -9,7 +9,9 @@
 use std::collections::HashMap;
 
 use hexcpg_env::params::{action_to_cpg, CpgParams};
-use hexcpg_env::settings::{base_config, episode_config, EPISODE_OPTIONS, TASKS, TERRAINS};
+use hexcpg_env::settings::{
+    base_config, episode_config, obs_version, ENV_VERSIONS, EPISODE_OPTIONS, TASKS, TERRAINS,
+};
 use hexcpg_env::terrain::{paper_obstacle_heights, PAPER_CURVATURES};
 use hexcpg_env::{Episode, EpisodeConfig, Observation, StepResult};
 use rand::{Rng, RngCore, SeedableRng};
@@ -40,7 +42,7 @@ use crate::tensor;
 /// | `config_json` | string | none | a complete `EpisodeConfig` (JSON) used for every episode |
 /// | `max_episode_steps` | int | 200 | steps before a sequence is INTERRUPTED (the registration's) |
 /// | `seed` | int | from the clock | seeds the world's generator (episode seeds, random choices) |
-/// | `version` | int | 0 | the observation's: 0 `HexCPG-v0` (float32 `[29]`), 1 `HexCPG-v1` (`[30]`, the obstacle ahead `H` appended) |
+/// | `version` | int | 0 | the env version `HexCPG-v<version>`, 0-3: 0 and 2 observe float32 `[29]`, 1 and 3 `[30]` (the obstacle ahead `H` appended); 0 and 1 run the 240 Hz physics of `PhysicsConfig::V0`, 2 and 3 the default (`hexcpg_env::settings::version_physics`) |
 /// The world settings besides the per-episode options ([`EPISODE_OPTIONS`]), which a world
 /// also takes as its defaults.
 pub const WORLD_ONLY_SETTINGS: [&str; 8] = [
@@ -164,7 +166,11 @@ impl WorldSettings {
             .get("config")
             .map(|x| json_text(x, "config"))
             .transpose()?;
-        let base = base_config(control_period, &joints, overrides.as_ref())?;
+        let version = match v.get("version") {
+            Some(x) => integer(x, "version", 0, (ENV_VERSIONS - 1) as u64)? as u32,
+            None => 0,
+        };
+        let base = base_config(version, control_period, &joints, overrides.as_ref())?;
         let mut defaults = Map::new();
         for (k, d) in [
             ("curvature", Value::from(0.0)),
@@ -192,10 +198,6 @@ impl WorldSettings {
             .get("seed")
             .map(|x| integer(x, "seed", 0, u64::MAX))
             .transpose()?;
-        let version = match v.get("version") {
-            Some(x) => integer(x, "version", 0, 1)? as u32,
-            None => 0,
-        };
         let s = WorldSettings {
             task,
             base,
@@ -340,7 +342,7 @@ impl World {
         Ok(())
     }
 
-    /// The observation's version (the `version` setting): 0 `HexCPG-v0`, 1 `HexCPG-v1`.
+    /// The env version (the `version` setting, 0-3: `HexCPG-v<version>`).
     pub fn version(&self) -> u32 {
         self.settings.version
     }
@@ -459,7 +461,7 @@ impl World {
                 .unwrap_or_default(),
         };
         match uid {
-            1 if self.settings.version == 1 => {
+            1 if obs_version(self.settings.version) == 1 => {
                 tensor::floats(o.to_vec_v1(), &[hexcpg_env::obs_layout::OBS_DIM_V1 as i32])
             }
             1 => tensor::floats(o.to_vec(), &[hexcpg_env::OBS_DIM as i32]),
@@ -570,7 +572,7 @@ mod tests {
         w.reset(&settings(&[("episode_seed", uint64(11))])).unwrap();
         let first = w.step(&HashMap::new(), &[1]).unwrap();
         assert_eq!(first.state, EnvironmentStateType::Running as i32);
-        let base = base_config(0.5, "impulse", None).unwrap();
+        let base = base_config(2, 0.5, "impulse", None).unwrap();
         let mut opts = Map::new();
         for (k, v) in [
             ("terrain", Value::from("obstacles")),
