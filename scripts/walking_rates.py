@@ -11,6 +11,10 @@ the rate) until one passes all five: the rate's candidate. The cheapest candidat
 the default is the one the protocol sends to the paired selection episodes.
 
     .venv/bin/python scripts/walking_rates.py --out docs/data/walking_rates.json
+    .venv/bin/python scripts/walking_rates.py --settings 80:3:3:1 --out OUT.json  # only these, judged
+
+The reference is 240 Hz with 1 iteration of 4 PGS passes (``HexCPG-v0``'s physics, the default when
+the rule was registered), named ``default`` in the output.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from hexcpg import _core
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from rate_settings import DEFAULT, GRID, ROOT, flags  # noqa: E402
+from rate_sweep import parse_setting  # noqa: E402
 
 COST_RATE = 200.0
 
@@ -95,6 +100,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rates", default="200,160,120,100,80,60")
     ap.add_argument("--replicates", type=int, default=40)
     ap.add_argument("--margin", type=int, default=4, help="passes below the default's a check may lose")
+    ap.add_argument("--settings", help="RATE:ITERATIONS:PGS:STABILIZATION,... to walk and judge instead of the grid "
+                    "(each costed as a grid setting)")
     ap.add_argument("--costs", default=str(ROOT / "docs/data/rate_settings.json"))
     ap.add_argument("--hexcpg", default=str(ROOT / "target/release/hexcpg"))
     ap.add_argument("--out", required=True)
@@ -107,6 +114,14 @@ def main(argv=None) -> int:
         per_step = costs[DEFAULT] if s == DEFAULT else costs[(COST_RATE, *s[1:])]
         return per_step * s[0]
 
+    if a.settings:
+        only = [tuple(parse_setting(t).values()) for t in a.settings.split(",")]
+        bad = [s for s in only if s[1:] not in GRID]
+        if bad:
+            raise SystemExit(f"--settings: {bad} not in the grid of scripts/rate_settings.py (no cost)")
+        plan = [[s] for s in only]
+    else:
+        plan = [sorted(((float(r), *g) for g in GRID), key=cost) for r in a.rates.split(",")]
     t0 = time.perf_counter()
     base = summarize(walk(a.hexcpg, DEFAULT, a.replicates))
     base_cost = cost(DEFAULT)
@@ -116,8 +131,9 @@ def main(argv=None) -> int:
            "cost": f"instructions per physics step at {COST_RATE:g} Hz ({a.costs}) times the rate",
            "default": {"setting": list(DEFAULT), "instructions_per_sim_second": base_cost, **base},
            "walked": [], "candidates": {}}
-    for rate in (float(r) for r in a.rates.split(",")):
-        for s in sorted(((rate, *g) for g in GRID), key=cost):
+    for settings in plan:
+        rate = settings[0][0]
+        for s in settings:
             row = summarize(walk(a.hexcpg, s, a.replicates))
             verdict = judge(row, base, a.margin)
             entry = {"setting": list(s), "instructions_per_sim_second": cost(s),

@@ -251,10 +251,17 @@ pub struct StepProfile {
     pub total_s: f64,
 }
 
-/// Every physics step whose index is a multiple of this (and the last of each control period,
-/// and a fall's) measures the worst joint anchor error: a 60 Hz sample at 240 Hz instead of
-/// an 18-joint scan every step.
-pub const JOINT_ERROR_EVERY: u64 = 4;
+/// The least rate (Hz) at which the worst joint anchor error is sampled: every physics step
+/// whose index is a multiple of [`joint_error_every`] (and the last of each control period, and
+/// a fall's) measures it, instead of an 18-joint scan every step.
+pub const JOINT_ERROR_SAMPLE_HZ: f64 = 60.0;
+
+/// The physics steps between two joint-error samples at `rate_hz`: the most that keeps the
+/// sample at [`JOINT_ERROR_SAMPLE_HZ`] or above (4 at 240 Hz, 2 at 120 Hz, 1 at 80 Hz), so
+/// that the joint-error bound is measured alike at every rate.
+pub fn joint_error_every(rate_hz: f64) -> u64 {
+    ((rate_hz / JOINT_ERROR_SAMPLE_HZ).floor() as u64).max(1)
+}
 
 /// Largest `|x|`, `|y|` (m) of a sane body position: the arena and the paths lie within 200 m,
 /// and with this bound every distance the observation holds stays below [`crate::OBS_BOUND`].
@@ -311,6 +318,8 @@ pub struct Episode {
     fall_cause: Option<FallCause>,
     reached_goal: bool,
     max_joint_error: f64,
+    /// [`joint_error_every`] of the episode's rate.
+    joint_error_every: u64,
     ik_clamps: u64,
     cross_track_sum: f64,
     trajectory: Vec<[f64; 4]>,
@@ -443,6 +452,7 @@ impl Episode {
             fall_cause: None,
             reached_goal: false,
             max_joint_error: 0.0,
+            joint_error_every: joint_error_every(config.physics.rate_hz),
             ik_clamps: 0,
             cross_track_sum: 0.0,
             trajectory: Vec::new(),
@@ -762,7 +772,7 @@ impl Episode {
                 FallCause::BodyContact
             });
         }
-        if self.physics_steps.is_multiple_of(JOINT_ERROR_EVERY) || last_of_period || self.fell {
+        if self.physics_steps.is_multiple_of(self.joint_error_every) || last_of_period || self.fell {
             let err = self.robot.max_joint_error(&self.world.bodies);
             // A joint torn apart (or a link whose state turned non-finite: NaN fails `<=`).
             if !(err <= SANE_JOINT_ERROR_M) {
