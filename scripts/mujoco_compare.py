@@ -238,19 +238,28 @@ def hexcpg_bench(exe, seconds, repeats, setting=None):
     return json.loads(out)
 
 
-def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats):
+#: The same-rate setting: MuJoCo's model steps at 240 Hz, ``HexCPG-v0``'s physics (240 Hz, 1
+#: iteration of 4 PGS passes, 1 stabilization pass), named so because hexcpg's default changed.
+SAME_RATE = {"rate_hz": 240.0, "solver_iterations": 1, "pgs_iterations": 4, "stabilization_iterations": 1}
+
+
+def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats, chosen=None):
     """Each engine at its fastest setting that holds the walking checks, interleaved rounds.
 
     hexcpg: the settings of `settings_file` (scripts/rate_settings.py's JSON: every setting's
     walking checks and instruction count) that pass the whole battery, the cheapest by
-    instructions per simulated second; and the default, for the same-rate ratio. MuJoCo: each of
+    instructions per simulated second, or `chosen` (a setting dict: the walking rates' choice,
+    scripts/walking_rates.py); and 240 Hz 1 x 4 (``SAME_RATE``), for the same-rate ratio. MuJoCo: each of
     `mujoco_rates` checked once on the flat tripod check (its joints are exact, so the
     joint-error bound holds at every rate); its lowest passing rate is timed. Each round times
     hexcpg at the default and at its setting, MuJoCo at 240 Hz and at its rate, in turn."""
     rs = json.loads(pathlib.Path(settings_file).read_text())
     passing = [r for r in rs["settings"] if r["passed"]]
-    best = min(passing, key=lambda r: r["instructions_per_sim_second"])
     keys = ("rate_hz", "solver_iterations", "pgs_iterations", "stabilization_iterations")
+    if chosen is None:
+        best = min(passing, key=lambda r: r["instructions_per_sim_second"])
+    else:
+        best = next(r for r in rs["settings"] if all(r[k] == chosen[k] for k in keys))
     setting = {k: best[k] for k in keys}
     # The same checks as MuJoCo's: the cheapest setting passing the flat tripod check and the bound.
     flat = rs.get("best_on_the_flat_check")
@@ -264,7 +273,7 @@ def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats):
     mj_rate = min(ok) if ok else DT ** -1
     out_rounds = []
     for i in range(rounds):
-        hd = hexcpg_bench(exe, seconds, repeats)
+        hd = hexcpg_bench(exe, seconds, repeats, SAME_RATE)
         hb = hexcpg_bench(exe, seconds, repeats, setting)
         hf = hexcpg_bench(exe, seconds, repeats, flat_setting) if flat_setting else None
         m240 = run_rollout(seconds, repeats)
@@ -345,11 +354,20 @@ def main():
     ap.add_argument("--equal-accuracy", metavar="RATE_SETTINGS_JSON",
                     help="also compare each engine at its fastest setting that holds the walking checks "
                          "(scripts/rate_settings.py's JSON for hexcpg), in --rounds interleaved rounds")
+    ap.add_argument("--hexcpg-setting", metavar="RATE:ITERATIONS:PGS:STABILIZATION",
+                    help="hexcpg's setting at equal accuracy (default: the file's cheapest passing one; the walking "
+                         "rates' choice, scripts/walking_rates.py, is the default physics)")
     ap.add_argument("--rounds", type=int, default=5, help="rounds of --equal-accuracy (default 5)")
     ap.add_argument("--mujoco-rates", default="240,200,160,120,100,80,60,50,40",
                     help="MuJoCo's rates checked by --equal-accuracy (Hz)")
     args = ap.parse_args()
     repeats = max(1, args.repeats)
+    chosen = None
+    if args.hexcpg_setting:
+        sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+        from rate_sweep import parse_setting
+
+        chosen = parse_setting(args.hexcpg_setting, "--hexcpg-setting")
     runs = [run(args.seconds) for _ in range(repeats)]
     res = max(runs, key=lambda r: r["physics_steps_per_s"])
     res["mj_step_only_steps_per_s"] = max(r["mj_step_only_steps_per_s"] for r in runs)
@@ -357,7 +375,7 @@ def main():
     res["rollout_steps_per_s"] = roll["rollout_steps_per_s"]
     res["rollout_distance_m"] = roll["distance_m"]
     if args.compare != "none":
-        rap = hexcpg_bench(args.compare, args.seconds, repeats)
+        rap = hexcpg_bench(args.compare, args.seconds, repeats, SAME_RATE)
         res["rapier_physics_steps_per_s"] = rap["physics_steps_per_s"]
         res["rapier_over_mujoco"] = rap["physics_steps_per_s"] / res["physics_steps_per_s"]
         res["rapier_over_mj_step_only"] = rap["physics_steps_per_s"] / res["mj_step_only_steps_per_s"]
@@ -371,7 +389,7 @@ def main():
         if args.equal_accuracy:
             res["equal_accuracy"] = equal_accuracy(args.compare, args.equal_accuracy,
                                                    [float(r) for r in args.mujoco_rates.split(",")],
-                                                   max(1, args.rounds), args.seconds, repeats)
+                                                   max(1, args.rounds), args.seconds, repeats, chosen)
     if args.json:
         print(json.dumps(res))
         return

@@ -41,6 +41,11 @@ INPUTS = {
     "rate_sweep_settings": ("docs/data/rate_sweep_settings.json",
                             f"{PY} scripts/rate_sweep.py --settings 240:1:4:1,200:1:5:1,160:1:10:1,120:1:10:1 "
                             "--out docs/data/rate_sweep_settings.json"),
+    "walking_rates": ("docs/data/walking_rates.json",
+                      f"{PY} scripts/walking_rates.py --out docs/data/walking_rates.json"),
+    "rate_sweep_rates": ("docs/data/rate_sweep_rates.json",
+                         f"{PY} scripts/rate_sweep.py --settings 240:1:4:1,80:3:3:1,120:2:3:1 "
+                         "--out docs/data/rate_sweep_rates.json"),
     "bench_pgm": ("docs/data/bench_pgm.json", f"{HEXCPG} bench --pgm --json > docs/data/bench_pgm.json"),
     "headroom": ("docs/data/headroom.json", f"{HEXCPG} headroom --base 0.08,0.06,0.20 --json > docs/data/headroom.json"),
     "headroom_control": ("docs/data/headroom_control.json",
@@ -107,13 +112,26 @@ def load(key: str):
     return json.loads(path.read_text())
 
 
+#: The inputs made on ``HexCPG-v0``'s physics (240 Hz, 1 x 4 PGS passes) before the default
+#: physics changed (docs/protocol.md, 2026-12-24) and not re-run: each table says so. The rest
+#: are either re-made on the default physics or do not depend on it.
+V0_PHYSICS = {"bench_multibody", "headroom", "headroom_control", "bench_sb3", "levers", "benchmark",
+              "benchmark_heldout", "benchmark_heldout_weakleg", "rl_curves", "bench_rllib", "benchmark_weakleg",
+              "robot_axis", "ga_report", "diagnosis", "retune_confirm", "conditions", "fit_table", "table_selection",
+              "table_heldout", "table_heldout_tripod"}
+V0_NOTE = (" Made on `HexCPG-v0`'s physics (240 Hz, 1 x 4 PGS passes) before the default physics changed"
+           " (docs/protocol.md, 2026-12-24); not re-run.")
+
+
 def source(key: str, command: str | None = None) -> str:
-    """The italic line under a table: the file it was read from and the command that wrote it."""
+    """The italic line under a table: the file it was read from and the command that wrote it
+    (and, for a file of ``V0_PHYSICS``, that it was made on the old physics)."""
     path, cmd = INPUTS[key]
     cmd = command or cmd
+    note = V0_NOTE if key in V0_PHYSICS else ""
     if cmd:
-        return f"_From `{path}`, written by `{cmd}`._"
-    return f"_From `{path}`._"
+        return f"_From `{path}`, written by `{cmd}`.{note}_"
+    return f"_From `{path}`.{note}_"
 
 
 def missing(key: str) -> list[str]:
@@ -417,6 +435,60 @@ def rate_section(settings, sweep) -> list[str]:
     return out + [""]
 
 
+CHECK_SHORT = {"tripod_walks_straight_on_flat_ground": "flat tripod", "every_gait_walks_forward": "every gait",
+               "unequal_step_lengths_turn_the_robot": "turns", "high_stepping_tripod_climbs_obstacle_fields": "climbs",
+               "joint_error_bound": "joint error < 10 mm"}
+
+
+def walking_rates_section(wr, sweep, earlier=None) -> list[str]:
+    """The walking checks as rates over replicates, each rate's candidate (docs/protocol.md 2026-12-24)."""
+    out = ["### The walking checks as rates: each rate's candidate", ""]
+    if wr is None:
+        return out + missing("walking_rates")
+    n, base = wr["replicates"], wr["default"]
+    paired = {}
+    for sw in (earlier, sweep):  # the paired runs of either sweep (the later one wins)
+        for row in (sw or {}).get("rates", []):
+            paired[(row["rate_hz"], row.get("solver_iterations"), row.get("pgs_iterations"))] = row["controllers"]
+    names = list(base["passes"])
+
+    def outcome(setting, ctl):
+        c = paired.get(tuple(setting[:3]), {}).get(ctl)
+        if c is None:
+            return "-"
+        pv = c.get("paired_with_first_rate")
+        return f"{c['successes']} / {c['falls']} / {c['timeouts']}" + (f" (p {pv['mcnemar_p']:.2g})" if pv else "")
+
+    def label(s):
+        return f"{s[0]:g} Hz, {s[1]} x {s[2]} PGS"
+
+    body = [["default (" + label(base["setting"]) + ")", "1.00x"] + [f"{base['passes'][k]}" for k in names]
+            + [outcome(base["setting"], "tuned-tripod"), outcome(base["setting"], "pgm")]]
+    walked = {}
+    for w in wr["walked"]:
+        walked.setdefault(w["setting"][0], []).append(w)
+    for rate in sorted(walked, reverse=True):
+        cand = wr["candidates"].get(f"{rate:g}")
+        tried = f"{len(walked[rate])} walked"
+        if cand is None:
+            body.append([f"{rate:g} Hz: none ({tried})", "-"] + ["-"] * len(names) + ["-", "-"])
+            continue
+        chosen = " **chosen**" if cand["setting"] == wr["chosen_for_selection"] else ""
+        body.append([label(cand["setting"]) + f" ({tried}){chosen}", f"{cand['speedup_over_default']:.2f}x"]
+                    + [f"{cand['passes'][k]}" for k in names]
+                    + [outcome(cand["setting"], "tuned-tripod"), outcome(cand["setting"], "pgm")])
+    out += [f"Passes of {n} replicates per check (a replicate: the 18-run battery from the start phase of its "
+            f"seed on shifted seeds); a setting passes when no check has more than {wr['margin']} fewer passes "
+            "than the default's, or significantly fewer (McNemar exact, p < 0.05). Per rate the cheapest passing "
+            "setting of the grid, in order of instructions per simulated second:", ""]
+    out += table(["setting", "instructions vs default"] + [CHECK_SHORT.get(k, k) for k in names]
+                 + ["tuned tripod, 600 selection episodes (s / f / t, p vs default)", "PGM, same"], body)
+    out += ["", source("walking_rates")]
+    if sweep is not None:
+        out += [source("rate_sweep_rates")]
+    return out + [""]
+
+
 def physics_section(bench, multibody, mujoco) -> list[str]:
     out = ["## Performance", "", "### Physics (tripod on flat ground, 240 Hz)", ""]
     if bench is None:
@@ -628,7 +700,8 @@ def heldout_section(b, key: str = "benchmark_heldout", title: str = "## Held-out
     again += "".join(f"; then merged with `{PY} {m['command']}` (rows reproduced bit for bit: "
                      f"{', '.join(m['reproduced']) or 'none'}; replaced: {', '.join(m['replaced']) or 'none'}; "
                      f"added: {', '.join(m['added']) or 'none'})" for m in b.get("merged", []))
-    return out + [f"_From `{INPUTS[key][0]}`, written by `{PY} {b['command']}`{again}._", ""]
+    note = V0_NOTE if key in V0_PHYSICS else ""
+    return out + [f"_From `{INPUTS[key][0]}`, written by `{PY} {b['command']}`{again}.{note}_", ""]
 
 
 def heldout_verdict(terrain: str, comp: dict, names: list[str], cost: dict) -> list[str]:
@@ -689,9 +762,9 @@ def heldout_headline(b) -> list[str]:
     """The README's lines on the held-out comparison at equal compute (none before it is run)."""
     if b is None:
         return []
-    out = ["", "**At equal compute, on the held-out episodes** (docs/protocol.md; each RL run trained for the PGM "
-           "pipeline's CPU seconds or, where the column says so, a quarter of them; successes with Wilson 95 % intervals, McNemar's p against the PGM; mean "
-           "cross-track error):", ""]
+    out = ["", "**At equal compute, on the held-out episodes** (`HexCPG-v0`'s 240 Hz physics; docs/protocol.md; each RL "
+           "run trained for the PGM pipeline's CPU seconds or, where the column says so, a quarter of them; successes "
+           "with Wilson 95 % intervals, McNemar's p against the PGM; mean cross-track error):", ""]
     rows = []
     for name in b["controllers"]:
         cells = []
@@ -1181,7 +1254,7 @@ def table_selection_section(t, key: str = "table_selection",
     out += table(["candidate", "successes / falls / time-outs", "b (only it)", f"c (only {b['label']})",
                   "McNemar p", "success difference [95 %]", "cross-track (m)", "ratio", "rule",
                   "held out" if held_out_column else "goal met"], rows)
-    out += [f"_From `{INPUTS[key][0]}`, written by `{t['command']}`._", ""]
+    out += [f"_From `{INPUTS[key][0]}`, written by `{t['command']}`.{V0_NOTE if key in V0_PHYSICS else ''}_", ""]
     return out
 
 
@@ -1296,6 +1369,7 @@ def results_md() -> str:
         out += dataset_section(ds)
     out += physics_section(load("bench"), load("bench_multibody"), load("mujoco"))
     out += rate_section(load("rate_settings"), load("rate_sweep_settings"))
+    out += walking_rates_section(load("walking_rates"), load("rate_sweep_rates"), load("rate_sweep_settings"))
     out += pgm_bench_section(load("bench_pgm"))
     out += env_bench_section(load("bench_env"))
     out += render_bench_section(load("bench_render"))

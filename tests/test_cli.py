@@ -23,7 +23,7 @@ def test_rollout_json_has_the_documented_keys_and_walks():
                 "fitness", "fell", "sim_seconds", "physics_steps", "wall_seconds"]:
         assert key in out, key
     assert set(out["final_pose"]) >= {"x", "y", "yaw"}
-    assert out["sim_seconds"] == 5.0 and out["physics_steps"] == 1200
+    assert out["sim_seconds"] == 5.0 and out["physics_steps"] == 5 * 120  # the default 120 Hz
     assert out["distance_m"] > 1.0 and not out["fell"]
     # Straight walking scores close to the distance on the c = 0 field.
     assert 0.5 * out["distance_m"] < out["fitness"] <= out["distance_m"] + 1e-9
@@ -125,8 +125,8 @@ def test_walking_checks_pass_at_the_default_and_exit_1_on_a_failing_setting():
     assert r["passed"] and r["joint_error_bound_mm"] == 10.0 and len(r["runs"]) == 18
     assert {c["name"] for c in r["checks"]} >= {"tripod_walks_straight_on_flat_ground", "joint_error_bound"}
     assert r["worst_joint_error_mm"] == max(x["max_joint_error_mm"] for x in r["runs"])
-    bad = run("walking", "--rate-hz", "60", "--pgs-iterations", "1", "--stabilization-iterations", "0", "--json",
-              check=False)
+    bad = run("walking", "--rate-hz", "60", "--solver-iterations", "1", "--pgs-iterations", "1",
+              "--stabilization-iterations", "0", "--json", check=False)
     assert bad.returncode == 1, bad.stderr
     b = json.loads(bad.stdout)
     assert not b["passed"] and b["physics"]["rate_hz"] == 60.0

@@ -1,5 +1,6 @@
 """HexCPG-v0: Gymnasium/SB3 conformance, determinism, errors, GIL release, vector env, PPO."""
 
+import json
 import sys
 import threading
 import time
@@ -70,6 +71,44 @@ def test_v1_is_v0_bit_for_bit_with_the_obstacle_ahead_appended():
                 break
     # H reads boxes of the course (heights rising to 0.10 m along the path), never above them.
     assert max(seen) > 0.0 and max(seen) <= 0.10 + 1e-6 and min(seen) >= 0.0
+
+
+def test_v2_and_v3_are_v0_and_v1_on_the_default_physics():
+    """v0/v1 keep 240 Hz with 1 x 4 PGS passes, v2/v3 take the default (120 Hz, 2 x 4); the
+    observation layouts are v0's and v1's; ``config`` still overrides a version's physics."""
+    want = {0: (240.0, 1, 4), 1: (240.0, 1, 4), 2: (120.0, 2, 4), 3: (120.0, 2, 4)}
+    for v, (rate, it, pgs) in want.items():
+        env = gymnasium.make(f"HexCPG-v{v}").unwrapped
+        ph = json.loads(env._base)["physics"]
+        assert (ph["rate_hz"], ph["solver_iterations"], ph["pgs_iterations"]) == (rate, it, pgs), v
+        assert env.observation_space.shape == ((30,) if v % 2 else (29,))
+    default = json.loads(_core.evaluation_episodes(0, [1], ["flat"], 1)[0]["config_json"])["physics"]
+    assert (default["rate_hz"], default["solver_iterations"], default["pgs_iterations"]) == want[2]
+    over = hexcpg.HexCPGEnv(config={"physics": {"rate_hz": 120.0, "solver_iterations": 2, "pgs_iterations": 4}})
+    v2, v3 = hexcpg.HexCPGEnvV2(terrain="obstacles"), hexcpg.HexCPGEnvV3(terrain="obstacles")
+    v0 = hexcpg.HexCPGEnv(terrain="obstacles")
+    a = np.full(18, 0.2, np.float32)
+    for e in (over, v2, v3, v0):
+        e.reset(seed=4)
+    rows = [e.step(a) for e in (over, v2, v3, v0)]
+    np.testing.assert_array_equal(rows[0][0], rows[1][0])
+    np.testing.assert_array_equal(rows[2][0][:29], rows[1][0])
+    assert not np.array_equal(rows[3][0], rows[1][0]), "v0's physics differs from v2's"
+    with pytest.raises(ValueError, match="version"):
+        _core.base_config(0.5, "impulse", None, 4)
+
+
+def test_v3_vector_env_matches_the_single_env():
+    vec = gymnasium.make_vec("HexCPG-v3", num_envs=2, vectorization_mode="vector_entry_point", terrain="obstacles")
+    single = hexcpg.HexCPGEnvV3(terrain="obstacles")
+    obs, _ = vec.reset(seed=5)
+    o, _ = single.reset(seed=6)
+    np.testing.assert_array_equal(obs[1], o)
+    a = np.zeros((2, 18), np.float32)
+    obs, *_ = vec.step(a)
+    o, *_ = single.step(a[1])
+    np.testing.assert_array_equal(obs[1], o)
+    vec.close()
 
 
 def test_v1_vector_env_matches_the_single_env():

@@ -226,8 +226,26 @@ def test_remote_v1_is_in_process_v1_bit_for_bit_and_its_spec_has_30_entries():
         conn.send(pb.LeaveWorldRequest())
         conn.send(pb.DestroyWorldRequest(world_name=world))
         with pytest.raises(error.DmEnvRpcError) as e:
-            conn.send(pb.CreateWorldRequest(settings={"version": tensor_utils.pack_tensor(np.int64(2))}))
+            conn.send(pb.CreateWorldRequest(settings={"version": tensor_utils.pack_tensor(np.int64(4))}))
         assert e.value.code == grpc.StatusCode.INVALID_ARGUMENT.value[0] and "version" in e.value.message
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_remote_v2_and_v3_are_in_process_bit_for_bit_on_the_default_physics(version):
+    from hexcpg import remote
+
+    kw = dict(task="path", terrain="course", path=1)
+    local = getattr(hexcpg, f"HexCPGEnvV{version}")(**kw)
+    far = getattr(remote, f"RemoteEnvV{version}")(SERVER.address, **kw)
+    try:
+        assert far.observation_space == local.observation_space
+        a, b = _episode(local, 11, limit=40), _episode(far, 11, limit=40)
+    finally:
+        far.close()
+    assert len(a) == len(b) > 10
+    assert a == b
+    v0 = _episode(hexcpg.HexCPGEnvV1(**kw) if version == 3 else hexcpg.HexCPGEnv(**kw), 11, limit=40)
+    assert v0 != a, "the version's physics reaches the server's episodes"
 
 
 def test_remote_reset_options_and_random_draws_match_in_process():

@@ -9,7 +9,7 @@ use crate::robot::{JointKind, RobotGeometry, RobotModel};
 use crate::sensing::HeightMapConfig;
 use crate::terrain::TerrainConfig;
 
-/// Physics settings. Defaults: 80 Hz, 3 solver iterations (substeps) of 3 PGS passes and 1
+/// Physics settings. Defaults: 120 Hz, 2 solver iterations (substeps) of 4 PGS passes and 1
 /// stabilization pass each, impulse joints with warm-start, CCD off (the fast configuration of
 /// docs/design.md section 1a; `HexCPG-v2`/`-v3`'s physics). [`PhysicsConfig::V0`] is the
 /// physics of `HexCPG-v0`/`-v1` (240 Hz, 1 iteration of 4 PGS passes).
@@ -56,9 +56,9 @@ impl PhysicsConfig {
 
     /// [`PhysicsConfig::default`] as a constant.
     pub const DEFAULT: PhysicsConfig = PhysicsConfig {
-        rate_hz: 80.0,
-        solver_iterations: 3,
-        pgs_iterations: 3,
+        rate_hz: 120.0,
+        solver_iterations: 2,
+        pgs_iterations: 4,
         stabilization_iterations: 1,
         ccd: false,
         joints: JointKind::Impulse,

@@ -51,7 +51,7 @@ pub const EPISODE_OPTIONS: [&str; 6] = [
 pub const ENV_VERSIONS: u32 = 4;
 
 /// The physics of env version `version` (`HexCPG-v<version>`): [`PhysicsConfig::V0`] (240 Hz,
-/// 1 x 4 PGS passes) for 0 and 1, the default (80 Hz, 3 x 3) for 2 and 3.
+/// 1 x 4 PGS passes) for 0 and 1, the default (120 Hz, 2 x 4) for 2 and 3.
 ///
 /// | version | physics | observation |
 /// |---|---|---|

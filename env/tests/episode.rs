@@ -25,8 +25,11 @@ fn walking_checks_pass_at_the_default_physics() {
     }
     assert!(r.passed);
     assert_eq!(r.runs.len(), 18);
-    // 20 s at the default 240 Hz.
-    assert_eq!(r.runs[0].physics_steps, 4800);
+    // 20 s at the default rate.
+    assert_eq!(
+        r.runs[0].physics_steps,
+        (20.0 * PhysicsConfig::default().rate_hz) as u64
+    );
     assert!(r.worst_joint_error_mm > 0.0);
     // The same report on one thread as on the default pool.
     let one = rayon::ThreadPoolBuilder::new()
@@ -37,12 +40,13 @@ fn walking_checks_pass_at_the_default_physics() {
     assert_eq!(one, r);
 }
 
-/// The checks can fail: a solver far too weak for these joints (60 Hz, one PGS pass, no
-/// stabilization) breaks the joint-error bound.
+/// The checks can fail: a solver far too weak for these joints (60 Hz, one iteration of one PGS
+/// pass, no stabilization) breaks the joint-error bound.
 #[test]
 fn walking_checks_fail_with_a_too_weak_solver() {
     let weak = PhysicsConfig {
         rate_hz: 60.0,
+        solver_iterations: 1,
         pgs_iterations: 1,
         stabilization_iterations: 0,
         ..Default::default()
@@ -90,23 +94,35 @@ fn walking_rates_count_each_checks_passes_over_the_replicates() {
 /// The impulse joints' row reuse (`physics.joint_row_reuse_deg`): 0, the default, rebuilds
 /// every joint's rows every step (the battery's runs bit for bit); at 4 degrees the
 /// trajectories change, the tripod still walks straight on flat ground and every run's joints
-/// hold within the bound (the other checks are chaotic in the setting: docs/experiments.md).
+/// hold within the bound, at `HexCPG-v0`'s 240 Hz where it was measured (the other checks are chaotic in the setting: docs/experiments.md).
 #[test]
 fn joint_row_reuse_is_off_by_default_and_holds_the_joints_at_4_degrees() {
-    let base = walking_checks(&PhysicsConfig::default()).unwrap();
+    let base = walking_checks(&PhysicsConfig::V0).unwrap();
     let off = PhysicsConfig {
         joint_row_reuse_deg: 0.0,
-        ..Default::default()
+        ..PhysicsConfig::V0
     };
     assert_eq!(walking_checks(&off).unwrap().runs, base.runs);
     let on = PhysicsConfig {
         joint_row_reuse_deg: 4.0,
-        ..Default::default()
+        ..PhysicsConfig::V0
     };
     let r = walking_checks(&on).unwrap();
     assert_ne!(r.runs, base.runs, "the kept rows change the trajectories");
     for name in ["tripod_walks_straight_on_flat_ground", "joint_error_bound"] {
         assert!(r.check(name).passed, "{name}: {:?}", r.check(name).detail);
+    }
+}
+
+/// The joint error is sampled at 60 Hz or more at every rate: every 4th step at 240 Hz (as
+/// before), every 2nd at 120 Hz, every step at 80 Hz and below 120 Hz.
+#[test]
+fn joint_error_is_sampled_at_60_hz_or_more_at_every_rate() {
+    use hexcpg_env::episode::{joint_error_every, JOINT_ERROR_SAMPLE_HZ};
+    for (rate, every) in [(240.0, 4), (200.0, 3), (160.0, 2), (120.0, 2), (80.0, 1), (60.0, 1)] {
+        assert_eq!(joint_error_every(rate), every, "{rate} Hz");
+        assert!(rate / every as f64 >= JOINT_ERROR_SAMPLE_HZ);
+        assert!(rate / (every + 1) as f64 <= JOINT_ERROR_SAMPLE_HZ);
     }
 }
 

@@ -9,7 +9,7 @@ Importing the package registers ``HexCPG-v0`` to ``HexCPG-v3`` with Gymnasium::
 ``HexCPG-v1`` (``HexCPGEnvV1``) is the same environment with the obstacle ahead ``H`` appended
 to the observation (entry 29), the terrain input of models trained with
 ``hexcpg train --descriptor obstacle-ahead``. ``HexCPG-v2`` and ``-v3`` are v0 and v1 on the
-default physics (80 Hz, 3 x 3 PGS passes; v0 and v1 keep 240 Hz, 1 x 4), the physics of
+default physics (120 Hz, 2 x 4 PGS passes; v0 and v1 keep 240 Hz, 1 x 4), the physics of
 ``hexcpg evaluate`` and of every shipped result.
 
 and ``HexCPGRemote-v0`` to ``-v3``, the same envs served by ``hexcpg serve`` (dm_env_rpc over gRPC; the

@@ -204,7 +204,7 @@ class HexCPGEnv(gym.Env):
     r"""An 18-joint hexapod whose action is the 18 parameters of a task-space CPG.
 
     Each step holds the CPG parameters for one control period (default 0.5 s, 120 physics steps
-    at 240 Hz; ``HexCPG-v2``/``-v3``: 40 at 80 Hz) while the robot walks in a rapier3d
+    at 240 Hz; ``HexCPG-v2``/``-v3``: 60 at 120 Hz) while the robot walks in a rapier3d
     simulation written in Rust.
 
     ## Action space
@@ -317,7 +317,7 @@ class HexCPGEnv(gym.Env):
     |---|---|
     | ``v0`` | the environment as documented here; rendering options (cameras, sizes, ``"rgb_array_list"``) are additions that change no observation, reward or dynamics |
     | ``v1`` | the observation gains entry 29, the obstacle ahead ``H`` (the terrain descriptor of PGM models trained with ``hexcpg train --descriptor obstacle-ahead``); dynamics, rewards, episode ends and entries 0-28 are v0's |
-    | ``v2`` | v0 on the new default physics: 80 Hz, 3 solver iterations (substeps) of 3 PGS passes (v0 and v1: 240 Hz, 1 of 4; ``hexcpg._core.base_config(..., version=...)``, ``PhysicsConfig::V0``), 1.36x fewer instructions per simulated second, the same walking checks and evaluation outcomes within the noise (docs/design.md section 1a); observation, rewards and episode ends are v0's, trajectories differ |
+    | ``v2`` | v0 on the new default physics: 120 Hz, 2 solver iterations (substeps) of 4 PGS passes (v0 and v1: 240 Hz, 1 of 4; ``hexcpg._core.base_config(..., version=...)``, ``PhysicsConfig::V0``), 1.17x fewer instructions per simulated second, the same walking checks and evaluation outcomes within the noise (docs/design.md section 1a); observation, rewards and episode ends are v0's, trajectories differ |
     | ``v3`` | v1 (the obstacle ahead ``H`` as entry 29) on v2's physics |
 
     v0 and v1, without a new version number since no observation, reward, dynamics or
@@ -466,7 +466,7 @@ class HexCPGEnvV1(HexCPGEnv):
 
 class HexCPGEnvV2(HexCPGEnv):
     """``HexCPG-v2``: ``HexCPG-v0`` (:class:`HexCPGEnv`, whose docstring is the manual) on the
-    default physics, 80 Hz with 3 solver iterations of 3 PGS passes (v0: 240 Hz, 1 of 4). The
+    default physics, 120 Hz with 2 solver iterations of 4 PGS passes (v0: 240 Hz, 1 of 4). The
     observation, rewards and episode ends are v0's; the trajectories are the new physics'.
     ``config={"physics": ...}`` overrides it as in v0.
     """

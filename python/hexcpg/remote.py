@@ -103,8 +103,8 @@ class RemoteEnv(gym.Env):
     |---|---|
     | ``v0`` | ``HexCPG-v0`` over dm_env_rpc v1 |
     | ``v1`` | ``HexCPG-v1`` (:class:`RemoteEnvV1`: the world setting ``version`` 1, the observation's entry 29 the obstacle ahead ``H``) |
-    | ``v2`` | ``HexCPG-v2`` (:class:`RemoteEnvV2`: ``version`` 2, v0 on the default 80 Hz physics) |
-    | ``v3`` | ``HexCPG-v3`` (:class:`RemoteEnvV3`: ``version`` 3, v1 on the default 80 Hz physics) |
+    | ``v2`` | ``HexCPG-v2`` (:class:`RemoteEnvV2`: ``version`` 2, v0 on the default 120 Hz physics) |
+    | ``v3`` | ``HexCPG-v3`` (:class:`RemoteEnvV3`: ``version`` 3, v1 on the default 120 Hz physics) |
     """
 
     metadata = {"render_modes": [], "render_fps": 2}
