@@ -44,7 +44,7 @@ INPUTS = {
     "walking_rates": ("docs/data/walking_rates.json",
                       f"{PY} scripts/walking_rates.py --out docs/data/walking_rates.json"),
     "rate_sweep_rates": ("docs/data/rate_sweep_rates.json",
-                         f"{PY} scripts/rate_sweep.py --settings 240:1:4:1,80:3:3:1,120:2:3:1 "
+                         f"{PY} scripts/rate_sweep.py --settings 240:1:4:1,120:2:4:1,80:3:3:1,120:2:3:1 "
                          "--out docs/data/rate_sweep_rates.json"),
     "bench_pgm": ("docs/data/bench_pgm.json", f"{HEXCPG} bench --pgm --json > docs/data/bench_pgm.json"),
     "headroom": ("docs/data/headroom.json", f"{HEXCPG} headroom --base 0.08,0.06,0.20 --json > docs/data/headroom.json"),
@@ -325,8 +325,10 @@ def training_section(model: dict) -> list[str]:
              f2(f["train_accuracy"]), f["best_epoch"]] for f in rep["factors"]]
     out += table(["factor", "parents", "bins", "held-out CE, initial -> trained (nats)",
                   "held-out accuracy", "train accuracy", "best epoch"], body)
+    cmd = INPUTS["model"][1].replace(" --out", f" --seed {cfg['seed']} --out") if cfg["seed"] else INPUTS["model"][1]
     return out + [f"_From the `report` of `policy/data/pgm_model.json`, written by "
-                  f"`{INPUTS['model'][1]}` (the defaults; the same bytes again)._", ""]
+                  f"`{cmd}` (the defaults otherwise; the same bytes again; the seed chosen of 0-3 on the "
+                  "selection episodes, docs/protocol.md section 5)._", ""]
 
 
 def dataset_commands(ds: dict) -> str:
@@ -390,7 +392,9 @@ def dataset_section(ds: dict) -> list[str]:
         out += table(["commanded (1/m)", "realized (1/m)", "error"], body)
     out += ["`policy/tests/shipped_dataset.rs` checks on the shipped file that the best beats the tripod in "
             "every run and that the realized curvatures of 0.2, 0.4 and 1 on flat ground are within 25 %.", ""]
-    return out + [f"_From `policy/data/ga_dataset.json`, written by `{dataset_commands(ds)}`._", ""]
+    return out + [f"_From `policy/data/ga_dataset.json`, written by `{dataset_commands(ds)}` (the GA's runs and "
+                  "fitness on `HexCPG-v0`'s physics, 240 Hz 1 x 4 PGS passes, the shipped dataset's GA kept; its "
+                  "validation re-made on the default physics, docs/protocol.md 2026-12-24)._", ""]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -462,7 +466,7 @@ def walking_rates_section(wr, sweep, earlier=None) -> list[str]:
     def label(s):
         return f"{s[0]:g} Hz, {s[1]} x {s[2]} PGS"
 
-    body = [["default (" + label(base["setting"]) + ")", "1.00x"] + [f"{base['passes'][k]}" for k in names]
+    body = [["reference (" + label(base["setting"]) + ", `HexCPG-v0`'s)", "1.00x"] + [f"{base['passes'][k]}" for k in names]
             + [outcome(base["setting"], "tuned-tripod"), outcome(base["setting"], "pgm")]]
     walked = {}
     for w in wr["walked"]:
@@ -473,16 +477,16 @@ def walking_rates_section(wr, sweep, earlier=None) -> list[str]:
         if cand is None:
             body.append([f"{rate:g} Hz: none ({tried})", "-"] + ["-"] * len(names) + ["-", "-"])
             continue
-        chosen = " **chosen**" if cand["setting"] == wr["chosen_for_selection"] else ""
+        chosen = " **chosen: the default**" if cand["setting"] == wr["chosen_for_selection"] else ""
         body.append([label(cand["setting"]) + f" ({tried}){chosen}", f"{cand['speedup_over_default']:.2f}x"]
                     + [f"{cand['passes'][k]}" for k in names]
                     + [outcome(cand["setting"], "tuned-tripod"), outcome(cand["setting"], "pgm")])
     out += [f"Passes of {n} replicates per check (a replicate: the 18-run battery from the start phase of its "
             f"seed on shifted seeds); a setting passes when no check has more than {wr['margin']} fewer passes "
-            "than the default's, or significantly fewer (McNemar exact, p < 0.05). Per rate the cheapest passing "
+            "than the reference's (the default when the rule was registered), or significantly fewer (McNemar exact, p < 0.05). Per rate the cheapest passing "
             "setting of the grid, in order of instructions per simulated second:", ""]
-    out += table(["setting", "instructions vs default"] + [CHECK_SHORT.get(k, k) for k in names]
-                 + ["tuned tripod, 600 selection episodes (s / f / t, p vs default)", "PGM, same"], body)
+    out += table(["setting", "instructions vs reference"] + [CHECK_SHORT.get(k, k) for k in names]
+                 + ["tuned tripod, 600 selection episodes (s / f / t, p vs reference)", "PGM, same"], body)
     out += ["", source("walking_rates")]
     if sweep is not None:
         out += [source("rate_sweep_rates")]
