@@ -31,17 +31,20 @@ def test_gymnasium_and_sb3_checkers_pass_without_warnings(kwargs):
     env.close()
 
 
+@pytest.mark.parametrize("version", [1, 2, 3])
 @pytest.mark.parametrize("kwargs", TASKS, ids=["curvature", "path"])
-def test_v1_passes_the_checkers_without_warnings(kwargs):
+def test_v1_to_v3_pass_the_checkers_without_warnings(kwargs, version):
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = gymnasium.make("HexCPG-v1", render_mode="rgb_array", **kwargs)
-        assert env.observation_space.shape == (_core.OBS_DIM_V1,) == (30,)
+        # Gymnasium's make says that a later version exists; nothing else may warn.
+        warnings.filterwarnings("ignore", message=f".*HexCPG-v{version} is out of date.*")
+        env = gymnasium.make(f"HexCPG-v{version}", render_mode="rgb_array", **kwargs)
+        assert env.observation_space.shape == ((_core.OBS_DIM_V1,) if version % 2 else (_core.OBS_DIM,))
         gym_check(env.unwrapped)
-        sb3_check(gymnasium.make("HexCPG-v1", **kwargs))
+        sb3_check(gymnasium.make(f"HexCPG-v{version}", **kwargs))
     env.close()
 
 
