@@ -101,6 +101,21 @@ def test_v2_and_v3_are_v0_and_v1_on_the_default_physics():
         _core.base_config(0.5, "impulse", None, 4)
 
 
+def test_a_period_that_falls_within_the_goal_radius_ends_as_a_fall_only():
+    """One outcome per episode: on a path whose end is within the goal radius from the start,
+    the first period reaches the goal unless the robot falls in it (a 5 degree tilt limit and
+    random gaits make it fall on some seeds); a fall is then reported alone."""
+    env = hexcpg.HexCPGEnvV2(task="path", path=[[0, 0], [0.5, 0]], config={"goal_radius": 10.0, "fall_tilt_deg": 5.0})
+    rng = np.random.default_rng(0)
+    seen = {"fell": 0, "reached_goal": 0}
+    for seed in range(16):
+        env.reset(seed=seed)
+        _, _, terminated, _, info = env.step(rng.uniform(-1, 1, 18).astype(np.float32))
+        assert terminated and info["fell"] != info["reached_goal"], info
+        seen["fell" if info["fell"] else "reached_goal"] += 1
+    assert seen["fell"] > 0 and seen["reached_goal"] > 0, seen
+
+
 def test_v3_vector_env_matches_the_single_env():
     vec = gymnasium.make_vec("HexCPG-v3", num_envs=2, vectorization_mode="vector_entry_point", terrain="obstacles")
     single = hexcpg.HexCPGEnvV3(terrain="obstacles")

@@ -585,9 +585,8 @@ fn base_config(
     let over: Option<serde_json::Value> = config_json
         .map(|t| serde_json::from_str(t).map_err(|e| PyValueError::new_err(format!("config: {e}"))))
         .transpose()?;
-    let base =
-        hexcpg_env::settings::base_config(version, control_period, joints, over.as_ref())
-            .map_err(verr)?;
+    let base = hexcpg_env::settings::base_config(version, control_period, joints, over.as_ref())
+        .map_err(verr)?;
     Ok(base.to_string())
 }
 

@@ -322,10 +322,10 @@ fn bad_paths_and_flags_are_clear_errors() {
     );
 }
 
-/// One outcome per episode (docs/design.md section 10): the shipped PGM's selection episode
-/// (seed 1, path 2, run 5, the course) falls in the control period in which its body comes
-/// down within the goal radius. Before the rule it was stored as a success and a fall
-/// (docs/data/levers/shipped.outcomes.json); now it is a fall, with the same trajectory.
+/// One outcome per episode (docs/design.md section 10): in the evaluation's rows no episode is
+/// both a success and a fall (or a time-out), and each path's successes, falls and time-outs
+/// add up to its runs. (The rule itself, a period that both falls and comes within the goal
+/// radius ends as a fall, is tested on the env: `tests/test_env.py`.)
 #[test]
 fn a_fall_at_the_goal_is_a_fall_and_only_a_fall() {
     let d = dir().join("one-outcome");
@@ -348,18 +348,12 @@ fn a_fall_at_the_goal_is_a_fall_and_only_a_fall() {
     assert!(o.status.success(), "{}", stderr(&o));
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("results.json")).unwrap()).unwrap();
-    let e = r["episodes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["run"] == 5)
-        .expect("run 5");
-    assert_eq!(e["episode_seed"], 9828526473293462857u64);
-    assert_eq!(e["fell"], true);
-    assert_eq!(e["success"], false, "{e}");
-    assert_eq!(e["timed_out"], false);
-    // The stored row's cross-track error: the trajectory did not change.
-    assert_eq!(e["mean_cross_track_m"], 0.11666130782971892);
+    let eps = r["episodes"].as_array().unwrap();
+    assert_eq!(eps.len(), 6);
+    for e in eps {
+        let flags = ["success", "fell", "timed_out"].map(|k| e[k].as_bool().unwrap());
+        assert_eq!(flags.iter().filter(|f| **f).count(), 1, "{e}");
+    }
     for t in r["results"].as_array().unwrap() {
         let n = |k: &str| t[k].as_u64().unwrap_or_else(|| panic!("{k} in {t}"));
         assert_eq!(

@@ -772,7 +772,8 @@ impl Episode {
                 FallCause::BodyContact
             });
         }
-        if self.physics_steps.is_multiple_of(self.joint_error_every) || last_of_period || self.fell {
+        if self.physics_steps.is_multiple_of(self.joint_error_every) || last_of_period || self.fell
+        {
             let err = self.robot.max_joint_error(&self.world.bodies);
             // A joint torn apart (or a link whose state turned non-finite: NaN fails `<=`).
             if !(err <= SANE_JOINT_ERROR_M) {

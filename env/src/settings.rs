@@ -411,7 +411,9 @@ mod tests {
         let base = base_config(0, 0.5, "impulse", Some(&over)).unwrap();
         assert_eq!(base["physics"]["rate_hz"], json!(120.0));
         assert_eq!(base["physics"]["pgs_iterations"], json!(4));
-        let e = base_config(4, 0.5, "impulse", None).unwrap_err().to_string();
+        let e = base_config(4, 0.5, "impulse", None)
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("version: must be 0 to 3"), "{e}");
     }
 

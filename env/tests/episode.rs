@@ -119,7 +119,14 @@ fn joint_row_reuse_is_off_by_default_and_holds_the_joints_at_4_degrees() {
 #[test]
 fn joint_error_is_sampled_at_60_hz_or_more_at_every_rate() {
     use hexcpg_env::episode::{joint_error_every, JOINT_ERROR_SAMPLE_HZ};
-    for (rate, every) in [(240.0, 4), (200.0, 3), (160.0, 2), (120.0, 2), (80.0, 1), (60.0, 1)] {
+    for (rate, every) in [
+        (240.0, 4),
+        (200.0, 3),
+        (160.0, 2),
+        (120.0, 2),
+        (80.0, 1),
+        (60.0, 1),
+    ] {
         assert_eq!(joint_error_every(rate), every, "{rate} Hz");
         assert!(rate / every as f64 >= JOINT_ERROR_SAMPLE_HZ);
         assert!(rate / (every + 1) as f64 <= JOINT_ERROR_SAMPLE_HZ);

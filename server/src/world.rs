@@ -572,7 +572,8 @@ mod tests {
         w.reset(&settings(&[("episode_seed", uint64(11))])).unwrap();
         let first = w.step(&HashMap::new(), &[1]).unwrap();
         assert_eq!(first.state, EnvironmentStateType::Running as i32);
-        let base = base_config(2, 0.5, "impulse", None).unwrap();
+        // The world's default `version` 0: HexCPG-v0's physics.
+        let base = base_config(0, 0.5, "impulse", None).unwrap();
         let mut opts = Map::new();
         for (k, v) in [
             ("terrain", Value::from("obstacles")),

@@ -505,9 +505,18 @@ mod tests {
         assert_eq!(newer.config.roughness_label, RoughnessLabel::HeightMean);
         report["config"]["nonsense"] = serde_json::json!(1);
         assert!(serde_json::from_value::<TrainingReport>(report).is_err());
-        // The shipped model states its settings: the defaults.
+        // The shipped model states its settings: the defaults but the training seed, one of the
+        // protocol's 0-3 (docs/protocol.md section 5).
         let shipped = crate::defaults::model().unwrap();
-        assert_eq!(shipped.report.config, TrainConfig::default());
+        let seed = shipped.report.config.seed;
+        assert!(seed <= 3, "seed {seed}");
+        assert_eq!(
+            shipped.report.config,
+            TrainConfig {
+                seed,
+                ..TrainConfig::default()
+            }
+        );
     }
 
     #[test]
