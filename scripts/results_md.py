@@ -493,10 +493,10 @@ def walking_rates_section(wr, sweep, earlier=None) -> list[str]:
     return out + [""]
 
 
-def physics_section(bench, multibody, mujoco) -> list[str]:
-    out = ["## Performance", "", "### Physics (tripod on flat ground, 240 Hz)", ""]
+def physics_section(bench, multibody, mujoco, rates=None) -> list[str]:
     if bench is None:
-        return out + missing("bench")
+        return ["## Performance", "", "### Physics", ""] + missing("bench")
+    out = ["## Performance", "", f"### Physics (tripod on flat ground, the default {bench['rate_hz']:g} Hz)", ""]
     b = bench["batched"]
     body = [["rapier, impulse joints, 1 thread", f"{thousands(bench['physics_steps_per_s'])} physics steps/s "
              f"({bench['real_time_factor']:.0f}x real time)", "`docs/data/bench.json`"],
@@ -533,7 +533,12 @@ def physics_section(bench, multibody, mujoco) -> list[str]:
     if mujoco is not None and "equal_accuracy" in mujoco:
         ea = mujoco["equal_accuracy"]
         hs, med = ea["hexcpg_setting"], ea["median"]
-        body = [["hexcpg, its cheapest setting that passes `hexcpg walking`",
+        chosen = (rates or {}).get("chosen_for_selection")
+        mine = [hs["rate_hz"], hs["solver_iterations"], hs["pgs_iterations"], hs["stabilization_iterations"]]
+        which = ("its default, the walking rates' choice" if chosen == mine else
+                 "the cheapest setting that passes one walk of `hexcpg walking` (the walking rates reject it: "
+                 "results.md, \"The walking checks as rates\")")
+        body = [[f"hexcpg, {which}",
                  f"{hs['rate_hz']:g} Hz, {hs['solver_iterations']} x {hs['pgs_iterations']} PGS: "
                  f"{med['hexcpg_best_sim_s_per_wall_s']:.0f} sim s per wall s (at 240 Hz "
                  f"{med['hexcpg_default_sim_s_per_wall_s']:.0f})"],
@@ -930,7 +935,7 @@ def weakleg_section(w, axis) -> list[str]:
                      f"{fl['succ']}/{fl['runs']} / {nf['succ']}/{nf['runs']}", f"{a['falls']}/{a['runs']}"])
     out += table(["controller (weak-leg robot)", "cross-track flat / non-flat (m)", "successes flat / non-flat",
                   "falls"], body)
-    out += [f"_From `docs/data/benchmark_weakleg.json`, written by `{PY} {w['command']}`._", ""]
+    out += [f"_From `docs/data/benchmark_weakleg.json`, written by `{PY} {w['command']}`.{V0_NOTE}_", ""]
     if axis:
         def short(policy: str) -> str:
             blind = policy.startswith("mblind:")
@@ -1153,7 +1158,7 @@ def retune_section(tt, confirm) -> list[str]:
                 f"{a['successes']} / {a['falls']} / {a['timeouts']} against {b['successes']} / {b['falls']} / "
                 f"{b['timeouts']}, b {q['first_only']}, c {q['second_only']}, McNemar exact p {q['mcnemar_p']:.2g}; "
                 f"cross-track {f3(a['mean_cross_track_m'])} against {f3(b['mean_cross_track_m'])} m.", "",
-                f"_From `docs/data/retune_confirm.json`, written by `{confirm['command']}`._", ""]
+                f"_From `docs/data/retune_confirm.json`, written by `{confirm['command']}`.{V0_NOTE}_", ""]
     return out
 
 
@@ -1180,7 +1185,7 @@ def conditions_section(c) -> list[str]:
     out += table(["cell", "H (m)", "|B| (1/m)", "seconds", "time", "falls start", "time-outs start", "played by"],
                  rows)
     out += [f"The fit's order (bins, most time first): {', '.join(map(str, c['fit_order']))}.", "",
-            f"_From `docs/data/conditions.json`, written by `{c['command']}`._", ""]
+            f"_From `docs/data/conditions.json`, written by `{c['command']}`.{V0_NOTE}_", ""]
     return out
 
 
@@ -1220,7 +1225,8 @@ def fit_table_section(t) -> list[str]:
                      ", ".join(f"{k:.2f}" for k in p["k"]), b["source"]])
     out += ["The table (each bin's 9 parameters before the steering law; a merged cell plays its bin's):", ""]
     out += table(["bin", "cells", "a1 (m)", "a2 (m)", "b (m)", "h (m)", "k1..k5 (rad)", "source"], rows)
-    out += [f"_From `docs/data/fit_table.json` (the table dataset), written by `{f['command']}` and copied there._", ""]
+    out += [f"_From `docs/data/fit_table.json` (the table dataset), written by `{f['command']}` and copied there.{V0_NOTE}_",
+            ""]
     return out
 
 
@@ -1371,7 +1377,7 @@ def results_md() -> str:
         out += training_section(model)
     if ds is not None:
         out += dataset_section(ds)
-    out += physics_section(load("bench"), load("bench_multibody"), load("mujoco"))
+    out += physics_section(load("bench"), load("bench_multibody"), load("mujoco"), load("walking_rates"))
     out += rate_section(load("rate_settings"), load("rate_sweep_settings"))
     out += walking_rates_section(load("walking_rates"), load("rate_sweep_rates"), load("rate_sweep_settings"))
     out += pgm_bench_section(load("bench_pgm"))
