@@ -103,13 +103,13 @@ impl JointsFlag {
 /// `hexcpg_env::PhysicsConfig`).
 #[derive(clap::Args, Clone, Default)]
 pub struct PhysicsFlags {
-    /// Physics rate (Hz), in [60, 2000] (default 240).
+    /// Physics rate (Hz), in [60, 2000] (default 120; HexCPG-v0's 240).
     #[arg(long, allow_hyphen_values = true)]
     pub rate_hz: Option<f64>,
-    /// Solver iterations per physics step, in [1, 32] (default 1).
+    /// Solver iterations per physics step, in [1, 32] (default 2; HexCPG-v0's 1).
     #[arg(long, allow_hyphen_values = true)]
     pub solver_iterations: Option<i64>,
-    /// PGS passes per solver iteration, in [1, 32] (default 4).
+    /// PGS passes per solver iteration, in [1, 32] (default 4, as HexCPG-v0's).
     #[arg(long, allow_hyphen_values = true)]
     pub pgs_iterations: Option<i64>,
     /// Position-stabilization passes per solver iteration, in [0, 32] (default 1).
