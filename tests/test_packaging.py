@@ -56,7 +56,7 @@ CHECK = """
 import warnings, gymnasium, hexcpg
 from gymnasium.utils.env_checker import check_env
 warnings.simplefilter("error")
-env = gymnasium.make("HexCPG-v1", render_mode="rgb_array")
+env = gymnasium.make("HexCPG-v3", render_mode="rgb_array")
 check_env(env.unwrapped)
 warnings.filterwarnings("ignore", message=".*HexCPG-v0 is out of date.*")  # Gymnasium's note
 check_env(gymnasium.make("HexCPG-v0").unwrapped)
