@@ -368,6 +368,15 @@ def main():
         from rate_sweep import parse_setting
 
         chosen = parse_setting(args.hexcpg_setting, "--hexcpg-setting")
+        if not args.equal_accuracy:
+            print("error: --hexcpg-setting needs --equal-accuracy (the settings file it is looked up in)", file=sys.stderr)
+            sys.exit(2)
+        listed = json.loads(pathlib.Path(args.equal_accuracy).read_text())["settings"]
+        keys = ("rate_hz", "solver_iterations", "pgs_iterations", "stabilization_iterations")
+        if not any(all(r[k] == chosen[k] for k in keys) for r in listed):
+            print(f"error: --hexcpg-setting {args.hexcpg_setting}: not among the settings of --equal-accuracy "
+                  f"{args.equal_accuracy} (it needs that file's instruction count and joint error)", file=sys.stderr)
+            sys.exit(2)
     runs = [run(args.seconds) for _ in range(repeats)]
     res = max(runs, key=lambda r: r["physics_steps_per_s"])
     res["mj_step_only_steps_per_s"] = max(r["mj_step_only_steps_per_s"] for r in runs)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -38,9 +39,14 @@ def with_rate(ep: dict, rate) -> dict:
 def parse_setting(text: str, flag: str = "--settings") -> dict:
     """RATE:ITERATIONS:PGS:STABILIZATION as a physics dict; the error names `flag`."""
     parts = text.split(":")
-    if len(parts) != 4:
-        raise SystemExit(f"{flag}: {text!r} is not RATE:ITERATIONS:PGS:STABILIZATION")
-    return {"rate_hz": float(parts[0]), **{k: int(v) for k, v in zip(KEYS[1:], parts[1:])}}
+    try:
+        if len(parts) != 4:
+            raise ValueError
+        return {"rate_hz": float(parts[0]), **{k: int(v) for k, v in zip(KEYS[1:], parts[1:])}}
+    except ValueError:
+        print(f"error: {flag}: {text!r} is not RATE:ITERATIONS:PGS:STABILIZATION "
+              "(a rate in Hz and three whole numbers, e.g. 120:2:4:1)", file=sys.stderr)
+        sys.exit(2)
 
 
 def label(rate) -> str:

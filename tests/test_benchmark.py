@@ -244,3 +244,16 @@ def test_benchmark_comparison_is_hexcpg_evaluates_own(tmp_path):
         _core.episode_totals("rocky", "pgm", tuples("flat", "pgm"))
     with pytest.raises(ValueError, match="episodes must hold at least one"):
         _core.episode_totals("flat", "pgm", [])
+
+
+def test_mujoco_compare_bad_setting_is_a_clear_error():
+    """``scripts/mujoco_compare.py --hexcpg-setting`` must name the flag before any engine runs."""
+    pytest.importorskip("mujoco")
+    script = ROOT / "scripts" / "mujoco_compare.py"
+    for extra, match in [(["--equal-accuracy", "docs/data/rate_settings.json", "--hexcpg-setting", "130:2:4:1"],
+                          "not among the settings"),
+                         (["--hexcpg-setting", "120:2:4:1"], "needs --equal-accuracy"),
+                         (["--equal-accuracy", "docs/data/rate_settings.json", "--hexcpg-setting", "120:x"],
+                          "--hexcpg-setting")]:
+        r = subprocess.run([sys.executable, str(script), *extra], capture_output=True, text=True, timeout=60, cwd=ROOT)
+        assert r.returncode == 2 and match in r.stderr and "Traceback" not in r.stderr, (extra, r.stderr)
