@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
-"""Environment throughput: HexCPG-v0 through gymnasium.make versus the Rust episode API, the
-native vector env at 1 and 2 envs, and Gymnasium's MuJoCo Ant-v5, all in one run.
+"""Environment throughput: ``--env`` (default HexCPG-v3, the newest version: on the
+default physics, the physics ``hexcpg rollout`` runs) through gymnasium.make versus the Rust episode
+API, the native vector env at 1 and 2 envs, and Gymnasium's MuJoCo Ant-v5, all in one run.
 
 Every figure is the fastest of ``--repeats`` runs (the machine is shared and noisy). The Rust
 figure comes from ``hexcpg rollout`` (the same tripod, flat ground, 0.5 s control period), whose
 wall time covers the same per-period work (CPG, IK, physics, height map, observation).
 
-``--physics RATE:ITERATIONS:PGS:STABILIZATION`` also times HexCPG-v0 at that solver setting
-(``config={"physics": ...}``), interleaved with the default in the same run."""
+``--physics RATE:ITERATIONS:PGS:STABILIZATION`` also times ``--env`` at that solver setting
+(``config={"physics": ...}``), interleaved with its default in the same run: ``240:1:4:1`` is
+HexCPG-v0's physics, the default before issue 36's switch (bit for bit the binary before it)."""
 
 import argparse
 import json
@@ -37,9 +39,9 @@ def rust_rate(steps):
     return steps / json.loads(out)["wall_seconds"]
 
 
-def gym_rate(steps, physics=None):
+def gym_rate(env_id, steps, physics=None):
     kw = {"config": {"physics": physics}} if physics else {}
-    env = gymnasium.make("HexCPG-v0", max_episode_steps=10 * steps, **kw)
+    env = gymnasium.make(env_id, max_episode_steps=10 * steps, **kw)
     env.reset(seed=0)
     a = env.unwrapped.params_to_action(_core.gait_params("tripod"))
     t0 = time.perf_counter()
@@ -48,8 +50,8 @@ def gym_rate(steps, physics=None):
     return steps / (time.perf_counter() - t0)
 
 
-def vec_rate(n, steps):
-    venv = gymnasium.make_vec("HexCPG-v0", num_envs=n, vectorization_mode="vector_entry_point",
+def vec_rate(env_id, n, steps):
+    venv = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
                               max_episode_steps=10 * steps, threads=n)
     venv.reset(seed=0)
     a = np.tile(hexcpg.HexCPGEnv().params_to_action(_core.gait_params("tripod")), (n, 1))
@@ -76,19 +78,21 @@ def main():
     ap.add_argument("--steps", type=int, default=200, help="env steps per measurement (0.5 s each)")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--env", default="HexCPG-v3", choices=["HexCPG-v0", "HexCPG-v1", "HexCPG-v2", "HexCPG-v3"],
+                    help="the env timed (default HexCPG-v3, the newest, on the default physics)")
     ap.add_argument("--physics", metavar="RATE:ITERATIONS:PGS:STABILIZATION",
-                    help="also time HexCPG-v0 at this solver setting, interleaved with the default")
+                    help="also time --env at this solver setting, interleaved with its default")
     args = ap.parse_args()
     phys = parse_setting(args.physics, "--physics") if args.physics else None
-    r = {}
+    r = {"env": args.env}
     r["rust_env_steps_per_s"] = best(lambda: rust_rate(args.steps), args.repeats)
-    r["gym_env_steps_per_s"] = best(lambda: gym_rate(args.steps), args.repeats)
+    r["gym_env_steps_per_s"] = best(lambda: gym_rate(args.env, args.steps), args.repeats)
     r["gym_over_rust"] = r["gym_env_steps_per_s"] / r["rust_env_steps_per_s"]
     if phys:
         d, s = [], []
         for _ in range(args.repeats):
-            d.append(gym_rate(args.steps))
-            s.append(gym_rate(args.steps, phys))
+            d.append(gym_rate(args.env, args.steps))
+            s.append(gym_rate(args.env, args.steps, phys))
         r["physics_setting"] = phys
         r["gym_default_interleaved_steps_per_s"] = max(d)
         r["gym_setting_steps_per_s"] = max(s)
@@ -96,8 +100,8 @@ def main():
     # Interleaved (1 env, 2 envs, 1 env, ...) so that a slow spell of the machine hits both.
     v1, v2 = [], []
     for _ in range(args.repeats):
-        v1.append(vec_rate(1, args.steps))
-        v2.append(vec_rate(2, args.steps))
+        v1.append(vec_rate(args.env, 1, args.steps))
+        v2.append(vec_rate(args.env, 2, args.steps))
     r["vector_1_env_steps_per_s"] = max(v1)
     r["vector_2_env_steps_per_s"] = max(v2)
     r["vector_2_over_1_per_repeat"] = [b / a for a, b in zip(v1, v2)]
@@ -113,13 +117,13 @@ def main():
     print(f"Rust episode API        {r['rust_env_steps_per_s']:8.1f} env steps/s ({PERIOD} s each)")
     print(f"gymnasium.make          {r['gym_env_steps_per_s']:8.1f} env steps/s = {r['gym_over_rust']:.3f}x Rust")
     if "physics_setting" in r:
-        print(f"HexCPG-v0 at {args.physics}  {r['gym_setting_steps_per_s']:8.1f} env steps/s = "
+        print(f"{args.env} at {args.physics}  {r['gym_setting_steps_per_s']:8.1f} env steps/s = "
               f"{r['setting_over_default']:.2f}x the default in the same run")
     print(f"vector env, 1 env       {r['vector_1_env_steps_per_s']:8.1f} env steps/s")
     print(f"vector env, 2 envs      {r['vector_2_env_steps_per_s']:8.1f} env steps/s = {r['vector_2_over_1']:.2f}x one env")
     print(f"Ant-v5 (MuJoCo)         {r['ant_v5_env_steps_per_s']:8.1f} env steps/s of {ant_dt} s = "
           f"{r['ant_v5_sim_s_per_wall_s']:.1f} sim s per wall s")
-    print(f"HexCPG-v0               {r['hexcpg_sim_s_per_wall_s']:8.1f} sim s per wall s = "
+    print(f"{args.env:<24}{r['hexcpg_sim_s_per_wall_s']:8.1f} sim s per wall s = "
           f"{r['hexcpg_over_ant_sim_time']:.2f}x Ant-v5")
 
 

@@ -53,7 +53,9 @@ FOOT_R = _GEO["foot_radius"]
 LINK_MASS = _GEO["link_mass"]
 ARMATURE = _GEO["link_inertia"]
 KP, KV, FMAX = _GEO["kp"], _GEO["kd"], _GEO["max_torque"]
-DT = 1.0 / _CFG["physics"]["rate_hz"]
+#: MuJoCo's model's step: 240 Hz, ``HexCPG-v0``'s physics rate (``SAME_RATE``; hexcpg's default is
+#: lower, so the rate is named here, not read from the default config).
+DT = 1.0 / 240.0
 
 STANCE_OUT = _GEO["neutral_reach"]  # foot distance from the hip (coxa axis), horizontally
 STANCE_DOWN = _GEO["stand_height"]  # foot centre below the hip plane

@@ -30,9 +30,10 @@ GRID = [(1, 4, 1), (1, 5, 1), (1, 6, 1), (1, 8, 1), (1, 10, 1), (1, 12, 1), (1, 
 
 
 def flags(s):
-    rate, it, pgs, stab = s
+    """The CLI flags of a setting (rate, iterations, PGS, stabilization[, joint-row reuse bound])."""
+    rate, it, pgs, stab = s[:4]
     return ["--rate-hz", f"{rate:g}", "--solver-iterations", str(it), "--pgs-iterations", str(pgs),
-            "--stabilization-iterations", str(stab)]
+            "--stabilization-iterations", str(stab), *(["--joint-row-reuse", f"{s[4]:g}"] if len(s) > 4 else [])]
 
 
 def walking(exe, s):

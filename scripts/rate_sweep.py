@@ -10,6 +10,7 @@ McNemar exact), the wall time, and the worst joint-anchor error over a smaller b
 
     .venv/bin/python scripts/rate_sweep.py --rates 240,200,160,120 --out docs/data/rate_sweep.json
     .venv/bin/python scripts/rate_sweep.py --settings 240:1:4:1,200:1:5:1 --out OUT.json
+    .venv/bin/python scripts/rate_sweep.py --settings 120:2:4:1,120:2:4:1:2 --out OUT.json  # a reuse bound
 """
 
 from __future__ import annotations
@@ -37,22 +38,27 @@ def with_rate(ep: dict, rate) -> dict:
 
 
 def parse_setting(text: str, flag: str = "--settings") -> dict:
-    """RATE:ITERATIONS:PGS:STABILIZATION as a physics dict; the error names `flag`."""
+    """RATE:ITERATIONS:PGS:STABILIZATION[:REUSE_DEG] as a physics dict (the optional fifth field is
+    ``joint_row_reuse_deg``, the joint-row reuse bound in degrees); the error names `flag`."""
     parts = text.split(":")
     try:
-        if len(parts) != 4:
+        if len(parts) not in (4, 5):
             raise ValueError
-        return {"rate_hz": float(parts[0]), **{k: int(v) for k, v in zip(KEYS[1:], parts[1:])}}
+        out = {"rate_hz": float(parts[0]), **{k: int(v) for k, v in zip(KEYS[1:], parts[1:4])}}
+        if len(parts) == 5:
+            out["joint_row_reuse_deg"] = float(parts[4])
+        return out
     except ValueError:
-        print(f"error: {flag}: {text!r} is not RATE:ITERATIONS:PGS:STABILIZATION "
-              "(a rate in Hz and three whole numbers, e.g. 120:2:4:1)", file=sys.stderr)
+        print(f"error: {flag}: {text!r} is not RATE:ITERATIONS:PGS:STABILIZATION[:REUSE_DEG] "
+              "(a rate in Hz, three whole numbers and an optional bound in degrees, e.g. 120:2:4:1)", file=sys.stderr)
         sys.exit(2)
 
 
 def label(rate) -> str:
     if isinstance(rate, dict):
         return (f"{rate['rate_hz']:g} Hz {rate['solver_iterations']}x{rate['pgs_iterations']} PGS "
-                f"stab {rate['stabilization_iterations']}")
+                f"stab {rate['stabilization_iterations']}"
+                + (f" reuse {rate['joint_row_reuse_deg']:g} deg" if rate.get("joint_row_reuse_deg") else ""))
     return f"{rate:g} Hz"
 
 

@@ -35,7 +35,7 @@ INPUTS = {
                         f"{HEXCPG} bench --joints multibody --seconds 5 --json > docs/data/bench_multibody.json"),
     "mujoco": ("docs/data/mujoco_compare.json",
                f"{PY} scripts/mujoco_compare.py --compare {HEXCPG} --equal-accuracy docs/data/rate_settings.json "
-               "--rounds 5 --json > docs/data/mujoco_compare.json"),
+               "--hexcpg-setting 120:2:4:1 --rounds 9 --json > docs/data/mujoco_compare.json"),
     "rate_settings": ("docs/data/rate_settings.json",
                       f"{PY} scripts/rate_settings.py --out docs/data/rate_settings.json"),
     "rate_sweep_settings": ("docs/data/rate_sweep_settings.json",
@@ -53,7 +53,7 @@ INPUTS = {
                          "--control-successes --json > docs/data/headroom_control.json"),
     "bench_render": ("docs/data/bench_render.json", f"{HEXCPG} bench --render --json > docs/data/bench_render.json"),
     "bench_env": ("docs/data/bench_env.json",
-                  f"{PY} scripts/bench_env.py --steps 100 --repeats 5 --physics 120:1:10:1 --json > docs/data/bench_env.json"),
+                  f"{PY} scripts/bench_env.py --steps 100 --repeats 9 --physics 240:1:4:1 --json > docs/data/bench_env.json"),
     "bench_ga": ("docs/data/bench_ga.json", f"{PY} scripts/bench_ga.py --repeats 2 --baseline OLD_HEXCPG --json "
                  "> docs/data/bench_ga.json"),
     "bench_sb3": ("docs/data/bench_sb3.json", f"{PY} scripts/bench_sb3.py --json > docs/data/bench_sb3.json"),
@@ -584,16 +584,17 @@ def env_bench_section(e) -> list[str]:
     out = ["### Environment steps (0.5 s control period each)", ""]
     if e is None:
         return out + missing("bench_env")
+    env = e.get("env", "HexCPG-v0")
     out += table(["what", "env steps/s"], [
         ["Rust episode API (`hexcpg rollout`, tripod, flat)", f"{e['rust_env_steps_per_s']:.1f}"],
-        ['`gymnasium.make("HexCPG-v0")`', f"{e['gym_env_steps_per_s']:.1f} ({e['gym_over_rust']:.2f}x Rust)"],
+        [f'`gymnasium.make("{env}")`', f"{e['gym_env_steps_per_s']:.1f} ({e['gym_over_rust']:.2f}x Rust)"],
         ["native vector env, 1 env", f"{e['vector_1_env_steps_per_s']:.1f}"],
         ["native vector env, 2 envs", f"{e['vector_2_env_steps_per_s']:.1f} ({e['vector_2_over_1']:.2f}x one env; "
          "per repeat " + ", ".join(f"{x:.2f}x" for x in e["vector_2_over_1_per_repeat"]) + ")"],
         ["Gymnasium `Ant-v5` (MuJoCo)", f"{thousands(e['ant_v5_env_steps_per_s'])} = "
-         f"{e['ant_v5_sim_s_per_wall_s']:.1f} sim s per wall s; HexCPG-v0 {e['hexcpg_sim_s_per_wall_s']:.1f} "
+         f"{e['ant_v5_sim_s_per_wall_s']:.1f} sim s per wall s; {env} {e['hexcpg_sim_s_per_wall_s']:.1f} "
          f"({e['hexcpg_over_ant_sim_time']:.2f}x)"]]
-        + ([[f"`HexCPG-v0` at {e['physics_setting']['rate_hz']:g} Hz, {e['physics_setting']['solver_iterations']} x "
+        + ([[f"`{env}` at {e['physics_setting']['rate_hz']:g} Hz, {e['physics_setting']['solver_iterations']} x "
              f"{e['physics_setting']['pgs_iterations']} PGS (`config={{\"physics\": ...}}`), interleaved with the default",
              f"{e['gym_setting_steps_per_s']:.1f} ({e['setting_over_default']:.2f}x the default's "
              f"{e['gym_default_interleaved_steps_per_s']:.1f})"]] if "physics_setting" in e else []))

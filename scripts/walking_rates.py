@@ -12,6 +12,7 @@ the default is the one the protocol sends to the paired selection episodes.
 
     .venv/bin/python scripts/walking_rates.py --out docs/data/walking_rates.json
     .venv/bin/python scripts/walking_rates.py --settings 80:3:3:1 --out OUT.json  # only these, judged
+    .venv/bin/python scripts/walking_rates.py --settings 120:2:4:1,120:2:4:1:2 --measured-costs --out OUT.json
 
 The reference is 240 Hz with 1 iteration of 4 PGS passes (``HexCPG-v0``'s physics, the default when
 the rule was registered), named ``default`` in the output.
@@ -32,6 +33,7 @@ from hexcpg import _core
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from rate_settings import DEFAULT, GRID, ROOT, flags  # noqa: E402
+from rate_settings import cost as measure  # noqa: E402
 from rate_sweep import parse_setting  # noqa: E402
 
 COST_RATE = 200.0
@@ -92,7 +94,7 @@ def judge(row: dict, base: dict, margin: int) -> dict:
 
 
 def label(s) -> str:
-    return f"{s[0]:g} Hz {s[1]}x{s[2]} PGS stab {s[3]}"
+    return f"{s[0]:g} Hz {s[1]}x{s[2]} PGS stab {s[3]}" + (f" reuse {s[4]:g} deg" if len(s) > 4 else "")
 
 
 def main(argv=None) -> int:
@@ -103,6 +105,9 @@ def main(argv=None) -> int:
     ap.add_argument("--settings", help="RATE:ITERATIONS:PGS:STABILIZATION,... to walk and judge instead of the grid "
                     "(each costed as a grid setting)")
     ap.add_argument("--costs", default=str(ROOT / "docs/data/rate_settings.json"))
+    ap.add_argument("--measured-costs", action="store_true",
+                    help="cost every walked setting (and the reference) by callgrind at its own rate "
+                         "(scripts/rate_settings.py's measure) instead of --costs' 200 Hz per-step figures")
     ap.add_argument("--hexcpg", default=str(ROOT / "target/release/hexcpg"))
     ap.add_argument("--out", required=True)
     a = ap.parse_args(argv)
@@ -110,13 +115,22 @@ def main(argv=None) -> int:
         raise SystemExit(f"--replicates must be at least 1, got {a.replicates}")
     costs = per_step_costs(a.costs)
 
+    measured = {}
+
     def cost(s):
+        if a.measured_costs:
+            if s not in measured:
+                measured[s] = measure(a.hexcpg, s)["instructions_per_sim_second"]
+            return measured[s]
         per_step = costs[DEFAULT] if s == DEFAULT else costs[(COST_RATE, *s[1:])]
         return per_step * s[0]
 
     if a.settings:
         only = [tuple(parse_setting(t).values()) for t in a.settings.split(",")]
-        bad = [s for s in only if s[1:] not in GRID]
+        if any(len(s) > 4 for s in only) and not a.measured_costs:
+            raise SystemExit("error: --settings with a joint-row reuse bound needs --measured-costs "
+                             "(the grid's costs are without reuse)")
+        bad = [s for s in only if s[1:4] not in GRID]
         if bad:
             raise SystemExit(f"--settings: {bad} not in the grid of scripts/rate_settings.py (no cost)")
         plan = [[s] for s in only]
