@@ -43,6 +43,11 @@ INPUTS = {
                             "--out docs/data/rate_sweep_settings.json"),
     "walking_rates": ("docs/data/walking_rates.json",
                       f"{PY} scripts/walking_rates.py --out docs/data/walking_rates.json"),
+    "walking_rates_reuse": ("docs/data/walking_rates_reuse.json",
+                            f"{PY} scripts/walking_rates.py --settings 120:2:4:1,120:2:4:1:1,120:2:4:1:2,120:2:4:1:4 "
+                            "--measured-costs --out docs/data/walking_rates_reuse.json"),
+    "rate_sweep_reuse": ("docs/data/rate_sweep_reuse.json",
+                         f"{PY} scripts/rate_sweep.py --settings 120:2:4:1,120:2:4:1:4 --out docs/data/rate_sweep_reuse.json"),
     "rate_sweep_rates": ("docs/data/rate_sweep_rates.json",
                          f"{PY} scripts/rate_sweep.py --settings 240:1:4:1,120:2:4:1,80:3:3:1,120:2:3:1 "
                          "--out docs/data/rate_sweep_rates.json"),
@@ -490,6 +495,49 @@ def walking_rates_section(wr, sweep, earlier=None) -> list[str]:
     out += ["", source("walking_rates")]
     if sweep is not None:
         out += [source("rate_sweep_rates")]
+    return out + [""]
+
+
+def reuse_section(wr, sweep) -> list[str]:
+    """Lever 2, the joint-row reuse bound, on the walking rates and the selection episodes
+    (docs/protocol.md, 2026-12-24, second session)."""
+    out = ["### The joint-row reuse bound on the default physics", ""]
+    if wr is None:
+        return out + missing("walking_rates_reuse")
+    names = list(wr["default"]["passes"])
+    paired = {}
+    for row in (sweep or {}).get("rates", []):
+        key = (row["rate_hz"], row["solver_iterations"], row["pgs_iterations"], row["stabilization_iterations"],
+               row.get("joint_row_reuse_deg", 0.0))
+        paired[key] = row["controllers"]
+
+    def outcome(setting, ctl):
+        c = paired.get((*setting[:4], setting[4] if len(setting) > 4 else 0.0), {}).get(ctl)
+        if c is None:
+            return "-"
+        pv = c.get("paired_with_first_rate")
+        return f"{c['successes']} / {c['falls']} / {c['timeouts']}" + (f" (p {pv['mcnemar_p']:.2g})" if pv else "")
+
+    base = wr["default"]
+    body = [[f"reference ({base['setting'][0]:g} Hz, {base['setting'][1]} x {base['setting'][2]} PGS)",
+             f"{base['instructions_per_sim_second'] / 1e6:.1f} M", "1.00x"]
+            + [str(base["passes"][k]) for k in names] + ["-", "-"]]
+    for w in wr["walked"]:
+        s = w["setting"]
+        bound = (f"{s[4]:g} degree{'' if s[4] == 1 else 's'}" if len(s) > 4 else "0 (off: the default)")
+        verdict = "" if w["passed"] else " (fails)"
+        body.append([f"{s[0]:g} Hz, {s[1]} x {s[2]} PGS, reuse {bound}{verdict}",
+                     f"{w['instructions_per_sim_second'] / 1e6:.1f} M", f"{w['speedup_over_default']:.2f}x"]
+                    + [str(w["passes"][k]) for k in names]
+                    + [outcome(s, "tuned-tripod"), outcome(s, "pgm")])
+    out += [f"Passes of {wr['replicates']} replicates per check, judged against the reference as in the table above; "
+            "instructions per simulated second by callgrind at each setting's own rate; the selection episodes "
+            "paired with the default (bound 0):", ""]
+    out += table(["setting", "instructions per sim s", "vs reference"] + [CHECK_SHORT.get(k, k) for k in names]
+                 + ["tuned tripod, 600 selection episodes (s / f / t, p vs the default)", "PGM, same"], body)
+    out += ["", source("walking_rates_reuse")]
+    if sweep is not None:
+        out += [source("rate_sweep_reuse")]
     return out + [""]
 
 
@@ -1381,6 +1429,7 @@ def results_md() -> str:
     out += physics_section(load("bench"), load("bench_multibody"), load("mujoco"), load("walking_rates"))
     out += rate_section(load("rate_settings"), load("rate_sweep_settings"))
     out += walking_rates_section(load("walking_rates"), load("rate_sweep_rates"), load("rate_sweep_settings"))
+    out += reuse_section(load("walking_rates_reuse"), load("rate_sweep_reuse"))
     out += pgm_bench_section(load("bench_pgm"))
     out += env_bench_section(load("bench_env"))
     out += render_bench_section(load("bench_render"))
