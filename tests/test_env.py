@@ -311,9 +311,11 @@ def test_render_rgb_array_and_record_video(tmp_path):
 
 def test_short_ppo_run_completes():
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
 
     env = gymnasium.make("HexCPG-v0", task="path", path="random", max_episode_steps=20)
     model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, seed=0, verbose=0, device="cpu")
+    model.set_logger(Logger(None, []))  # SB3's default makes an empty /tmp/SB3-* folder
     model.learn(total_timesteps=192)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert action.shape == (18,)

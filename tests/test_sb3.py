@@ -174,10 +174,12 @@ def test_random_terrain_draws_all_kinds_deterministically():
 
 def test_ppo_learns_a_few_steps_on_the_adapter():
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
 
     venv = VecMonitor(HexCPGSB3VecEnv(2, max_episode_steps=8, task="path", path="random", terrain="random"))
     model = PPO("MlpPolicy", venv, n_steps=16, batch_size=16, n_epochs=1, seed=0, device="cpu")
     before = [p.detach().clone() for p in model.policy.parameters()]
+    model.set_logger(Logger(None, []))  # SB3's default makes an empty /tmp/SB3-* folder
     model.learn(total_timesteps=64)
     assert model.num_timesteps >= 64
     changed = any(not (a == b.detach()).all() for a, b in zip(before, model.policy.parameters()))
