@@ -245,6 +245,11 @@ def hexcpg_bench(exe, seconds, repeats, setting=None):
 SAME_RATE = {"rate_hz": 240.0, "solver_iterations": 1, "pgs_iterations": 4, "stabilization_iterations": 1}
 
 
+def find_setting(rows, setting):
+    """The row of `rows` (scripts/rate_settings.py's settings) with `setting`'s four fields, or None."""
+    return next((r for r in rows if all(r[k] == setting[k] for k in SAME_RATE)), None)
+
+
 def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats, chosen=None):
     """Each engine at its fastest setting that holds the walking checks, interleaved rounds.
 
@@ -257,15 +262,14 @@ def equal_accuracy(exe, settings_file, mujoco_rates, rounds, seconds, repeats, c
     hexcpg at the default and at its setting, MuJoCo at 240 Hz and at its rate, in turn."""
     rs = json.loads(pathlib.Path(settings_file).read_text())
     passing = [r for r in rs["settings"] if r["passed"]]
-    keys = ("rate_hz", "solver_iterations", "pgs_iterations", "stabilization_iterations")
     if chosen is None:
         best = min(passing, key=lambda r: r["instructions_per_sim_second"])
     else:
-        best = next(r for r in rs["settings"] if all(r[k] == chosen[k] for k in keys))
-    setting = {k: best[k] for k in keys}
+        best = find_setting(rs["settings"], chosen)  # main() checked that it is there
+    setting = {k: best[k] for k in SAME_RATE}
     # The same checks as MuJoCo's: the cheapest setting passing the flat tripod check and the bound.
     flat = rs.get("best_on_the_flat_check")
-    flat_setting = {k: flat[k] for k in keys} if flat else None
+    flat_setting = {k: flat[k] for k in SAME_RATE} if flat else None
     checks = []
     for rate in sorted(mujoco_rates, reverse=True):
         r = run_rollout(seconds, 1, rate)
@@ -374,8 +378,7 @@ def main():
             print("error: --hexcpg-setting needs --equal-accuracy (the settings file it is looked up in)", file=sys.stderr)
             sys.exit(2)
         listed = json.loads(pathlib.Path(args.equal_accuracy).read_text())["settings"]
-        keys = ("rate_hz", "solver_iterations", "pgs_iterations", "stabilization_iterations")
-        if not any(all(r[k] == chosen[k] for k in keys) for r in listed):
+        if find_setting(listed, chosen) is None:
             print(f"error: --hexcpg-setting {args.hexcpg_setting}: not among the settings of --equal-accuracy "
                   f"{args.equal_accuracy} (it needs that file's instruction count and joint error)", file=sys.stderr)
             sys.exit(2)

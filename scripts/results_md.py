@@ -449,6 +449,14 @@ CHECK_SHORT = {"tripod_walks_straight_on_flat_ground": "flat tripod", "every_gai
                "joint_error_bound": "joint error < 10 mm"}
 
 
+def sweep_outcome(c) -> str:
+    """A controller's row of scripts/rate_sweep.py: successes / falls / time-outs (p vs its first setting)."""
+    if c is None:
+        return "-"
+    pv = c.get("paired_with_first_rate")
+    return f"{c['successes']} / {c['falls']} / {c['timeouts']}" + (f" (p {pv['mcnemar_p']:.2g})" if pv else "")
+
+
 def walking_rates_section(wr, sweep, earlier=None) -> list[str]:
     """The walking checks as rates over replicates, each rate's candidate (docs/protocol.md 2026-12-24)."""
     out = ["### The walking checks as rates: each rate's candidate", ""]
@@ -462,11 +470,7 @@ def walking_rates_section(wr, sweep, earlier=None) -> list[str]:
     names = list(base["passes"])
 
     def outcome(setting, ctl):
-        c = paired.get(tuple(setting[:3]), {}).get(ctl)
-        if c is None:
-            return "-"
-        pv = c.get("paired_with_first_rate")
-        return f"{c['successes']} / {c['falls']} / {c['timeouts']}" + (f" (p {pv['mcnemar_p']:.2g})" if pv else "")
+        return sweep_outcome(paired.get(tuple(setting[:3]), {}).get(ctl))
 
     def label(s):
         return f"{s[0]:g} Hz, {s[1]} x {s[2]} PGS"
@@ -512,11 +516,7 @@ def reuse_section(wr, sweep) -> list[str]:
         paired[key] = row["controllers"]
 
     def outcome(setting, ctl):
-        c = paired.get((*setting[:4], setting[4] if len(setting) > 4 else 0.0), {}).get(ctl)
-        if c is None:
-            return "-"
-        pv = c.get("paired_with_first_rate")
-        return f"{c['successes']} / {c['falls']} / {c['timeouts']}" + (f" (p {pv['mcnemar_p']:.2g})" if pv else "")
+        return sweep_outcome(paired.get((*setting[:4], setting[4] if len(setting) > 4 else 0.0), {}).get(ctl))
 
     base = wr["default"]
     body = [[f"reference ({base['setting'][0]:g} Hz, {base['setting'][1]} x {base['setting'][2]} PGS)",

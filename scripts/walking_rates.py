@@ -103,7 +103,7 @@ def main(argv=None) -> int:
     ap.add_argument("--replicates", type=int, default=40)
     ap.add_argument("--margin", type=int, default=4, help="passes below the default's a check may lose")
     ap.add_argument("--settings", help="RATE:ITERATIONS:PGS:STABILIZATION,... to walk and judge instead of the grid "
-                    "(each costed as a grid setting)")
+                    "(each costed as a grid setting, or by --measured-costs; RATE:I:P:S:DEG adds a joint-row reuse bound)")
     ap.add_argument("--costs", default=str(ROOT / "docs/data/rate_settings.json"))
     ap.add_argument("--measured-costs", action="store_true",
                     help="cost every walked setting (and the reference) by callgrind at its own rate "
@@ -142,7 +142,9 @@ def main(argv=None) -> int:
     print(f"default {label(DEFAULT)}: " + ", ".join(f"{k} {v}" for k, v in base["passes"].items())
           + f" of {a.replicates}; falls {base['falls']} of {base['runs']}", flush=True)
     out = {"rule": "docs/protocol.md 2026-12-24", "replicates": a.replicates, "margin": a.margin,
-           "cost": f"instructions per physics step at {COST_RATE:g} Hz ({a.costs}) times the rate",
+           "cost": ("instructions per simulated second by callgrind at each setting's own rate "
+                    "(scripts/rate_settings.py's measure)" if a.measured_costs else
+                    f"instructions per physics step at {COST_RATE:g} Hz ({a.costs}) times the rate"),
            "default": {"setting": list(DEFAULT), "instructions_per_sim_second": base_cost, **base},
            "walked": [], "candidates": {}}
     for settings in plan:

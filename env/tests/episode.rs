@@ -94,7 +94,8 @@ fn walking_rates_count_each_checks_passes_over_the_replicates() {
 /// The impulse joints' row reuse (`physics.joint_row_reuse_deg`): 0, the default, rebuilds
 /// every joint's rows every step (the battery's runs bit for bit); at 4 degrees the
 /// trajectories change, the tripod still walks straight on flat ground and every run's joints
-/// hold within the bound, at `HexCPG-v0`'s 240 Hz where it was measured (the other checks are chaotic in the setting: docs/experiments.md).
+/// hold within the bound, at `HexCPG-v0`'s 240 Hz where it was measured (the other checks are
+/// chaotic in the setting: docs/experiments.md).
 #[test]
 fn joint_row_reuse_is_off_by_default_and_holds_the_joints_at_4_degrees() {
     let base = walking_checks(&PhysicsConfig::V0).unwrap();
